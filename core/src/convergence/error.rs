@@ -1,0 +1,113 @@
+//! The per-pixel error estimate from the odd/even sample sums.
+//!
+//! Each pixel keeps `SUM_odd` and `SUM_even`, split by *sample index parity*, so with an even
+//! sample count `n` both halves hold `n/2` independent samples. For independent samples
+//! `E|m_o − m_e| = 2·sqrt(2/π)·SE(m) ≈ 1.6·SE(m)`: the half-mean difference is a noisy standard-error
+//! estimate. Candela's metric (ALGORITHMS §8):
+//!
+//! ```text
+//! e_p = ( Σ_c |m_o,c − m_e,c| / 3 ) / sqrt( 1e-4 + (m_r + m_g + m_b)/3 )
+//! ```
+//!
+//! Why this metric: the absolute difference over-samples bright pixels and the relative one
+//! `|Δ|/m` over-samples near-black ones; dividing by `sqrt(m)` sits between the two and tracks the
+//! noise one sees in a display-encoded image (noise of a Poisson-like signal grows like `sqrt(m)`).
+//! The tile's `max_diff` is the **max** over its pixels, so one noisy pixel keeps the whole tile
+//! alive (the paper's choice, conservative on purpose).
+
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+
+use crate::math;
+
+/// The film record of one pixel (32 bytes, mirrors `FilmPixel` in WGSL): radiance sums of the
+/// odd- and even-indexed samples (w unused).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct FilmPixel {
+    /// Sum over odd sample indices.
+    pub odd: [f32; 4],
+    /// Sum over even sample indices.
+    pub even: [f32; 4],
+}
+
+impl FilmPixel {
+    /// Odd sum as a vector.
+    pub fn odd(&self) -> Vec3 {
+        Vec3::new(self.odd[0], self.odd[1], self.odd[2])
+    }
+    /// Even sum as a vector.
+    pub fn even(&self) -> Vec3 {
+        Vec3::new(self.even[0], self.even[1], self.even[2])
+    }
+    /// The pixel mean after `n` samples.
+    pub fn mean(&self, n: u32) -> Vec3 {
+        if n == 0 {
+            Vec3::ZERO
+        } else {
+            (self.odd() + self.even()) / n as f32
+        }
+    }
+    /// Half-means `(m_odd, m_even)` after `n` samples (`n_even = ceil(n/2)`, `n_odd = floor(n/2)`).
+    pub fn half_means(&self, n: u32) -> (Vec3, Vec3) {
+        let n_even = n.div_ceil(2);
+        let n_odd = n / 2;
+        let mo = if n_odd > 0 { self.odd() / n_odd as f32 } else { Vec3::ZERO };
+        let me = if n_even > 0 { self.even() / n_even as f32 } else { Vec3::ZERO };
+        (mo, me)
+    }
+}
+
+/// `e_p` of a pixel after `n` samples (see the module docs); +inf when `n < 2`.
+#[inline]
+pub fn pixel_error(p: &FilmPixel, n: u32) -> f32 {
+    if n < 2 {
+        return f32::INFINITY;
+    }
+    let (mo, me) = p.half_means(n);
+    let d = (mo - me).abs();
+    let m = (mo + me) * 0.5;
+    let e = (d.x + d.y + d.z) / 3.0 / math::sqrt(1e-4 + ((m.x + m.y + m.z) / 3.0).max(0.0));
+    if e.is_nan() {
+        f32::INFINITY
+    } else {
+        e
+    }
+}
+
+/// Estimated relMSE contribution of a pixel: `Var(m) ≈ (m_o − m_e)²/4` per channel, divided by
+/// `m² + 0.01` as in DESIGN.md's relMSE. Averaged over the image it predicts the relMSE that a
+/// comparison with a noise-free reference would measure (variance only: bias is invisible).
+pub fn pixel_relmse_estimate(p: &FilmPixel, n: u32) -> f32 {
+    if n < 2 {
+        return f32::INFINITY;
+    }
+    let (mo, me) = p.half_means(n);
+    let m = p.mean(n);
+    let d = mo - me;
+    let v = d * d * 0.25;
+    (v.x / (m.x * m.x + 0.01) + v.y / (m.y * m.y + 0.01) + v.z / (m.z * m.z + 0.01)) / 3.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn constant_pixel_has_zero_error() {
+        let c = [0.3, 0.2, 0.1, 0.0];
+        let p = FilmPixel {
+            odd: c.map(|x| x * 8.0),
+            even: c.map(|x| x * 8.0),
+        };
+        assert_eq!(pixel_error(&p, 16), 0.0);
+        assert_eq!(pixel_relmse_estimate(&p, 16), 0.0);
+        assert_eq!(pixel_error(&p, 1), f32::INFINITY);
+    }
+
+    #[test]
+    fn black_pixel_is_finite() {
+        let p = FilmPixel::default();
+        assert_eq!(pixel_error(&p, 32), 0.0);
+    }
+}

@@ -1,0 +1,201 @@
+//! The active list and the pass schedule of PAPER §5.1, in the safe form of ALGORITHMS §7:
+//! `sz = min(active, TMAX / rpp)` tiles a pass, and `rpp` doubles while
+//! `active · rpp < TMAX / 2`, so every pass stays within the ray budget of `TMAX · T²` paths.
+
+use alloc::collections::VecDeque;
+use alloc::vec::Vec;
+
+use super::TileRecord;
+
+/// Stopping and budget parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScheduleSettings {
+    /// Tiles the device processes at once at one sample per pixel (the paper's TMAX).
+    pub tmax: u32,
+    /// Error threshold on a tile's `max_diff`.
+    pub error: f32,
+    /// Samples per pixel before a tile may stop (rounded up to even, at least 2).
+    pub min_spp: u32,
+    /// Samples per pixel after which a tile stops regardless.
+    pub max_spp: u32,
+    /// Largest `rays_per_pixel`.
+    pub max_rays_per_pixel: u32,
+}
+
+impl ScheduleSettings {
+    /// Sanitised copy: `min_spp` even and ≥ 2, `max_spp ≥ min_spp`, `tmax ≥ 1`.
+    pub fn sanitised(mut self) -> ScheduleSettings {
+        self.min_spp = self.min_spp.max(2).div_ceil(2) * 2;
+        self.max_spp = self.max_spp.max(self.min_spp);
+        self.tmax = self.tmax.max(1);
+        self.max_rays_per_pixel = self.max_rays_per_pixel.clamp(1, 1 << 16);
+        self
+    }
+}
+
+/// The active list.
+#[derive(Clone, Debug)]
+pub struct Schedule {
+    settings: ScheduleSettings,
+    active: VecDeque<TileRecord>,
+    done: Vec<TileRecord>,
+    rays_per_pixel: u32,
+}
+
+impl Schedule {
+    /// Every tile of a grid with `tile_count` tiles starts active, at one ray per pixel.
+    pub fn new(tile_count: u32, settings: ScheduleSettings) -> Schedule {
+        let settings = settings.sanitised();
+        Schedule {
+            settings,
+            active: (0..tile_count).map(TileRecord::new).collect(),
+            done: Vec::new(),
+            rays_per_pixel: 1,
+        }
+    }
+
+    /// The settings in force.
+    pub fn settings(&self) -> &ScheduleSettings {
+        &self.settings
+    }
+    /// Current `rays_per_pixel`.
+    pub fn rays_per_pixel(&self) -> u32 {
+        self.rays_per_pixel
+    }
+    /// Tiles still active.
+    pub fn active_len(&self) -> usize {
+        self.active.len()
+    }
+    /// True when every tile has finished.
+    pub fn is_finished(&self) -> bool {
+        self.active.is_empty()
+    }
+    /// Every tile, finished and active.
+    pub fn all_tiles(&self) -> impl Iterator<Item = &TileRecord> {
+        self.done.iter().chain(self.active.iter())
+    }
+
+    /// True when a tile may leave the active list.
+    pub fn tile_finished(&self, t: &TileRecord) -> bool {
+        let s = &self.settings;
+        t.counter >= s.max_spp
+            || (t.counter >= s.min_spp && t.counter % 2 == 0 && t.max_diff < s.error)
+    }
+
+    /// Takes the next batch: at most `TMAX / rpp` tiles from the front of the list, each with
+    /// `samples = min(rpp, max_spp − counter)`. Empty when finished.
+    pub fn next_batch(&mut self) -> Vec<TileRecord> {
+        let rpp = self.rays_per_pixel;
+        let sz = self
+            .active
+            .len()
+            .min((self.settings.tmax / rpp).max(1) as usize);
+        let max_spp = self.settings.max_spp;
+        self.active
+            .drain(..sz)
+            .map(|mut t| {
+                t.samples = rpp.min(max_spp - t.counter);
+                t
+            })
+            .collect()
+    }
+
+    /// Returns a processed batch (with `counter` advanced and `max_diff` measured by the device):
+    /// finished tiles leave, the others go to the back of the list; then `rpp` doubles while the
+    /// remaining work is below half the budget.
+    pub fn finish_batch(&mut self, batch: &[TileRecord]) {
+        for t in batch {
+            let mut t = *t;
+            t.samples = 0;
+            if self.tile_finished(&t) {
+                self.done.push(t);
+            } else {
+                self.active.push_back(t);
+            }
+        }
+        let half = (self.settings.tmax / 2) as usize;
+        while self.rays_per_pixel < self.settings.max_rays_per_pixel
+            && !self.active.is_empty()
+            && self.active.len() * (self.rays_per_pixel as usize) < half
+        {
+            self.rays_per_pixel *= 2;
+        }
+    }
+
+    /// Stops every active tile (time limit, interrupt).
+    pub fn stop_all(&mut self) {
+        self.done.extend(self.active.drain(..));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn settings(tmax: u32) -> ScheduleSettings {
+        ScheduleSettings {
+            tmax,
+            error: 0.01,
+            min_spp: 16,
+            max_spp: 64,
+            max_rays_per_pixel: 64,
+        }
+    }
+
+    /// Runs the schedule with a fake device whose tiles report `err(tile, counter)`.
+    fn run(tiles: u32, tmax: u32, err: impl Fn(u32, u32) -> f32) -> (Vec<TileRecord>, Vec<u32>) {
+        let mut s = Schedule::new(tiles, settings(tmax));
+        let mut rpps = Vec::new();
+        while !s.is_finished() {
+            let mut b = s.next_batch();
+            rpps.push(s.rays_per_pixel());
+            assert!(b.len() as u32 * s.rays_per_pixel() <= tmax.max(s.rays_per_pixel()));
+            for t in b.iter_mut() {
+                t.counter += t.samples;
+                t.max_diff = err(t.index, t.counter);
+            }
+            s.finish_batch(&b);
+        }
+        (s.all_tiles().copied().collect(), rpps)
+    }
+
+    #[test]
+    fn noise_free_tiles_stop_at_min_spp() {
+        let (tiles, _) = run(40, 16, |_, _| 0.0);
+        assert!(tiles.iter().all(|t| t.counter == 16), "{tiles:?}");
+    }
+
+    #[test]
+    fn noisy_tiles_stop_at_max_spp() {
+        let (tiles, _) = run(10, 8, |_, _| 1.0);
+        assert!(tiles.iter().all(|t| t.counter == 64));
+    }
+
+    #[test]
+    fn rays_per_pixel_doubles_only_when_work_drops_below_half() {
+        // Tile 0 never converges, the rest converge at min spp.
+        let (tiles, rpps) = run(32, 16, |i, _| if i == 0 { 1.0 } else { 0.0 });
+        assert_eq!(tiles.iter().find(|t| t.index == 0).unwrap().counter, 64);
+        // While ≥ 8 tiles remain, rpp stays 1; once only tile 0 remains it grows.
+        assert_eq!(rpps[0], 1);
+        assert!(rpps.windows(2).all(|w| w[1] >= w[0]));
+        assert!(*rpps.last().unwrap() > 1);
+    }
+
+    #[test]
+    fn odd_counters_never_stop_early() {
+        let mut s = Schedule::new(1, settings(4));
+        let t = TileRecord {
+            index: 0,
+            counter: 17,
+            max_diff: 0.0,
+            samples: 0,
+        };
+        assert!(!s.tile_finished(&t));
+        let mut b = s.next_batch();
+        b[0].counter = 18;
+        b[0].max_diff = 0.0;
+        s.finish_batch(&b);
+        assert!(s.is_finished());
+    }
+}

@@ -1,0 +1,99 @@
+//! The device interface: the seven stages of PAPER §4.1 as batch operations over
+//! device-resident buffers.
+//!
+//! A device owns *execution* only. The driver ([`crate::driver`]) owns every policy decision —
+//! which tiles run, how many samples, when to stop — and calls the stages in this order per pass:
+//!
+//! ```text
+//! begin_pass(tiles, rpp) → generate_rays
+//! repeat for each bounce while alive_paths() > 0:
+//!     traverse_intersect            (merged kernel)   or   traverse ⇄ intersect until 0 pending
+//!     shadow → shade → materials
+//! save → read_tiles
+//! ```
+//!
+//! A new backend needs nothing beyond this trait. Stage methods may queue work (a GPU records
+//! dispatches) as long as the `read_*` methods and `alive_paths` return results that reflect
+//! everything queued before them.
+
+use alloc::string::String;
+
+use crate::convergence::{FilmPixel, TileRecord};
+use crate::geometry::{Hit, Ray};
+use crate::integrator::FrameParams;
+use crate::scene::{CameraFrame, PreparedScene};
+
+/// What a device is and how much it holds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DeviceInfo {
+    /// Backend name (`"cpu"`, `"wgpu"`).
+    pub backend: &'static str,
+    /// Adapter or CPU name.
+    pub name: String,
+    /// Paths one pass may hold (the ray budget `TMAX · T²`).
+    pub max_paths: u32,
+}
+
+/// How traversal and intersection are scheduled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum TraversalMode {
+    /// The merged traverse+intersect kernel (full stack traversal per ray).
+    #[default]
+    Merged,
+    /// The paper's split kernels: traversal collects a leaf list, intersection tests it,
+    /// unresolved rays go back to traversal (kd-restart).
+    Split,
+}
+
+/// A rendering device: the seven stages plus uploads and read-backs.
+pub trait Device {
+    /// The device's error (out of memory, device lost, limits exceeded).
+    type Error: core::fmt::Debug + core::fmt::Display;
+
+    /// Name, backend and capacity.
+    fn info(&self) -> DeviceInfo;
+    /// Uploads the scene (triangles, normals, materials, lights, kd-tree). Called once per scene.
+    fn load_scene(&mut self, scene: &PreparedScene) -> Result<(), Self::Error>;
+    /// Starts a frame: allocates and clears the film for `frame` (`slots` film pixels) and sets
+    /// the camera.
+    fn begin_frame(
+        &mut self,
+        frame: &FrameParams,
+        camera: &CameraFrame,
+        slots: usize,
+    ) -> Result<(), Self::Error>;
+    /// Uploads the tiles of the next pass and its `rays_per_pixel` (`frame.rays_per_pixel`).
+    fn begin_pass(&mut self, frame: &FrameParams, tiles: &[TileRecord]) -> Result<(), Self::Error>;
+
+    /// Stage 1: primary rays for every (tile, sample, pixel) slot of the pass.
+    fn generate_rays(&mut self) -> Result<(), Self::Error>;
+    /// Stage 2: traversal, collecting each pending ray's next non-empty leaves.
+    fn traverse(&mut self) -> Result<(), Self::Error>;
+    /// Stage 3: intersection over the collected leaves. Returns the rays still unresolved (they
+    /// go back to [`Device::traverse`]).
+    fn intersect(&mut self) -> Result<u32, Self::Error>;
+    /// Stages 2+3 merged: closest hits for every live ray in one kernel.
+    fn traverse_intersect(&mut self) -> Result<(), Self::Error>;
+    /// Stage 4: light samples and their shadow rays.
+    fn shadow(&mut self) -> Result<(), Self::Error>;
+    /// Stage 5: emission and direct light.
+    fn shade(&mut self) -> Result<(), Self::Error>;
+    /// Stage 6: continuation rays, Russian roulette, termination and compaction.
+    fn materials(&mut self) -> Result<(), Self::Error>;
+    /// Paths still alive after the last [`Device::materials`] (or [`Device::generate_rays`]).
+    fn alive_paths(&mut self) -> Result<u32, Self::Error>;
+    /// Stage 7: accumulation into the film and the tiles' `max_diff`.
+    fn save(&mut self) -> Result<(), Self::Error>;
+
+    /// The pass's tiles after [`Device::save`] (counter advanced, `max_diff` measured).
+    fn read_tiles(&mut self, out: &mut [TileRecord]) -> Result<(), Self::Error>;
+    /// The whole film (slot order).
+    fn read_film(&mut self, out: &mut [FilmPixel]) -> Result<(), Self::Error>;
+    /// Rays traced since `begin_frame` (camera, continuation and shadow rays), and non-finite
+    /// samples that were replaced by zero.
+    fn counters(&mut self) -> Result<(u64, u64), Self::Error>;
+
+    /// Closest hits of arbitrary rays through the device's traversal and intersection (for
+    /// `candela trace` and cross-backend tests).
+    fn trace(&mut self, rays: &[Ray], hits: &mut [Hit], mode: TraversalMode) -> Result<(), Self::Error>;
+}

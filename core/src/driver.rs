@@ -1,0 +1,357 @@
+//! The render driver: the paper's adaptive loop (PAPER §5.1) over any [`Device`].
+//!
+//! The driver owns all policy: the tile schedule, `rays_per_pixel`, the stopping rules (error
+//! threshold, min/max spp, time limit, host interrupt) and the bounce loop. The host sees every
+//! pass through [`Host::on_pass`] — progress, estimated error, an on-demand snapshot of the image —
+//! and may stop the render there; the image it has is returned either way.
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use crate::convergence::error::pixel_relmse_estimate;
+use crate::convergence::{FilmPixel, Schedule, ScheduleSettings, TileRecord};
+use crate::device::{Device, TraversalMode};
+use crate::integrator::FrameParams;
+use crate::scene::PreparedScene;
+use crate::tiles::{TileGrid, TileSize};
+
+/// Everything a render needs besides the scene and the device.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderSettings {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Tile size (16×16 default).
+    pub tile_size: TileSize,
+    /// Random seed.
+    pub seed: u32,
+    /// Maximum path depth (Mitsuba's convention; 32 matches the references).
+    pub max_depth: u32,
+    /// Depth from which Russian roulette applies (5 matches the references).
+    pub rr_depth: u32,
+    /// Shadow rays per path vertex (1–32).
+    pub shadow_rays: u32,
+    /// Error threshold on a tile's `max_diff` (see [`crate::convergence::error`]).
+    pub error: f32,
+    /// Samples per pixel before a tile may stop.
+    pub min_spp: u32,
+    /// Samples per pixel after which a tile stops.
+    pub max_spp: u32,
+    /// Largest `rays_per_pixel` the doubling rule may reach.
+    pub max_rays_per_pixel: u32,
+    /// Wall-clock limit in seconds (checked after every pass), measured with [`Host::now`].
+    pub time_limit: Option<f64>,
+    /// Traversal scheduling.
+    pub traversal: TraversalMode,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            width: 1024,
+            height: 768,
+            tile_size: TileSize::Sixteen,
+            seed: 0,
+            max_depth: 32,
+            rr_depth: 5,
+            shadow_rays: 1,
+            error: 0.02,
+            min_spp: 16,
+            max_spp: 4096,
+            max_rays_per_pixel: 256,
+            time_limit: None,
+            traversal: TraversalMode::Merged,
+        }
+    }
+}
+
+/// Why the render ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopReason {
+    /// Every tile met the error threshold or reached max spp.
+    Converged,
+    /// The time limit passed.
+    TimeLimit,
+    /// The host asked to stop.
+    Interrupted,
+}
+
+/// What the host hears after every pass.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PassReport {
+    /// Pass number, from 1.
+    pub pass: u32,
+    /// Tiles still active after the pass.
+    pub active_tiles: u32,
+    /// All tiles.
+    pub total_tiles: u32,
+    /// `rays_per_pixel` of the pass.
+    pub rays_per_pixel: u32,
+    /// Mean samples per pixel so far.
+    pub spp_mean: f64,
+    /// Largest `max_diff` over the active tiles (what the threshold is compared with).
+    pub max_tile_error: f32,
+    /// Rays traced so far.
+    pub rays: u64,
+    /// Seconds since the render started.
+    pub elapsed_s: f64,
+}
+
+/// The host's answer to a pass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Control {
+    /// Keep rendering.
+    Continue,
+    /// Stop now and return the image so far.
+    Stop,
+}
+
+/// A linear RGB image, row-major, top row first.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Image {
+    /// Width.
+    pub width: u32,
+    /// Height.
+    pub height: u32,
+    /// Pixels.
+    pub pixels: Vec<[f32; 3]>,
+}
+
+/// The embedding host: a clock and a progress callback.
+pub trait Host {
+    /// Monotonic seconds (any origin). Hosts without a clock return 0 (no time limit).
+    fn now(&self) -> f64;
+    /// Called after each pass. `snapshot` reads the current image from the device on demand.
+    fn on_pass(&mut self, report: &PassReport, snapshot: &mut dyn FnMut() -> Option<Image>) -> Control {
+        let _ = (report, snapshot);
+        Control::Continue
+    }
+}
+
+/// A host with no clock and no callback.
+pub struct SilentHost;
+impl Host for SilentHost {
+    fn now(&self) -> f64 {
+        0.0
+    }
+}
+
+/// Render statistics (the `--stats` fields the driver knows).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderStats {
+    /// Passes run.
+    pub passes: u32,
+    /// Tiles in the grid.
+    pub tiles: u32,
+    /// Mean samples per pixel.
+    pub spp_mean: f64,
+    /// Largest samples per pixel.
+    pub spp_max: u32,
+    /// Rays traced (camera, continuation and shadow).
+    pub rays: u64,
+    /// Render seconds (from the host clock).
+    pub render_s: f64,
+    /// Largest tile `max_diff` at the end.
+    pub max_tile_error: f32,
+    /// Estimated relMSE of the image from the odd/even halves (variance only).
+    pub error_estimate: f64,
+    /// Non-finite samples replaced by zero.
+    pub invalid_samples: u64,
+    /// Why it stopped.
+    pub stop: StopReason,
+}
+
+/// Frame constants for these settings.
+pub fn frame_params(scene: &PreparedScene, s: &RenderSettings, grid: &TileGrid) -> FrameParams {
+    FrameParams {
+        width: s.width,
+        height: s.height,
+        tile_edge: s.tile_size.edge(),
+        tiles_x: grid.tiles_x,
+        seed: s.seed,
+        max_depth: s.max_depth.max(1),
+        rr_depth: s.rr_depth,
+        shadow_rays: s.shadow_rays.clamp(1, 32),
+        rays_per_pixel: 1,
+        features: scene.features.bits(),
+        _pad: [0; 2],
+    }
+}
+
+/// Resolves a film into an image, each pixel the mean of its tile's `counter` samples.
+pub fn resolve(grid: &TileGrid, film: &[FilmPixel], counters: &[u32]) -> Image {
+    let mut pixels = vec![[0.0f32; 3]; (grid.width * grid.height) as usize];
+    let t2 = grid.size.pixels();
+    for tile in 0..grid.tile_count() {
+        let n = counters[tile as usize];
+        for m in 0..t2 {
+            if let Some((x, y)) = grid.pixel_of(tile, m) {
+                let p = film[(tile * t2 + m) as usize].mean(n);
+                pixels[(y * grid.width + x) as usize] = p.to_array();
+            }
+        }
+    }
+    Image {
+        width: grid.width,
+        height: grid.height,
+        pixels,
+    }
+}
+
+/// Renders `scene` (already uploaded with [`Device::load_scene`]) on `device`.
+pub fn render<D: Device, H: Host>(
+    device: &mut D,
+    scene: &PreparedScene,
+    settings: &RenderSettings,
+    host: &mut H,
+) -> Result<(Image, RenderStats), D::Error> {
+    let start = host.now();
+    let grid = TileGrid::new(settings.width.max(1), settings.height.max(1), settings.tile_size);
+    let t2 = settings.tile_size.pixels();
+    let mut frame = frame_params(scene, settings, &grid);
+    let camera = scene.camera.frame(grid.width, grid.height);
+    device.begin_frame(&frame, &camera, grid.slot_count())?;
+    let tmax = (device.info().max_paths / t2).max(1);
+    let mut schedule = Schedule::new(
+        grid.tile_count(),
+        ScheduleSettings {
+            tmax,
+            error: settings.error,
+            min_spp: settings.min_spp,
+            max_spp: settings.max_spp,
+            max_rays_per_pixel: settings.max_rays_per_pixel,
+        },
+    );
+    let mut counters = vec![0u32; grid.tile_count() as usize];
+    let mut film = vec![FilmPixel::default(); grid.slot_count()];
+    let mut passes = 0;
+    let mut stop = StopReason::Converged;
+    let mut batch_out: Vec<TileRecord> = Vec::new();
+    while !schedule.is_finished() {
+        let batch = schedule.next_batch();
+        frame.rays_per_pixel = schedule.rays_per_pixel();
+        device.begin_pass(&frame, &batch)?;
+        device.generate_rays()?;
+        for _bounce in 0..frame.max_depth {
+            if device.alive_paths()? == 0 {
+                break;
+            }
+            match settings.traversal {
+                TraversalMode::Merged => device.traverse_intersect()?,
+                TraversalMode::Split => {
+                    // kd-restart loop; every round resolves or advances each ray.
+                    for _round in 0..4096 {
+                        device.traverse()?;
+                        if device.intersect()? == 0 {
+                            break;
+                        }
+                    }
+                }
+            }
+            device.shadow()?;
+            device.shade()?;
+            device.materials()?;
+        }
+        device.save()?;
+        batch_out.clear();
+        batch_out.resize(batch.len(), TileRecord::new(0));
+        device.read_tiles(&mut batch_out)?;
+        for t in &batch_out {
+            counters[t.index as usize] = t.counter;
+        }
+        schedule.finish_batch(&batch_out);
+        passes += 1;
+
+        let elapsed = host.now() - start;
+        let (rays, _) = device.counters()?;
+        let report = PassReport {
+            pass: passes,
+            active_tiles: schedule.active_len() as u32,
+            total_tiles: grid.tile_count(),
+            rays_per_pixel: frame.rays_per_pixel,
+            spp_mean: spp_mean(&grid, &counters),
+            max_tile_error: max_active_error(&schedule),
+            rays,
+            elapsed_s: elapsed,
+        };
+        let mut snapshot = || -> Option<Image> {
+            let mut f = vec![FilmPixel::default(); grid.slot_count()];
+            device.read_film(&mut f).ok()?;
+            Some(resolve(&grid, &f, &counters))
+        };
+        if host.on_pass(&report, &mut snapshot) == Control::Stop {
+            stop = StopReason::Interrupted;
+        } else if settings.time_limit.is_some_and(|t| elapsed >= t) {
+            stop = StopReason::TimeLimit;
+        }
+        if stop != StopReason::Converged {
+            schedule.stop_all();
+            break;
+        }
+    }
+    device.read_film(&mut film)?;
+    let image = resolve(&grid, &film, &counters);
+    let (rays, invalid) = device.counters()?;
+    let stats = RenderStats {
+        passes,
+        tiles: grid.tile_count(),
+        spp_mean: spp_mean(&grid, &counters),
+        spp_max: counters.iter().copied().max().unwrap_or(0),
+        rays,
+        render_s: host.now() - start,
+        max_tile_error: schedule
+            .all_tiles()
+            .map(|t| t.max_diff)
+            .fold(0.0f32, f32::max),
+        error_estimate: relmse_estimate(&grid, &film, &counters),
+        invalid_samples: invalid,
+        stop,
+    };
+    Ok((image, stats))
+}
+
+fn max_active_error(s: &Schedule) -> f32 {
+    s.all_tiles()
+        .filter(|t| !s.tile_finished(t))
+        .map(|t| t.max_diff)
+        .fold(0.0f32, f32::max)
+}
+
+/// Mean samples per *image* pixel (padding excluded).
+fn spp_mean(grid: &TileGrid, counters: &[u32]) -> f64 {
+    let e = grid.size.edge();
+    let mut sum = 0.0f64;
+    for (tile, &n) in counters.iter().enumerate() {
+        let tx = tile as u32 % grid.tiles_x;
+        let ty = tile as u32 / grid.tiles_x;
+        let w = (grid.width - tx * e).min(e);
+        let h = (grid.height - ty * e).min(e);
+        sum += n as f64 * (w * h) as f64;
+    }
+    sum / (grid.width as f64 * grid.height as f64)
+}
+
+/// The image-wide relMSE the odd/even halves predict.
+pub fn relmse_estimate(grid: &TileGrid, film: &[FilmPixel], counters: &[u32]) -> f64 {
+    let t2 = grid.size.pixels();
+    let mut sum = 0.0f64;
+    let mut count = 0usize;
+    for tile in 0..grid.tile_count() {
+        let n = counters[tile as usize];
+        for m in 0..t2 {
+            if grid.pixel_of(tile, m).is_some() {
+                let e = pixel_relmse_estimate(&film[(tile * t2 + m) as usize], n);
+                if e.is_finite() {
+                    sum += e as f64;
+                    count += 1;
+                }
+            }
+        }
+    }
+    if count == 0 {
+        f64::INFINITY
+    } else {
+        sum / count as f64
+    }
+}

@@ -1,0 +1,1 @@
+//! Robust ray–box slab test (Ize 2013).

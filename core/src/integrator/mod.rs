@@ -1,0 +1,19 @@
+//! The per-path work of the seven stages — the CPU reference every backend mirrors.
+//!
+//! Estimator (`--mode pt`): unidirectional path tracing with next-event estimation and multiple
+//! importance sampling (power heuristic), Russian roulette from depth 5, maximum depth 32 — the
+//! reference's (Mitsuba 3 `path`) estimator, so the two agree in expectation.
+//!
+//! Stage order for one pass (driven by [`crate::driver`]):
+//! 1. [`generate`] — a camera ray per (tile, sample, Morton pixel) slot;
+//! 2–3. traversal + intersection ([`crate::accel`]) — closest hits;
+//! 4. [`shadow`] — `shadow_rays` light samples per vertex, their occlusion as a bit mask;
+//! 5. [`shade`] — emission (MIS-weighted) and the unoccluded direct light;
+//! 6. [`materials`] — BSDF sampling of the continuation ray, Russian roulette, termination;
+//! 7. [`save`] — each pixel adds its paths into its odd/even sums; the tile's `max_diff`.
+
+pub mod path;
+pub mod stages;
+
+pub use path::{FrameParams, PathState};
+pub use stages::{generate, materials, save_tile, shade, shadow};

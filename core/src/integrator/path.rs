@@ -1,0 +1,86 @@
+//! The state a path carries between stages, and the per-frame constants.
+
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+
+/// Path flag: the path is still being traced.
+pub const PATH_ALIVE: u32 = 1;
+/// Path flag: the last scattering was a delta lobe (or the ray is a camera ray), so an emitter hit
+/// counts with full weight.
+pub const PATH_SPECULAR: u32 = 2;
+
+/// One path's state (64 bytes, mirrors `PathState` in WGSL).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct PathState {
+    /// Path throughput β.
+    pub throughput: [f32; 3],
+    /// Key of the path's random stream ([`crate::sampling::PathRng`]).
+    pub rng_key: u32,
+    /// Radiance gathered so far.
+    pub radiance: [f32; 3],
+    /// Film slot of the pixel (`tile·T² + morton`).
+    pub slot: u32,
+    /// Bounce index of the current ray's hit (0 = camera ray); Mitsuba's `depth`.
+    pub bounce: u32,
+    /// `PATH_*` flags.
+    pub flags: u32,
+    /// Solid-angle pdf of the BSDF sample that produced the current ray (for MIS).
+    pub bsdf_pdf: f32,
+    /// Product of relative indices of refraction crossed (for Russian roulette).
+    pub eta: f32,
+    /// Shutter time of the path.
+    pub time: f32,
+    /// Index of the path in its pass (`(k·rpp + s)·T² + m`): where its result goes.
+    pub id: u32,
+    /// Sample index of the path in its pixel.
+    pub sample: u32,
+    /// Row-major pixel index `y·W + x`.
+    pub pixel: u32,
+}
+
+impl PathState {
+    /// Throughput as a vector.
+    #[inline]
+    pub fn beta(&self) -> Vec3 {
+        Vec3::from_array(self.throughput)
+    }
+    /// Radiance as a vector.
+    #[inline]
+    pub fn l(&self) -> Vec3 {
+        Vec3::from_array(self.radiance)
+    }
+    /// True while alive.
+    #[inline]
+    pub fn alive(&self) -> bool {
+        self.flags & PATH_ALIVE != 0
+    }
+}
+
+/// Per-frame constants every stage reads (48 bytes, a WGSL uniform).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct FrameParams {
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// Tile edge (8 or 16).
+    pub tile_edge: u32,
+    /// Tiles per row.
+    pub tiles_x: u32,
+    /// Random seed.
+    pub seed: u32,
+    /// Maximum path depth (Mitsuba's `max_depth`: 1 = emitters seen directly only).
+    pub max_depth: u32,
+    /// Depth from which Russian roulette applies.
+    pub rr_depth: u32,
+    /// Shadow rays (light samples) per path vertex.
+    pub shadow_rays: u32,
+    /// Rays per pixel of the current pass.
+    pub rays_per_pixel: u32,
+    /// [`crate::scene::Features::bits`].
+    pub features: u32,
+    /// Reserved.
+    pub _pad: [u32; 2],
+}
