@@ -355,3 +355,29 @@ pub fn relmse_estimate(grid: &TileGrid, film: &[FilmPixel], counters: &[u32]) ->
         sum / count as f64
     }
 }
+
+/// A host with a wall clock and no callback (needs the `std` feature).
+#[cfg(feature = "std")]
+pub struct ClockHost(std::time::Instant);
+
+#[cfg(feature = "std")]
+impl ClockHost {
+    /// Starts the clock now.
+    pub fn new() -> ClockHost {
+        ClockHost(std::time::Instant::now())
+    }
+}
+
+#[cfg(feature = "std")]
+impl Default for ClockHost {
+    fn default() -> Self {
+        ClockHost::new()
+    }
+}
+
+#[cfg(feature = "std")]
+impl Host for ClockHost {
+    fn now(&self) -> f64 {
+        self.0.elapsed().as_secs_f64()
+    }
+}

@@ -17,6 +17,7 @@
 //! | [`integrator`] | the per-path work of each of the seven stages: the CPU reference every backend mirrors |
 //! | [`device`] | the `Device` trait: the seven stages as batch operations |
 //! | [`driver`] | the render loop, generic over any `Device` |
+//! | [`metrics`] | relMSE, RMSE, MAE against a reference; box downsampling |
 //!
 //! A backend (`candela-cpu`, `candela-wgpu`) only executes stages; the driver here decides what
 //! runs, on which tiles, and when to stop.
@@ -35,6 +36,7 @@ pub mod driver;
 pub mod geometry;
 pub mod integrator;
 pub mod math;
+pub mod metrics;
 pub mod sampling;
 pub mod scene;
 pub mod tiles;

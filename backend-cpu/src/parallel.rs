@@ -1,0 +1,69 @@
+//! Splitting a batch across threads with `std::thread::scope`.
+//!
+//! The batch is cut into many small chunks handed out from a shared queue, so threads that get
+//! cheap rays take more chunks (dynamic load balancing). Results never depend on the thread
+//! count: every element is processed by the same function with the same inputs.
+
+use std::sync::Mutex;
+
+/// Elements per chunk: small enough to balance, large enough to amortise the queue.
+const CHUNK: usize = 1024;
+
+/// Runs `f(offset, chunk)` over `data` on `threads` threads and sums the returned counters.
+pub fn for_chunks<T: Send>(
+    threads: usize,
+    data: &mut [T],
+    f: impl Fn(usize, &mut [T]) -> u64 + Sync,
+) -> u64 {
+    if data.is_empty() {
+        return 0;
+    }
+    if threads <= 1 || data.len() <= CHUNK {
+        return f(0, data);
+    }
+    let queue: Mutex<Vec<(usize, &mut [T])>> = Mutex::new(
+        data.chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(i, c)| (i * CHUNK, c))
+            .rev()
+            .collect(),
+    );
+    let total = std::sync::atomic::AtomicU64::new(0);
+    std::thread::scope(|s| {
+        for _ in 0..threads {
+            s.spawn(|| {
+                let mut sum = 0;
+                loop {
+                    let next = queue.lock().unwrap_or_else(|e| e.into_inner()).pop();
+                    let Some((off, chunk)) = next else { break };
+                    sum += f(off, chunk);
+                }
+                total.fetch_add(sum, std::sync::atomic::Ordering::Relaxed);
+            });
+        }
+    });
+    total.into_inner()
+}
+
+/// The machine's available parallelism (1 if unknown).
+pub fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_element_is_visited_once() {
+        let mut v = vec![0u32; 10_000];
+        let n = for_chunks(3, &mut v, |off, c| {
+            for (i, x) in c.iter_mut().enumerate() {
+                *x += (off + i) as u32;
+            }
+            c.len() as u64
+        });
+        assert_eq!(n, 10_000);
+        assert!(v.iter().enumerate().all(|(i, &x)| x == i as u32));
+    }
+}

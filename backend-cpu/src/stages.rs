@@ -1,0 +1,148 @@
+//! The seven stages as loops over the live lanes.
+
+use candela_core::convergence::{FilmPixel, TileRecord};
+use candela_core::device::TraversalMode;
+use candela_core::geometry::{Hit, Ray};
+use candela_core::integrator::{self, FrameParams};
+use candela_core::scene::{CameraFrame, PreparedScene};
+use candela_core::Vec3;
+
+use crate::parallel::for_chunks;
+use crate::wavefront::{Lane, Wavefront};
+
+/// Stage 1: one camera ray per (tile, sample, pixel) slot. Returns the rays made.
+pub fn generate(threads: usize, frame: &FrameParams, cam: &CameraFrame, tiles: &[TileRecord], wave: &mut Wavefront) -> u64 {
+    let t2 = frame.tile_edge * frame.tile_edge;
+    let total = tiles.len() * (frame.rays_per_pixel.max(1) * t2) as usize;
+    wave.results.clear();
+    wave.results.resize(total, [0.0; 3]);
+    let mut slots: Vec<Option<Lane>> = vec![None; total];
+    for_chunks(threads, &mut slots, |off, chunk| {
+        for (i, s) in chunk.iter_mut().enumerate() {
+            *s = integrator::generate(frame, cam, tiles, (off + i) as u32).map(|(path, ray)| Lane {
+                path,
+                ray,
+                hit: Hit::MISS,
+                shadow_mask: 0,
+                resolved: false,
+            });
+        }
+        0
+    });
+    wave.lanes.clear();
+    wave.lanes.extend(slots.into_iter().flatten());
+    wave.lanes.len() as u64
+}
+
+/// Stages 2+3 merged: stack traversal to the closest hit.
+pub fn traverse_intersect(threads: usize, scene: &PreparedScene, wave: &mut Wavefront) {
+    for_chunks(threads, &mut wave.lanes, |_, chunk| {
+        for l in chunk {
+            l.hit = scene.tree.intersect(&scene.tris, &l.ray);
+        }
+        0
+    });
+}
+
+/// Stage 2 (split): collect each unresolved ray's next leaves.
+pub fn traverse(_threads: usize, _scene: &PreparedScene, _wave: &mut Wavefront) {
+    todo!("split traversal: wired to accel's leaf-list functions")
+}
+
+/// Stage 3 (split): test the collected leaves; returns rays still unresolved.
+pub fn intersect(_threads: usize, _scene: &PreparedScene, _wave: &mut Wavefront) -> u32 {
+    todo!("split intersection")
+}
+
+/// Stage 4: shadow rays. Returns the shadow rays traced.
+pub fn shadow(threads: usize, scene: &PreparedScene, frame: &FrameParams, wave: &mut Wavefront) -> u64 {
+    for_chunks(threads, &mut wave.lanes, |_, chunk| {
+        let mut traced = 0u64;
+        for l in chunk {
+            let (mask, n) = integrator::shadow(scene, frame, &l.path, &l.ray, &l.hit, |r| {
+                scene.tree.occluded(&scene.tris, r)
+            });
+            l.shadow_mask = mask;
+            traced += n as u64;
+        }
+        traced
+    })
+}
+
+/// Stage 5: emission and direct light.
+pub fn shade(threads: usize, scene: &PreparedScene, frame: &FrameParams, wave: &mut Wavefront) {
+    for_chunks(threads, &mut wave.lanes, |_, chunk| {
+        for l in chunk {
+            integrator::shade(scene, frame, &mut l.path, &l.ray, &l.hit, l.shadow_mask);
+        }
+        0
+    });
+}
+
+/// Stage 6: continuation rays, roulette, compaction. Returns the continuation rays made.
+pub fn materials(threads: usize, scene: &PreparedScene, frame: &FrameParams, wave: &mut Wavefront) -> u64 {
+    let n = for_chunks(threads, &mut wave.lanes, |_, chunk| {
+        let mut alive = 0;
+        for l in chunk {
+            if integrator::materials(scene, frame, &mut l.path, &mut l.ray, &l.hit) {
+                l.resolved = false;
+                alive += 1;
+            }
+        }
+        alive
+    });
+    wave.compact();
+    n
+}
+
+/// Stage 7: accumulate each tile's results; measure `max_diff`. Returns non-finite samples.
+pub fn save(threads: usize, frame: &FrameParams, tiles: &mut [TileRecord], film: &mut [FilmPixel], wave: &mut Wavefront) -> u64 {
+    // Paths still alive at the end of the pass (none, unless the bounce loop was cut) end here.
+    for l in wave.lanes.iter_mut() {
+        l.path.flags = 0;
+    }
+    wave.compact();
+    let t2 = (frame.tile_edge * frame.tile_edge) as usize;
+    let results = &wave.results;
+    // Pair each batch tile with its film slice; tiles in a batch are distinct.
+    let mut order: Vec<(usize, TileRecord)> = tiles.iter().copied().enumerate().collect();
+    order.sort_by_key(|(_, t)| t.index);
+    let mut work: Vec<(usize, TileRecord, &mut [FilmPixel])> = Vec::with_capacity(order.len());
+    let mut rest = film;
+    let mut base = 0usize;
+    for (k, t) in order {
+        let start = t.index as usize * t2;
+        let (_, tail) = rest.split_at_mut(start - base);
+        let (mine, tail) = tail.split_at_mut(t2);
+        work.push((k, t, mine));
+        rest = tail;
+        base = start + t2;
+    }
+    let invalid = for_chunks(threads, &mut work, |_, chunk| {
+        let mut invalid = 0u64;
+        for (k, t, px) in chunk.iter_mut() {
+            let (out, bad) = integrator::save_tile(frame, *k as u32, t, px, |id| {
+                Vec3::from_array(results[id as usize])
+            });
+            *t = out;
+            invalid += bad as u64;
+        }
+        invalid
+    });
+    for (k, t, _) in work {
+        tiles[k] = t;
+    }
+    invalid
+}
+
+/// Closest hits of arbitrary rays.
+pub fn trace(threads: usize, scene: &PreparedScene, rays: &[Ray], hits: &mut [Hit], mode: TraversalMode) {
+    let _ = mode;
+    for_chunks(threads, hits, |off, chunk| {
+        for (i, h) in chunk.iter_mut().enumerate() {
+            let r = &rays[off + i];
+            *h = if r.is_valid() { scene.tree.intersect(&scene.tris, r) } else { Hit::MISS };
+        }
+        0
+    });
+}

@@ -1,0 +1,292 @@
+//! Command-line flags (DESIGN.md's contract) and their validation.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+/// Candela: a hybrid irradiance-cache + adaptive path tracer.
+#[derive(Parser, Debug)]
+#[command(name = "candela", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Render an OBJ scene (or the built-in Cornell box with the Utah teapot) to EXR or PNG.
+    Render(RenderArgs),
+    /// Trace a file of rays through the kd-tree and write the closest hits.
+    Trace(TraceArgs),
+    /// Measure speed against error: render at a ladder of thresholds or spp, compare each image
+    /// with a reference, write PREFIX.csv.
+    Bench(BenchArgs),
+}
+
+/// Backends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Backend {
+    /// The scalar CPU backend.
+    Cpu,
+    /// The wgpu (GPU) backend.
+    Wgpu,
+}
+
+/// Integrators.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Mode {
+    /// Unidirectional path tracing with NEE and MIS (unbiased).
+    Pt,
+    /// Irradiance cache for secondary diffuse light + path tracing.
+    Hybrid,
+}
+
+/// Traversal kernels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Traversal {
+    /// Merged traverse+intersect.
+    Merged,
+    /// The paper's split traversal / intersection with kd-restart.
+    Split,
+}
+
+/// Camera flags shared by `render` and `bench`.
+#[derive(Args, Debug, Clone, Default)]
+pub struct CameraArgs {
+    /// Image width in pixels [default: the scene's camera.json, else 1024].
+    #[arg(long, value_parser = parse_dim)]
+    pub width: Option<u32>,
+    /// Image height in pixels [default: the scene's camera.json, else 768].
+    #[arg(long, value_parser = parse_dim)]
+    pub height: Option<u32>,
+    /// Eye position X,Y,Z.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub eye: Option<[f32; 3]>,
+    /// Point looked at X,Y,Z.
+    #[arg(long = "look-at", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub look_at: Option<[f32; 3]>,
+    /// Up vector X,Y,Z.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub up: Option<[f32; 3]>,
+    /// Vertical field of view in degrees, strictly between 0 and 180.
+    #[arg(long, value_parser = parse_fov)]
+    pub fov: Option<f32>,
+    /// Lens radius (depth of field); 0 = pinhole.
+    #[arg(long, value_parser = parse_nonneg)]
+    pub aperture: Option<f32>,
+    /// Distance to the plane in focus.
+    #[arg(long = "focus-distance", value_parser = parse_pos)]
+    pub focus_distance: Option<f32>,
+    /// Shutter interval OPEN,CLOSE.
+    #[arg(long, value_parser = parse_vec2, allow_hyphen_values = true)]
+    pub shutter: Option<[f32; 2]>,
+}
+
+/// Flags of `candela render`.
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    /// OBJ scene; omit for the built-in Cornell box with the Utah teapot.
+    pub scene: Option<PathBuf>,
+    /// Output image: .exr (linear float) or .png (sRGB).
+    #[arg(short = 'o', long = "output", default_value = "candela.png")]
+    pub output: PathBuf,
+    /// Camera.
+    #[command(flatten)]
+    pub camera: CameraArgs,
+    /// Backend.
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: Backend,
+    /// Integrator.
+    #[arg(long, value_enum, default_value = "pt")]
+    pub mode: Mode,
+    /// Error threshold of the adaptive sampler (a tile stops when its largest per-pixel error
+    /// estimate falls below it).
+    #[arg(long, default_value = "0.02", value_parser = parse_pos)]
+    pub error: f32,
+    /// Samples per pixel before a tile may stop.
+    #[arg(long = "min-spp", default_value = "16", value_parser = parse_spp)]
+    pub min_spp: u32,
+    /// Samples per pixel after which a tile stops.
+    #[arg(long = "max-spp", default_value = "4096", value_parser = parse_spp)]
+    pub max_spp: u32,
+    /// Stop after this many seconds and write the image so far.
+    #[arg(long = "time-limit", value_parser = parse_pos)]
+    pub time_limit: Option<f32>,
+    /// CPU threads (0 = all cores).
+    #[arg(long, default_value = "0")]
+    pub threads: usize,
+    /// Random seed.
+    #[arg(long, default_value = "0")]
+    pub seed: u32,
+    /// Maximum path depth (32 matches the references).
+    #[arg(long = "max-depth", default_value = "32", value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub max_depth: u32,
+    /// Shadow rays per path vertex.
+    #[arg(long = "shadow-rays", default_value = "1", value_parser = clap::value_parser!(u32).range(1..=32))]
+    pub shadow_rays: u32,
+    /// Tile edge in pixels.
+    #[arg(long = "tile-size", default_value = "16", value_parser = parse_tile)]
+    pub tile_size: u32,
+    /// Traversal kernels.
+    #[arg(long, value_enum, default_value = "merged")]
+    pub traversal: Traversal,
+    /// Write render statistics as JSON here.
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
+    /// No progress line.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+}
+
+/// Flags of `candela trace`.
+#[derive(Args, Debug)]
+pub struct TraceArgs {
+    /// OBJ scene.
+    pub scene: PathBuf,
+    /// Rays: little-endian records of 8 f32 (origin xyz, direction xyz, tmin, tmax).
+    #[arg(long)]
+    pub rays: PathBuf,
+    /// Hits out: records (t f32, triangle u32, u f32, v f32); triangle = 0xFFFFFFFF for a miss.
+    #[arg(long)]
+    pub hits: PathBuf,
+    /// Backend.
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: Backend,
+    /// Traversal kernels.
+    #[arg(long, value_enum, default_value = "merged")]
+    pub traversal: Traversal,
+    /// CPU threads (0 = all cores).
+    #[arg(long, default_value = "0")]
+    pub threads: usize,
+}
+
+fn parse_f32(s: &str) -> Result<f32, String> {
+    let v: f32 = s.trim().parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if !v.is_finite() {
+        return Err(format!("'{s}' is not a finite number"));
+    }
+    Ok(v)
+}
+
+fn parse_list<const N: usize>(s: &str) -> Result<[f32; N], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != N {
+        return Err(format!("expected {N} comma-separated numbers, got '{s}'"));
+    }
+    let mut out = [0.0; N];
+    for (o, p) in out.iter_mut().zip(parts) {
+        *o = parse_f32(p)?;
+    }
+    Ok(out)
+}
+
+fn parse_vec3(s: &str) -> Result<[f32; 3], String> {
+    parse_list::<3>(s)
+}
+
+fn parse_vec2(s: &str) -> Result<[f32; 2], String> {
+    let v = parse_list::<2>(s)?;
+    if v[0] > v[1] {
+        return Err(format!("shutter open {} is after close {}", v[0], v[1]));
+    }
+    Ok(v)
+}
+
+fn parse_pos(s: &str) -> Result<f32, String> {
+    let v = parse_f32(s)?;
+    if v <= 0.0 {
+        return Err(format!("'{s}' must be greater than 0"));
+    }
+    Ok(v)
+}
+
+fn parse_nonneg(s: &str) -> Result<f32, String> {
+    let v = parse_f32(s)?;
+    if v < 0.0 {
+        return Err(format!("'{s}' must not be negative"));
+    }
+    Ok(v)
+}
+
+fn parse_fov(s: &str) -> Result<f32, String> {
+    let v = parse_f32(s)?;
+    if !(v > 0.0 && v < 180.0) {
+        return Err(format!("field of view '{s}' must lie strictly between 0 and 180 degrees"));
+    }
+    Ok(v)
+}
+
+/// Largest image edge accepted.
+pub const MAX_DIM: u32 = 16384;
+
+fn parse_dim(s: &str) -> Result<u32, String> {
+    let v: u32 = s.trim().parse().map_err(|_| format!("'{s}' is not a positive whole number"))?;
+    if v == 0 || v > MAX_DIM {
+        return Err(format!("'{s}' must be between 1 and {MAX_DIM}"));
+    }
+    Ok(v)
+}
+
+fn parse_spp(s: &str) -> Result<u32, String> {
+    let v: i64 = s.trim().parse().map_err(|_| format!("'{s}' is not a whole number"))?;
+    if !(1..=1 << 20).contains(&v) {
+        return Err(format!("'{s}' must be between 1 and {}", 1 << 20));
+    }
+    Ok(v as u32)
+}
+
+fn parse_tile(s: &str) -> Result<u32, String> {
+    match s.trim() {
+        "8" => Ok(8),
+        "16" => Ok(16),
+        _ => Err(format!("tile size '{s}' must be 8 or 16")),
+    }
+}
+
+/// Flags of `candela bench`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// OBJ scene; omit for the built-in scene.
+    pub scene: Option<PathBuf>,
+    /// Reference image (linear EXR), at the render size or an integer multiple of it.
+    #[arg(long)]
+    pub reference: PathBuf,
+    /// Camera.
+    #[command(flatten)]
+    pub camera: CameraArgs,
+    /// Backend.
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: Backend,
+    /// Integrator.
+    #[arg(long, value_enum, default_value = "pt")]
+    pub mode: Mode,
+    /// Adaptive error thresholds to render at.
+    #[arg(long, value_delimiter = ',', default_value = "0.4,0.2,0.1,0.05,0.025,0.0125")]
+    pub thresholds: Vec<f32>,
+    /// Fixed sample counts to render at (non-adaptive), e.g. 1,2,4,8.
+    #[arg(long, value_delimiter = ',')]
+    pub spp: Vec<u32>,
+    /// Seeds per point.
+    #[arg(long, default_value = "1")]
+    pub seeds: u32,
+    /// Samples per pixel before a tile may stop.
+    #[arg(long = "min-spp", default_value = "16", value_parser = parse_spp)]
+    pub min_spp: u32,
+    /// Samples per pixel after which a tile stops.
+    #[arg(long = "max-spp", default_value = "4096", value_parser = parse_spp)]
+    pub max_spp: u32,
+    /// Shadow rays per path vertex.
+    #[arg(long = "shadow-rays", default_value = "1", value_parser = clap::value_parser!(u32).range(1..=32))]
+    pub shadow_rays: u32,
+    /// Time limit per point, seconds.
+    #[arg(long = "time-limit", value_parser = parse_pos)]
+    pub time_limit: Option<f32>,
+    /// CPU threads (0 = all cores).
+    #[arg(long, default_value = "0")]
+    pub threads: usize,
+    /// Output prefix: writes PREFIX.csv.
+    #[arg(short = 'o', long = "output", default_value = "bench")]
+    pub output: PathBuf,
+}

@@ -1,0 +1,165 @@
+//! `candela bench`: renders at a ladder of error thresholds (adaptive) or fixed sample counts,
+//! measures each image against a reference, and writes the speed-against-error table.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use candela_core::device::Device;
+use candela_core::driver::{self, RenderSettings, ClockHost, StopReason};
+use candela_core::metrics;
+use candela_cpu::CpuDevice;
+
+use crate::args::{Backend, BenchArgs, Mode};
+use crate::scene_setup;
+
+/// One measured point.
+#[derive(Clone, Debug)]
+pub struct Point {
+    /// "threshold" or "spp".
+    pub kind: &'static str,
+    /// The ladder value (error threshold or spp).
+    pub value: f64,
+    /// Seed.
+    pub seed: u32,
+    /// Render seconds.
+    pub time_s: f64,
+    /// Mean spp.
+    pub spp_mean: f64,
+    /// Rays traced.
+    pub rays: u64,
+    /// Measured errors.
+    pub err: metrics::ImageError,
+    /// The renderer's own relMSE estimate.
+    pub estimated: f64,
+}
+
+/// Time at which a log-log interpolation of (time, relMSE) first reaches `target`.
+pub fn time_to(points: &[(f64, f64)], target: f64) -> Option<f64> {
+    let mut p: Vec<(f64, f64)> = points.iter().copied().filter(|(t, e)| *t > 0.0 && *e > 0.0).collect();
+    p.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for w in p.windows(2) {
+        let ((t0, e0), (t1, e1)) = (w[0], w[1]);
+        if e0 >= target && e1 <= target {
+            if e0 == e1 {
+                return Some(t0);
+            }
+            let f = (target.ln() - e0.ln()) / (e1.ln() - e0.ln());
+            return Some((t0.ln() + f * (t1.ln() - t0.ln())).exp());
+        }
+    }
+    p.first().filter(|(_, e)| *e <= target).map(|(t, _)| *t)
+}
+
+/// Runs `candela bench`.
+pub fn run(a: BenchArgs) -> Result<(), String> {
+    if a.backend == Backend::Wgpu {
+        return Err("--backend wgpu: this build has no wgpu backend yet (use --backend cpu)".into());
+    }
+    if a.mode == Mode::Hybrid {
+        return Err("--mode hybrid: the irradiance cache is not implemented yet (use --mode pt)".into());
+    }
+    let (rw, rh, reference) =
+        candela_io::read_exr(&a.reference).map_err(|e| format!("--reference {}: {e}", a.reference.display()))?;
+    let setup = scene_setup::load(a.scene.as_deref(), &a.camera)?;
+    let (w, h) = (setup.width, setup.height);
+    let reference = if (rw, rh) == (w, h) {
+        reference
+    } else if rw % w == 0 && rh % h == 0 && rw / w == rh / h {
+        metrics::downsample_box(rw, rh, &reference, rw / w).2
+    } else {
+        return Err(format!(
+            "--reference {}: {rw}x{rh} is not an integer multiple of the render size {w}x{h}",
+            a.reference.display()
+        ));
+    };
+    let mut device = CpuDevice::new(a.threads);
+    device.load_scene(&setup.scene).map_err(|e| e.to_string())?;
+    let info = device.info();
+    let mut ladder: Vec<(&'static str, f64)> = Vec::new();
+    ladder.extend(a.thresholds.iter().map(|&t| ("threshold", t as f64)));
+    ladder.extend(a.spp.iter().map(|&s| ("spp", s as f64)));
+    let mut points = Vec::new();
+    for &(kind, value) in &ladder {
+        for seed in 0..a.seeds {
+            let mut s = RenderSettings {
+                width: w,
+                height: h,
+                seed: seed + 1,
+                shadow_rays: a.shadow_rays,
+                min_spp: a.min_spp,
+                max_spp: a.max_spp,
+                time_limit: a.time_limit.map(|t| t as f64),
+                ..RenderSettings::default()
+            };
+            if kind == "threshold" {
+                s.error = value as f32;
+            } else {
+                s.min_spp = value as u32;
+                s.max_spp = value as u32;
+            }
+            let t = std::time::Instant::now();
+            let (img, stats) = driver::render(&mut device, &setup.scene, &s, &mut ClockHost::new()).map_err(|e| e.to_string())?;
+            let time_s = t.elapsed().as_secs_f64();
+            let err = metrics::compare(&img.pixels, &reference);
+            eprintln!(
+                "{kind} {value:<8} seed {} : {time_s:>8.3} s, {:>7.1} spp, relMSE {:.3e} (estimated {:.3e}){}",
+                seed + 1,
+                stats.spp_mean,
+                err.relmse,
+                stats.error_estimate,
+                if stats.stop == StopReason::TimeLimit { ", time limit" } else { "" }
+            );
+            points.push(Point {
+                kind,
+                value,
+                seed: seed + 1,
+                time_s,
+                spp_mean: stats.spp_mean,
+                rays: stats.rays,
+                err,
+                estimated: stats.error_estimate,
+            });
+        }
+    }
+    let mut csv = String::from(
+        "backend,mode,kind,threshold,seed,time_s,spp_mean,rays,relmse,rmse,mae,estimated_error,device,build_s\n",
+    );
+    for p in &points {
+        let _ = writeln!(
+            csv,
+            "cpu,pt,{},{},{},{:.4},{:.2},{},{:.6e},{:.6e},{:.6e},{:.6e},\"{}\",{:.4}",
+            p.kind, p.value, p.seed, p.time_s, p.spp_mean, p.rays, p.err.relmse, p.err.rmse, p.err.mae, p.estimated,
+            info.name, setup.build_s
+        );
+    }
+    let csv_path = PathBuf::from(format!("{}.csv", a.output.display()));
+    std::fs::write(&csv_path, csv).map_err(|e| format!("-o {}: {e}", csv_path.display()))?;
+    for kind in ["threshold", "spp"] {
+        let pts: Vec<(f64, f64)> = points.iter().filter(|p| p.kind == kind).map(|p| (p.time_s, p.err.relmse)).collect();
+        if pts.is_empty() {
+            continue;
+        }
+        let fmt = |t: Option<f64>| t.map_or("not reached".to_string(), |t| format!("{t:.2} s"));
+        eprintln!(
+            "{kind} ladder: time to relMSE 1e-2 {}, 1e-3 {}, 1e-4 {}",
+            fmt(time_to(&pts, 1e-2)),
+            fmt(time_to(&pts, 1e-3)),
+            fmt(time_to(&pts, 1e-4))
+        );
+    }
+    eprintln!("wrote {}", csv_path.display());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interpolates_in_log_log() {
+        let pts = [(1.0, 1e-2), (10.0, 1e-3), (100.0, 1e-4)];
+        assert!((time_to(&pts, 1e-3).unwrap() - 10.0).abs() < 1e-9);
+        assert!((time_to(&pts, 10f64.powf(-2.5)).unwrap() - 10f64.sqrt()).abs() < 1e-9);
+        assert_eq!(time_to(&pts, 1e-5), None);
+    }
+}

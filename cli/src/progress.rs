@@ -1,0 +1,77 @@
+//! The progress line on stderr and the interrupt flag (Ctrl-C).
+
+use std::io::{IsTerminal, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use candela_core::driver::{Control, Host, Image, PassReport};
+
+/// The CLI's host: a wall clock, a progress line, and Ctrl-C.
+pub struct CliHost {
+    start: Instant,
+    interrupted: Arc<AtomicBool>,
+    quiet: bool,
+    tty: bool,
+}
+
+impl CliHost {
+    /// Installs the Ctrl-C handler (first Ctrl-C: finish the pass and write the image; second:
+    /// exit at once).
+    pub fn new(quiet: bool) -> CliHost {
+        let interrupted = Arc::new(AtomicBool::new(false));
+        let flag = interrupted.clone();
+        let _ = ctrlc::set_handler(move || {
+            if flag.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+            eprintln!("\ncandela: interrupted, writing the image so far (Ctrl-C again to abort)");
+        });
+        CliHost {
+            start: Instant::now(),
+            interrupted,
+            quiet,
+            tty: std::io::stderr().is_terminal(),
+        }
+    }
+
+    /// True when the user pressed Ctrl-C.
+    pub fn was_interrupted(&self) -> bool {
+        self.interrupted.load(Ordering::SeqCst)
+    }
+
+    /// Ends the progress line.
+    pub fn finish(&self) {
+        if !self.quiet && self.tty {
+            eprintln!();
+        }
+    }
+}
+
+impl Host for CliHost {
+    fn now(&self) -> f64 {
+        self.start.elapsed().as_secs_f64()
+    }
+
+    fn on_pass(&mut self, r: &PassReport, _snapshot: &mut dyn FnMut() -> Option<Image>) -> Control {
+        if !self.quiet {
+            let mrays = r.rays as f64 / r.elapsed_s.max(1e-9) / 1e6;
+            let line = format!(
+                "pass {:>4} | tiles {:>5}/{:<5} active | {:>4} rays/pixel | {:>7.1} spp | error {:>8.4} | {:>7.2} Mrays/s | {:>6.1} s",
+                r.pass, r.active_tiles, r.total_tiles, r.rays_per_pixel, r.spp_mean, r.max_tile_error, mrays, r.elapsed_s
+            );
+            let mut e = std::io::stderr().lock();
+            if self.tty {
+                let _ = write!(e, "\r{line}");
+            } else {
+                let _ = writeln!(e, "{line}");
+            }
+            let _ = e.flush();
+        }
+        if self.was_interrupted() {
+            Control::Stop
+        } else {
+            Control::Continue
+        }
+    }
+}

@@ -1,0 +1,56 @@
+//! A full CPU render of the built-in scene (cornell-teapot) at 128×96 against Mitsuba 3's
+//! reference (`tests/data/cornell-teapot/reference-128x96.exr`: the 512×384, 24,576 spp
+//! reference box-downsampled 4×4, see that folder's README).
+
+use candela_core::accel::KdParams;
+use candela_core::device::{Device, TraversalMode};
+use candela_core::driver::{self, RenderSettings, SilentHost};
+use candela_core::scene::PreparedScene;
+use candela_cpu::CpuDevice;
+use candela_tests::{data, mean_rgb, relmse};
+
+fn render(spp: u32, seed: u32, threads: usize, traversal: TraversalMode) -> Vec<[f32; 3]> {
+    let loaded = candela_io::builtin_scene();
+    let scene = PreparedScene::new(&loaded.scene, &KdParams::default()).unwrap();
+    let mut dev = CpuDevice::new(threads);
+    dev.load_scene(&scene).unwrap();
+    let settings = RenderSettings {
+        width: 128,
+        height: 96,
+        seed,
+        min_spp: spp,
+        max_spp: spp,
+        traversal,
+        ..RenderSettings::default()
+    };
+    let (img, stats) = driver::render(&mut dev, &scene, &settings, &mut SilentHost).unwrap();
+    assert_eq!(stats.spp_max, spp);
+    assert_eq!(stats.invalid_samples, 0, "non-finite samples");
+    img.pixels
+}
+
+#[test]
+fn cpu_render_matches_mitsuba_reference() {
+    let (w, h, reference) = candela_io::read_exr(&data("cornell-teapot/reference-128x96.exr")).unwrap();
+    assert_eq!((w, h), (128, 96));
+    let img = render(512, 1, 0, TraversalMode::Merged);
+    let e = relmse(&img, &reference);
+    let (m, r) = (mean_rgb(&img), mean_rgb(&reference));
+    eprintln!("relMSE {e:.3e}, mean {m:?} vs reference {r:?}");
+    assert!(e <= 1e-4, "relMSE {e:.3e} > 1e-4");
+    for c in 0..3 {
+        assert!((m[c] - r[c]).abs() <= 0.01 * r[c], "channel {c}: mean {} vs {}", m[c], r[c]);
+    }
+}
+
+#[test]
+fn image_does_not_depend_on_thread_count_or_traversal_kernel() {
+    let a = render(4, 7, 1, TraversalMode::Merged);
+    let b = render(4, 7, 2, TraversalMode::Merged);
+    assert!(a == b, "1 and 2 threads differ");
+    let c = render(4, 7, 2, TraversalMode::Split);
+    let differing = a.iter().zip(&c).filter(|(x, y)| x != y).count();
+    // Split traversal finds the same closest hits; exact float ties could pick another leaf's
+    // copy of the same triangle, which gives the identical hit, so images must match exactly.
+    assert_eq!(differing, 0, "merged and split traversal disagree on {differing} pixels");
+}
