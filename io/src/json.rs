@@ -62,6 +62,10 @@ impl Parser<'_> {
         LoadError::parse(self.file, self.line, message)
     }
 
+    fn error_at(&self, line: u32, message: &str) -> LoadError {
+        LoadError::parse(self.file, line, message)
+    }
+
     fn peek(&self) -> Option<u8> {
         self.s.get(self.pos).copied()
     }
@@ -108,6 +112,7 @@ impl Parser<'_> {
                         let key = self.string()?;
                         self.expect(b':')?;
                         members.push((key, self.value(depth + 1)?));
+                        let end = self.line;
                         self.skip_space();
                         match self.peek() {
                             Some(b',') => self.pos += 1,
@@ -115,7 +120,11 @@ impl Parser<'_> {
                                 self.pos += 1;
                                 break;
                             }
-                            _ => return Err(self.error("expected `,` or `}` in object")),
+                            _ => {
+                                return Err(
+                                    self.error_at(end, "expected `,` or `}` after this value")
+                                )
+                            }
                         }
                     }
                 }
@@ -131,6 +140,7 @@ impl Parser<'_> {
                 } else {
                     loop {
                         items.push(self.value(depth + 1)?);
+                        let end = self.line;
                         self.skip_space();
                         match self.peek() {
                             Some(b',') => self.pos += 1,
@@ -138,7 +148,11 @@ impl Parser<'_> {
                                 self.pos += 1;
                                 break;
                             }
-                            _ => return Err(self.error("expected `,` or `]` in array")),
+                            _ => {
+                                return Err(
+                                    self.error_at(end, "expected `,` or `]` after this value")
+                                )
+                            }
                         }
                     }
                 }
@@ -253,11 +267,11 @@ impl Parser<'_> {
                             {
                                 self.pos += 2;
                                 let lo = self.hex4()?;
-                                char::from_u32(
-                                    0x10000
-                                        + ((hi - 0xd800) << 10)
-                                        + (lo.wrapping_sub(0xdc00) & 0x3ff),
-                                )
+                                if (0xdc00..0xe000).contains(&lo) {
+                                    char::from_u32(0x10000 + ((hi - 0xd800) << 10) + (lo - 0xdc00))
+                                } else {
+                                    None
+                                }
                             } else {
                                 char::from_u32(hi)
                             };
@@ -323,5 +337,34 @@ mod tests {
         }
         let deep = "[".repeat(100_000);
         assert!(parse("c.json", &deep).is_err());
+    }
+
+    #[test]
+    fn escapes() {
+        let v = parse("c.json", r#""\ud83d\ude00 \ud83d \u0041\/\t""#).unwrap();
+        assert_eq!(v.json, Json::String("😀 \u{fffd} A/\t".into()));
+        assert!(parse("c.json", r#""\x""#).is_err());
+        assert!(parse("c.json", r#""\u12""#).is_err());
+        assert!(parse("c.json", "\"\\").is_err());
+    }
+
+    /// Every prefix and many single-byte corruptions of a camera file parse or fail cleanly.
+    #[test]
+    fn corruption_never_panics() {
+        let text = r#"{"eye": [0.0, 1.0, 3.9], "look_at": [0, 1e0, -0.5], "note": "a\"b\u00e9", "x": [true, false, null, {}]}"#;
+        for cut in 0..text.len() {
+            let _ = parse("c.json", &text[..cut]);
+        }
+        let bytes = text.as_bytes();
+        for i in 0..bytes.len() {
+            for b in *b"\"\\[]{},:-e.0 u" {
+                let mut m = bytes.to_vec();
+                m[i] = b;
+                if let Ok(t) = std::str::from_utf8(&m) {
+                    let _ = parse("c.json", t);
+                    let _ = crate::camera_json::parse_camera_json("c.json", t);
+                }
+            }
+        }
     }
 }

@@ -138,14 +138,18 @@ fn scan<'a>(
             continue;
         }
         let Some((_, lines)) = records.last_mut() else {
+            // tobj parses these into a nameless material it then drops, failing (or, for a
+            // short colour, panicking) on bad numbers first; it never sees them.
             orphan.get_or_insert(line);
-            if is_texture_statement(key) {
-                rewrites.replace(i, "");
-            }
+            rewrites.replace(i, "");
             continue;
         };
-        let mut values = strip_comment(raw).split_whitespace();
+        let body = strip_comment(raw);
+        let mut values = body.split_whitespace();
         values.next();
+        // tobj reads numbers from the raw line, where `1.5#note` is not a number: give it the
+        // line without its comment.
+        let mut rewritten = false;
         match key {
             "Ka" | "Kd" | "Ks" | "Ke" => {
                 let mut n = 0;
@@ -164,7 +168,10 @@ fn scan<'a>(
                 }
                 match n {
                     // `Kd r` means grey r; tobj would panic on it.
-                    1 => rewrites.replace(i, format!("{key} {first} {first} {first}")),
+                    1 => {
+                        rewrites.replace(i, format!("{key} {first} {first} {first}"));
+                        rewritten = true;
+                    }
                     3 => {}
                     _ => return Err(err(format!("`{key}` needs r g b, found {n} values"))),
                 }
@@ -219,8 +226,13 @@ fn scan<'a>(
                 warnings.push(w);
                 // tobj fails on a texture statement without a file name; it needs none of them.
                 rewrites.replace(i, "");
+                rewritten = true;
             }
-            _ => {}
+            // Other statements land in tobj's `unknown_param` verbatim; nothing to fix.
+            _ => rewritten = true,
+        }
+        if !rewritten && body.len() != raw.len() {
+            rewrites.replace(i, body);
         }
     }
     if let Some(line) = orphan {

@@ -27,8 +27,9 @@ enum Libraries<'a> {
 /// Loads an OBJ file, its MTL libraries, and `camera.json` from the same folder if there is one
 /// (which sets the camera and the image size).
 ///
-/// Without `camera.json` the camera looks at the scene's bounding box from +z (see
-/// [`frame_bounds`]) and a warning says so.
+/// Without `camera.json` the camera looks at the centre of the scene's bounding box from +z,
+/// with a 45° vertical field of view and the whole bounding sphere in view, and a warning says
+/// so; width and height are then `None`.
 pub fn load_obj(path: &Path) -> Result<Loaded, LoadError> {
     let file = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|source| LoadError::Io {
@@ -124,6 +125,7 @@ fn load_libraries(
             }
         }
         Libraries::Folder(dir) => {
+            let mut seen = std::collections::HashSet::new();
             for &(name, line) in &scan.mtllibs {
                 // `mtllib a.mtl b.mtl` names several files; a name with spaces names one.
                 let whole = dir.join(name);
@@ -133,6 +135,9 @@ fn load_libraries(
                     name.split_whitespace().map(|n| dir.join(n)).collect()
                 };
                 for path in files {
+                    if !seen.insert(path.clone()) {
+                        continue;
+                    }
                     let lib_file = path.display().to_string();
                     match std::fs::read(&path) {
                         Ok(bytes) => {
