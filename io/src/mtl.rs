@@ -16,7 +16,7 @@ use std::borrow::Cow;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
-use candela_core::scene::Material;
+use candela_core::scene::{Material, MaterialKind};
 use candela_core::Vec3;
 
 use crate::error::LoadError;
@@ -322,7 +322,11 @@ fn map_material(
     if surface.albedo().max_element() > 1.0 {
         warnings.push(format!(
             "{file}:{}: material `{name}` reflects more than it receives (reflectance {})",
-            at(if lines.kd != 0 { lines.kd } else { lines.ks }),
+            at(if surface.kind() == MaterialKind::Mirror {
+                lines.ks
+            } else {
+                lines.kd
+            }),
             surface.albedo()
         ));
     }
@@ -343,7 +347,6 @@ fn map_material(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use candela_core::scene::MaterialKind;
 
     /// The object materials of `shared/scenes/cornell-materials/cornell-materials.mtl` plus the
     /// box's light and a wall, verbatim (comments included).
