@@ -9,7 +9,7 @@ use candela_core::scene::PreparedScene;
 use candela_cpu::CpuDevice;
 use candela_tests::{data, mean_rgb, relmse};
 
-fn render(spp: u32, seed: u32, threads: usize, traversal: TraversalMode) -> Vec<[f32; 3]> {
+fn render(spp: (u32, u32, f32), seed: u32, threads: usize, traversal: TraversalMode) -> Vec<[f32; 3]> {
     let loaded = candela_io::builtin_scene();
     let scene = PreparedScene::new(&loaded.scene, &KdParams::default()).unwrap();
     let mut dev = CpuDevice::new(threads);
@@ -18,13 +18,15 @@ fn render(spp: u32, seed: u32, threads: usize, traversal: TraversalMode) -> Vec<
         width: 128,
         height: 96,
         seed,
-        min_spp: spp,
-        max_spp: spp,
+        min_spp: spp.0,
+        max_spp: spp.1,
+        error: spp.2,
         traversal,
         ..RenderSettings::default()
     };
     let (img, stats) = driver::render(&mut dev, &scene, &settings, &mut SilentHost).unwrap();
-    assert_eq!(stats.spp_max, spp);
+    assert!(stats.spp_max <= spp.1 && stats.spp_mean >= spp.0 as f64);
+    eprintln!("{:.1} spp mean, {} spp max, {:.2e} estimated relMSE", stats.spp_mean, stats.spp_max, stats.error_estimate);
     assert_eq!(stats.invalid_samples, 0, "non-finite samples");
     img.pixels
 }
@@ -33,7 +35,8 @@ fn render(spp: u32, seed: u32, threads: usize, traversal: TraversalMode) -> Vec<
 fn cpu_render_matches_mitsuba_reference() {
     let (w, h, reference) = candela_io::read_exr(&data("cornell-teapot/reference-128x96.exr")).unwrap();
     assert_eq!((w, h), (128, 96));
-    let img = render(512, 1, 0, TraversalMode::Merged);
+    // Adaptive: most pixels converge early, the anti-aliased edges of the light take the most.
+    let img = render((128, 16384, 0.03), 1, 0, TraversalMode::Merged);
     let e = relmse(&img, &reference);
     let (m, r) = (mean_rgb(&img), mean_rgb(&reference));
     eprintln!("relMSE {e:.3e}, mean {m:?} vs reference {r:?}");
@@ -45,10 +48,10 @@ fn cpu_render_matches_mitsuba_reference() {
 
 #[test]
 fn image_does_not_depend_on_thread_count_or_traversal_kernel() {
-    let a = render(4, 7, 1, TraversalMode::Merged);
-    let b = render(4, 7, 2, TraversalMode::Merged);
+    let a = render((4, 4, 0.0), 7, 1, TraversalMode::Merged);
+    let b = render((4, 4, 0.0), 7, 2, TraversalMode::Merged);
     assert!(a == b, "1 and 2 threads differ");
-    let c = render(4, 7, 2, TraversalMode::Split);
+    let c = render((4, 4, 0.0), 7, 2, TraversalMode::Split);
     let differing = a.iter().zip(&c).filter(|(x, y)| x != y).count();
     // Split traversal finds the same closest hits; exact float ties could pick another leaf's
     // copy of the same triangle, which gives the identical hit, so images must match exactly.

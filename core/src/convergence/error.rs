@@ -3,17 +3,20 @@
 //! Each pixel keeps `SUM_odd` and `SUM_even`, split by *sample index parity*, so with an even
 //! sample count `n` both halves hold `n/2` independent samples. For independent samples
 //! `E|m_o − m_e| = 2·sqrt(2/π)·SE(m) ≈ 1.6·SE(m)`: the half-mean difference is a noisy standard-error
-//! estimate. Candela's metric (ALGORITHMS §8):
+//! estimate. Candela's metric is the relative form of that estimate, per channel:
 //!
 //! ```text
-//! e_p = ( Σ_c |m_o,c − m_e,c| / 3 ) / sqrt( 1e-4 + (m_r + m_g + m_b)/3 )
+//! e_p = (1/3) Σ_c |m_o,c − m_e,c| / sqrt(m_c² + 0.01),      m = (m_o + m_e)/2
 //! ```
 //!
-//! Why this metric: the absolute difference over-samples bright pixels and the relative one
-//! `|Δ|/m` over-samples near-black ones; dividing by `sqrt(m)` sits between the two and tracks the
-//! noise one sees in a display-encoded image (noise of a Poisson-like signal grows like `sqrt(m)`).
-//! The tile's `max_diff` is the **max** over its pixels, so one noisy pixel keeps the whole tile
-//! alive (the paper's choice, conservative on purpose).
+//! Why this metric: it is the per-pixel, per-channel term of DESIGN.md's relMSE
+//! (`(x − r)² / (r² + 0.01)`) with the half-mean difference standing in for `x − r`, so
+//! `E[e_p] ≈ 1.6 · sqrt(relMSE_p)` and a threshold `E` bounds each pixel's relMSE near
+//! `(E/1.6)²`. The `0.01` keeps near-black pixels on an absolute scale (no endless sampling of
+//! noise nobody sees) and bright pixels on a relative one (the light's anti-aliased edges do not
+//! soak up the budget as they do under an absolute or `sqrt(m)`-normalised metric, which we tried
+//! first). The tile's `max_diff` is the **max** over its pixels, so one noisy pixel keeps the
+//! whole tile alive (the paper's choice, conservative on purpose).
 
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
@@ -67,7 +70,8 @@ pub fn pixel_error(p: &FilmPixel, n: u32) -> f32 {
     let (mo, me) = p.half_means(n);
     let d = (mo - me).abs();
     let m = (mo + me) * 0.5;
-    let e = (d.x + d.y + d.z) / 3.0 / math::sqrt(1e-4 + ((m.x + m.y + m.z) / 3.0).max(0.0));
+    let rel = |d: f32, m: f32| d / math::sqrt(m * m + 0.01);
+    let e = (rel(d.x, m.x) + rel(d.y, m.y) + rel(d.z, m.z)) / 3.0;
     if e.is_nan() {
         f32::INFINITY
     } else {

@@ -23,10 +23,10 @@ pub struct ScheduleSettings {
 }
 
 impl ScheduleSettings {
-    /// Sanitised copy: `min_spp` even and ≥ 2, `max_spp ≥ min_spp`, `tmax ≥ 1`.
+    /// Sanitised copy: `min_spp` and `max_spp` even and ≥ 2, `max_spp ≥ min_spp`, `tmax ≥ 1`.
     pub fn sanitised(mut self) -> ScheduleSettings {
         self.min_spp = self.min_spp.max(2).div_ceil(2) * 2;
-        self.max_spp = self.max_spp.max(self.min_spp);
+        self.max_spp = self.max_spp.max(self.min_spp).div_ceil(2) * 2;
         self.tmax = self.tmax.max(1);
         self.max_rays_per_pixel = self.max_rays_per_pixel.clamp(1, 1 << 16);
         self
@@ -95,6 +95,11 @@ impl Schedule {
             .drain(..sz)
             .map(|mut t| {
                 t.samples = rpp.min(max_spp - t.counter);
+                // Keep the counter even after the pass (equal odd/even halves, so the tile can be
+                // tested): a tile left odd by a pass at rpp = 1 takes one sample less.
+                if (t.counter + t.samples) % 2 == 1 && t.samples > 1 {
+                    t.samples -= 1;
+                }
                 t
             })
             .collect()
@@ -180,6 +185,15 @@ mod tests {
         assert_eq!(rpps[0], 1);
         assert!(rpps.windows(2).all(|w| w[1] >= w[0]));
         assert!(*rpps.last().unwrap() > 1);
+    }
+
+    #[test]
+    fn counters_stay_even_after_rpp_doubles() {
+        // 4 tiles and TMAX 16: rpp jumps to 4 after the first pass (counter 1), and the tiles
+        // must still reach an even counter and stop at min spp.
+        let (tiles, rpps) = run(4, 16, |_, _| 0.0);
+        assert!(rpps.iter().any(|&r| r > 1));
+        assert!(tiles.iter().all(|t| t.counter == 16), "{tiles:?}");
     }
 
     #[test]
