@@ -1,5 +1,6 @@
 //! The seven stages as loops over the live lanes.
 
+use candela_core::accel::{intersect_leaves, traverse_leaves};
 use candela_core::convergence::{FilmPixel, TileRecord};
 use candela_core::device::TraversalMode;
 use candela_core::geometry::{Hit, Ray};
@@ -19,13 +20,7 @@ pub fn generate(threads: usize, frame: &FrameParams, cam: &CameraFrame, tiles: &
     let mut slots: Vec<Option<Lane>> = vec![None; total];
     for_chunks(threads, &mut slots, |off, chunk| {
         for (i, s) in chunk.iter_mut().enumerate() {
-            *s = integrator::generate(frame, cam, tiles, (off + i) as u32).map(|(path, ray)| Lane {
-                path,
-                ray,
-                hit: Hit::MISS,
-                shadow_mask: 0,
-                resolved: false,
-            });
+            *s = integrator::generate(frame, cam, tiles, (off + i) as u32).map(|(path, ray)| Lane::new(path, ray));
         }
         0
     });
@@ -44,14 +39,31 @@ pub fn traverse_intersect(threads: usize, scene: &PreparedScene, wave: &mut Wave
     });
 }
 
-/// Stage 2 (split): collect each unresolved ray's next leaves.
-pub fn traverse(_threads: usize, _scene: &PreparedScene, _wave: &mut Wavefront) {
-    todo!("split traversal: wired to accel's leaf-list functions")
+/// Stage 2 (split): collect each unresolved ray's next non-empty leaves.
+pub fn traverse(threads: usize, scene: &PreparedScene, wave: &mut Wavefront) {
+    for_chunks(threads, &mut wave.lanes, |_, chunk| {
+        for l in chunk.iter_mut().filter(|l| !l.resolved) {
+            traverse_leaves(&scene.tree, &l.ray, &mut l.trace, &mut l.leaves);
+        }
+        0
+    });
 }
 
-/// Stage 3 (split): test the collected leaves; returns rays still unresolved.
-pub fn intersect(_threads: usize, _scene: &PreparedScene, _wave: &mut Wavefront) -> u32 {
-    todo!("split intersection")
+/// Stage 3 (split): test the collected leaves; returns the rays still unresolved (they go back to
+/// traversal, restarting past the last tested leaf).
+pub fn intersect(threads: usize, scene: &PreparedScene, wave: &mut Wavefront) -> u32 {
+    for_chunks(threads, &mut wave.lanes, |_, chunk| {
+        let mut pending = 0;
+        for l in chunk.iter_mut().filter(|l| !l.resolved) {
+            if intersect_leaves(&scene.tree, &scene.tris, &l.ray, &mut l.trace, &l.leaves) {
+                l.resolved = true;
+                l.hit = l.trace.hit();
+            } else {
+                pending += 1;
+            }
+        }
+        pending
+    }) as u32
 }
 
 /// Stage 4: shadow rays. Returns the shadow rays traced.
@@ -84,8 +96,9 @@ pub fn materials(threads: usize, scene: &PreparedScene, frame: &FrameParams, wav
     let n = for_chunks(threads, &mut wave.lanes, |_, chunk| {
         let mut alive = 0;
         for l in chunk {
-            if integrator::materials(scene, frame, &mut l.path, &mut l.ray, &l.hit) {
-                l.resolved = false;
+            let mut ray = l.ray;
+            if integrator::materials(scene, frame, &mut l.path, &mut ray, &l.hit) {
+                l.set_ray(ray);
                 alive += 1;
             }
         }
@@ -137,12 +150,30 @@ pub fn save(threads: usize, frame: &FrameParams, tiles: &mut [TileRecord], film:
 
 /// Closest hits of arbitrary rays.
 pub fn trace(threads: usize, scene: &PreparedScene, rays: &[Ray], hits: &mut [Hit], mode: TraversalMode) {
-    let _ = mode;
-    for_chunks(threads, hits, |off, chunk| {
-        for (i, h) in chunk.iter_mut().enumerate() {
-            let r = &rays[off + i];
-            *h = if r.is_valid() { scene.tree.intersect(&scene.tris, r) } else { Hit::MISS };
+    match mode {
+        TraversalMode::Merged => {
+            for_chunks(threads, hits, |off, chunk| {
+                for (i, h) in chunk.iter_mut().enumerate() {
+                    *h = scene.tree.intersect(&scene.tris, &rays[off + i]);
+                }
+                0
+            });
         }
-        0
-    });
+        TraversalMode::Split => {
+            // The same rounds the render loop runs: traverse ⇄ intersect until all resolve.
+            let mut wave = Wavefront {
+                lanes: rays.iter().map(|r| Lane::new(Default::default(), *r)).collect(),
+                results: Vec::new(),
+            };
+            loop {
+                traverse(threads, scene, &mut wave);
+                if intersect(threads, scene, &mut wave) == 0 {
+                    break;
+                }
+            }
+            for (h, l) in hits.iter_mut().zip(&wave.lanes) {
+                *h = l.hit;
+            }
+        }
+    }
 }

@@ -3,6 +3,7 @@
 //! On the CPU the lanes are an array of structs (each thread walks its chunk front to back); the
 //! GPU backend keeps the same fields as structure-of-arrays buffers.
 
+use candela_core::accel::{LeafList, TraceState};
 use candela_core::geometry::{Hit, Ray};
 use candela_core::integrator::PathState;
 
@@ -19,6 +20,31 @@ pub struct Lane {
     pub shadow_mask: u32,
     /// Split traversal: the ray is resolved (its `hit` is final).
     pub resolved: bool,
+    /// Split traversal: state kept across traversal/intersection rounds.
+    pub trace: TraceState,
+    /// Split traversal: the leaves collected by the last traversal round.
+    pub leaves: LeafList,
+}
+
+impl Lane {
+    /// A lane for a new ray of `path`.
+    pub fn new(path: PathState, ray: Ray) -> Lane {
+        Lane {
+            path,
+            ray,
+            hit: Hit::MISS,
+            shadow_mask: 0,
+            resolved: false,
+            trace: TraceState::new(&ray),
+            leaves: bytemuck::Zeroable::zeroed(),
+        }
+    }
+    /// Starts tracing a new ray.
+    pub fn set_ray(&mut self, ray: Ray) {
+        self.ray = ray;
+        self.resolved = false;
+        self.trace = TraceState::new(&ray);
+    }
 }
 
 /// The lanes of one pass.
