@@ -71,7 +71,11 @@ pub struct CpuDevice {
 impl CpuDevice {
     /// A device using `threads` threads (0 = all available cores).
     pub fn new(threads: usize) -> CpuDevice {
-        let threads = if threads == 0 { parallel::default_threads() } else { threads };
+        let threads = if threads == 0 {
+            parallel::default_threads()
+        } else {
+            threads
+        };
         CpuDevice {
             threads,
             max_paths: DEFAULT_MAX_PATHS,
@@ -134,7 +138,12 @@ impl Device for CpuDevice {
         Ok(())
     }
 
-    fn begin_frame(&mut self, frame: &FrameParams, camera: &CameraFrame, slots: usize) -> Result<(), CpuError> {
+    fn begin_frame(
+        &mut self,
+        frame: &FrameParams,
+        camera: &CameraFrame,
+        slots: usize,
+    ) -> Result<(), CpuError> {
         self.frame = Some(*frame);
         self.camera = Some(*camera);
         self.film.clear();
@@ -202,7 +211,13 @@ impl Device for CpuDevice {
 
     fn save(&mut self) -> Result<(), CpuError> {
         let (_, frame) = self.ready("save")?;
-        self.invalid += stages::save(self.threads, &frame, &mut self.tiles, &mut self.film, &mut self.wave);
+        self.invalid += stages::save(
+            self.threads,
+            &frame,
+            &mut self.tiles,
+            &mut self.film,
+            &mut self.wave,
+        );
         Ok(())
     }
 
@@ -226,7 +241,12 @@ impl Device for CpuDevice {
         Ok((self.rays, self.invalid))
     }
 
-    fn trace(&mut self, rays: &[Ray], hits: &mut [Hit], mode: TraversalMode) -> Result<(), CpuError> {
+    fn trace(
+        &mut self,
+        rays: &[Ray],
+        hits: &mut [Hit],
+        mode: TraversalMode,
+    ) -> Result<(), CpuError> {
         let scene = self.scene.clone().ok_or(CpuError::NotReady("trace"))?;
         if rays.len() != hits.len() {
             return Err(CpuError::SizeMismatch("trace hits"));

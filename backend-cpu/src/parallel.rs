@@ -15,16 +15,25 @@ pub fn for_chunks<T: Send>(
     data: &mut [T],
     f: impl Fn(usize, &mut [T]) -> u64 + Sync,
 ) -> u64 {
+    for_chunks_of(threads, CHUNK, data, f)
+}
+
+fn for_chunks_of<T: Send>(
+    threads: usize,
+    chunk: usize,
+    data: &mut [T],
+    f: impl Fn(usize, &mut [T]) -> u64 + Sync,
+) -> u64 {
     if data.is_empty() {
         return 0;
     }
-    if threads <= 1 || data.len() <= CHUNK {
+    if threads <= 1 || data.len() <= chunk {
         return f(0, data);
     }
     let queue: Mutex<Vec<(usize, &mut [T])>> = Mutex::new(
-        data.chunks_mut(CHUNK)
+        data.chunks_mut(chunk)
             .enumerate()
-            .map(|(i, c)| (i * CHUNK, c))
+            .map(|(i, c)| (i * chunk, c))
             .rev()
             .collect(),
     );
@@ -43,6 +52,28 @@ pub fn for_chunks<T: Send>(
         }
     });
     total.into_inner()
+}
+
+/// Runs `f(a[i], b[i])` over two equally long slices on `threads` threads (chunked at the same
+/// offsets) and sums the returned counters.
+pub fn for_chunks2<A: Send, B: Send>(
+    threads: usize,
+    a: &mut [A],
+    b: &mut [B],
+    f: impl Fn(&mut A, &mut B) -> u64 + Sync,
+) -> u64 {
+    assert_eq!(a.len(), b.len(), "for_chunks2: slices differ in length");
+    let mut pairs: Vec<(&mut [A], &mut [B])> =
+        a.chunks_mut(CHUNK).zip(b.chunks_mut(CHUNK)).collect();
+    for_chunks_of(threads, 1, &mut pairs, |_, chunk| {
+        let mut sum = 0;
+        for (ca, cb) in chunk.iter_mut() {
+            for (x, y) in ca.iter_mut().zip(cb.iter_mut()) {
+                sum += f(x, y);
+            }
+        }
+        sum
+    })
 }
 
 /// The machine's available parallelism (1 if unknown).

@@ -8,11 +8,17 @@ use candela_core::integrator::{self, FrameParams};
 use candela_core::scene::{CameraFrame, PreparedScene};
 use candela_core::Vec3;
 
-use crate::parallel::for_chunks;
-use crate::wavefront::{Lane, Wavefront};
+use crate::parallel::{for_chunks, for_chunks2};
+use crate::wavefront::{Lane, SplitState, Wavefront};
 
 /// Stage 1: one camera ray per (tile, sample, pixel) slot. Returns the rays made.
-pub fn generate(threads: usize, frame: &FrameParams, cam: &CameraFrame, tiles: &[TileRecord], wave: &mut Wavefront) -> u64 {
+pub fn generate(
+    threads: usize,
+    frame: &FrameParams,
+    cam: &CameraFrame,
+    tiles: &[TileRecord],
+    wave: &mut Wavefront,
+) -> u64 {
     let t2 = frame.tile_edge * frame.tile_edge;
     let total = tiles.len() * (frame.rays_per_pixel.max(1) * t2) as usize;
     wave.results.clear();
@@ -20,12 +26,14 @@ pub fn generate(threads: usize, frame: &FrameParams, cam: &CameraFrame, tiles: &
     let mut slots: Vec<Option<Lane>> = vec![None; total];
     for_chunks(threads, &mut slots, |off, chunk| {
         for (i, s) in chunk.iter_mut().enumerate() {
-            *s = integrator::generate(frame, cam, tiles, (off + i) as u32).map(|(path, ray)| Lane::new(path, ray));
+            *s = integrator::generate(frame, cam, tiles, (off + i) as u32)
+                .map(|(path, ray)| Lane::new(path, ray));
         }
         0
     });
     wave.lanes.clear();
     wave.lanes.extend(slots.into_iter().flatten());
+    wave.split_fresh = true;
     wave.lanes.len() as u64
 }
 
@@ -41,9 +49,23 @@ pub fn traverse_intersect(threads: usize, scene: &PreparedScene, wave: &mut Wave
 
 /// Stage 2 (split): collect each unresolved ray's next non-empty leaves.
 pub fn traverse(threads: usize, scene: &PreparedScene, wave: &mut Wavefront) {
-    for_chunks(threads, &mut wave.lanes, |_, chunk| {
-        for l in chunk.iter_mut().filter(|l| !l.resolved) {
-            traverse_leaves(&scene.tree, &l.ray, &mut l.trace, &mut l.leaves);
+    if wave.split_fresh || wave.split.len() != wave.lanes.len() {
+        wave.split.clear();
+        wave.split
+            .extend(wave.lanes.iter().map(|l| SplitState::new(&l.ray)));
+        wave.split_fresh = false;
+    }
+    let lanes = &wave.lanes;
+    for_chunks(threads, &mut wave.split, |off, chunk| {
+        for (i, st) in chunk.iter_mut().enumerate() {
+            if !st.resolved {
+                traverse_leaves(
+                    &scene.tree,
+                    &lanes[off + i].ray,
+                    &mut st.trace,
+                    &mut st.leaves,
+                );
+            }
         }
         0
     });
@@ -52,22 +74,28 @@ pub fn traverse(threads: usize, scene: &PreparedScene, wave: &mut Wavefront) {
 /// Stage 3 (split): test the collected leaves; returns the rays still unresolved (they go back to
 /// traversal, restarting past the last tested leaf).
 pub fn intersect(threads: usize, scene: &PreparedScene, wave: &mut Wavefront) -> u32 {
-    for_chunks(threads, &mut wave.lanes, |_, chunk| {
-        let mut pending = 0;
-        for l in chunk.iter_mut().filter(|l| !l.resolved) {
-            if intersect_leaves(&scene.tree, &scene.tris, &l.ray, &mut l.trace, &l.leaves) {
-                l.resolved = true;
-                l.hit = l.trace.hit();
-            } else {
-                pending += 1;
-            }
+    let split = &mut wave.split;
+    for_chunks2(threads, &mut wave.lanes, split, |l, st| {
+        if st.resolved {
+            return 0;
         }
-        pending
+        if intersect_leaves(&scene.tree, &scene.tris, &l.ray, &mut st.trace, &st.leaves) {
+            st.resolved = true;
+            l.hit = st.trace.hit();
+            0
+        } else {
+            1
+        }
     }) as u32
 }
 
 /// Stage 4: shadow rays. Returns the shadow rays traced.
-pub fn shadow(threads: usize, scene: &PreparedScene, frame: &FrameParams, wave: &mut Wavefront) -> u64 {
+pub fn shadow(
+    threads: usize,
+    scene: &PreparedScene,
+    frame: &FrameParams,
+    wave: &mut Wavefront,
+) -> u64 {
     for_chunks(threads, &mut wave.lanes, |_, chunk| {
         let mut traced = 0u64;
         for l in chunk {
@@ -92,13 +120,16 @@ pub fn shade(threads: usize, scene: &PreparedScene, frame: &FrameParams, wave: &
 }
 
 /// Stage 6: continuation rays, roulette, compaction. Returns the continuation rays made.
-pub fn materials(threads: usize, scene: &PreparedScene, frame: &FrameParams, wave: &mut Wavefront) -> u64 {
+pub fn materials(
+    threads: usize,
+    scene: &PreparedScene,
+    frame: &FrameParams,
+    wave: &mut Wavefront,
+) -> u64 {
     let n = for_chunks(threads, &mut wave.lanes, |_, chunk| {
         let mut alive = 0;
         for l in chunk {
-            let mut ray = l.ray;
-            if integrator::materials(scene, frame, &mut l.path, &mut ray, &l.hit) {
-                l.set_ray(ray);
+            if integrator::materials(scene, frame, &mut l.path, &mut l.ray, &l.hit) {
                 alive += 1;
             }
         }
@@ -109,7 +140,13 @@ pub fn materials(threads: usize, scene: &PreparedScene, frame: &FrameParams, wav
 }
 
 /// Stage 7: accumulate each tile's results; measure `max_diff`. Returns non-finite samples.
-pub fn save(threads: usize, frame: &FrameParams, tiles: &mut [TileRecord], film: &mut [FilmPixel], wave: &mut Wavefront) -> u64 {
+pub fn save(
+    threads: usize,
+    frame: &FrameParams,
+    tiles: &mut [TileRecord],
+    film: &mut [FilmPixel],
+    wave: &mut Wavefront,
+) -> u64 {
     // Paths still alive at the end of the pass (none, unless the bounce loop was cut) end here.
     for l in wave.lanes.iter_mut() {
         l.path.flags = 0;
@@ -149,7 +186,13 @@ pub fn save(threads: usize, frame: &FrameParams, tiles: &mut [TileRecord], film:
 }
 
 /// Closest hits of arbitrary rays.
-pub fn trace(threads: usize, scene: &PreparedScene, rays: &[Ray], hits: &mut [Hit], mode: TraversalMode) {
+pub fn trace(
+    threads: usize,
+    scene: &PreparedScene,
+    rays: &[Ray],
+    hits: &mut [Hit],
+    mode: TraversalMode,
+) {
     match mode {
         TraversalMode::Merged => {
             for_chunks(threads, hits, |off, chunk| {
@@ -162,8 +205,12 @@ pub fn trace(threads: usize, scene: &PreparedScene, rays: &[Ray], hits: &mut [Hi
         TraversalMode::Split => {
             // The same rounds the render loop runs: traverse ⇄ intersect until all resolve.
             let mut wave = Wavefront {
-                lanes: rays.iter().map(|r| Lane::new(Default::default(), *r)).collect(),
-                results: Vec::new(),
+                lanes: rays
+                    .iter()
+                    .map(|r| Lane::new(Default::default(), *r))
+                    .collect(),
+                split_fresh: true,
+                ..Wavefront::default()
             };
             loop {
                 traverse(threads, scene, &mut wave);

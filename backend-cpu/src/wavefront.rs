@@ -7,7 +7,7 @@ use candela_core::accel::{LeafList, TraceState};
 use candela_core::geometry::{Hit, Ray};
 use candela_core::integrator::PathState;
 
-/// Everything one live path carries between stages.
+/// Everything one live path carries between stages (kept small: every stage streams over it).
 #[derive(Clone, Copy, Debug)]
 pub struct Lane {
     /// Path state.
@@ -18,12 +18,6 @@ pub struct Lane {
     pub hit: Hit,
     /// Unoccluded shadow samples (after the shadow stage).
     pub shadow_mask: u32,
-    /// Split traversal: the ray is resolved (its `hit` is final).
-    pub resolved: bool,
-    /// Split traversal: state kept across traversal/intersection rounds.
-    pub trace: TraceState,
-    /// Split traversal: the leaves collected by the last traversal round.
-    pub leaves: LeafList,
 }
 
 impl Lane {
@@ -34,16 +28,30 @@ impl Lane {
             ray,
             hit: Hit::MISS,
             shadow_mask: 0,
-            resolved: false,
-            trace: TraceState::new(&ray),
-            leaves: bytemuck::Zeroable::zeroed(),
         }
     }
-    /// Starts tracing a new ray.
-    pub fn set_ray(&mut self, ray: Ray) {
-        self.ray = ray;
-        self.resolved = false;
-        self.trace = TraceState::new(&ray);
+}
+
+/// Split traversal state of one lane, kept beside the lanes (not moved by compaction: it is
+/// reset for every new ray).
+#[derive(Clone, Copy, Debug)]
+pub struct SplitState {
+    /// The ray is resolved (its lane's `hit` is final).
+    pub resolved: bool,
+    /// State kept across traversal/intersection rounds.
+    pub trace: TraceState,
+    /// The leaves collected by the last traversal round.
+    pub leaves: LeafList,
+}
+
+impl SplitState {
+    /// Fresh state for `ray`.
+    pub fn new(ray: &Ray) -> SplitState {
+        SplitState {
+            resolved: false,
+            trace: TraceState::new(ray),
+            leaves: bytemuck::Zeroable::zeroed(),
+        }
     }
 }
 
@@ -54,6 +62,10 @@ pub struct Wavefront {
     pub lanes: Vec<Lane>,
     /// Radiance of every path of the pass by path id, written when the path ends.
     pub results: Vec<[f32; 3]>,
+    /// Split traversal state, one per live lane (valid while `split_fresh` is false).
+    pub split: Vec<SplitState>,
+    /// The lanes have new rays: `split` must be reset before the next traversal round.
+    pub split_fresh: bool,
 }
 
 impl Wavefront {
@@ -65,6 +77,7 @@ impl Wavefront {
     /// Stable compaction: ended paths leave their radiance in `results` and drop out; the rest
     /// keep their order (and so their coherence).
     pub fn compact(&mut self) {
+        self.split_fresh = true;
         let results = &mut self.results;
         self.lanes.retain(|l| {
             if l.path.alive() {

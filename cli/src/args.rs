@@ -163,7 +163,10 @@ pub struct TraceArgs {
 }
 
 fn parse_f32(s: &str) -> Result<f32, String> {
-    let v: f32 = s.trim().parse().map_err(|_| format!("'{s}' is not a number"))?;
+    let v: f32 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number"))?;
     if !v.is_finite() {
         return Err(format!("'{s}' is not a finite number"));
     }
@@ -213,7 +216,9 @@ fn parse_nonneg(s: &str) -> Result<f32, String> {
 fn parse_fov(s: &str) -> Result<f32, String> {
     let v = parse_f32(s)?;
     if !(v > 0.0 && v < 180.0) {
-        return Err(format!("field of view '{s}' must lie strictly between 0 and 180 degrees"));
+        return Err(format!(
+            "field of view '{s}' must lie strictly between 0 and 180 degrees"
+        ));
     }
     Ok(v)
 }
@@ -222,7 +227,10 @@ fn parse_fov(s: &str) -> Result<f32, String> {
 pub const MAX_DIM: u32 = 16384;
 
 fn parse_dim(s: &str) -> Result<u32, String> {
-    let v: u32 = s.trim().parse().map_err(|_| format!("'{s}' is not a positive whole number"))?;
+    let v: u32 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a positive whole number"))?;
     if v == 0 || v > MAX_DIM {
         return Err(format!("'{s}' must be between 1 and {MAX_DIM}"));
     }
@@ -230,7 +238,10 @@ fn parse_dim(s: &str) -> Result<u32, String> {
 }
 
 fn parse_spp(s: &str) -> Result<u32, String> {
-    let v: i64 = s.trim().parse().map_err(|_| format!("'{s}' is not a whole number"))?;
+    let v: i64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a whole number"))?;
     if !(1..=1 << 20).contains(&v) {
         return Err(format!("'{s}' must be between 1 and {}", 1 << 20));
     }
@@ -263,7 +274,11 @@ pub struct BenchArgs {
     #[arg(long, value_enum, default_value = "pt")]
     pub mode: Mode,
     /// Adaptive error thresholds to render at.
-    #[arg(long, value_delimiter = ',', default_value = "0.4,0.2,0.1,0.05,0.025,0.0125")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "0.4,0.2,0.1,0.05,0.025,0.0125"
+    )]
     pub thresholds: Vec<f32>,
     /// Fixed sample counts to render at (non-adaptive), e.g. 1,2,4,8.
     #[arg(long, value_delimiter = ',')]

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use candela_core::device::Device;
-use candela_core::driver::{self, RenderSettings, ClockHost, StopReason};
+use candela_core::driver::{self, ClockHost, RenderSettings, StopReason};
 use candela_core::metrics;
 use candela_cpu::CpuDevice;
 
@@ -35,7 +35,11 @@ pub struct Point {
 
 /// Time at which a log-log interpolation of (time, relMSE) first reaches `target`.
 pub fn time_to(points: &[(f64, f64)], target: f64) -> Option<f64> {
-    let mut p: Vec<(f64, f64)> = points.iter().copied().filter(|(t, e)| *t > 0.0 && *e > 0.0).collect();
+    let mut p: Vec<(f64, f64)> = points
+        .iter()
+        .copied()
+        .filter(|(t, e)| *t > 0.0 && *e > 0.0)
+        .collect();
     p.sort_by(|a, b| a.0.total_cmp(&b.0));
     for w in p.windows(2) {
         let ((t0, e0), (t1, e1)) = (w[0], w[1]);
@@ -53,13 +57,17 @@ pub fn time_to(points: &[(f64, f64)], target: f64) -> Option<f64> {
 /// Runs `candela bench`.
 pub fn run(a: BenchArgs) -> Result<(), String> {
     if a.backend == Backend::Wgpu {
-        return Err("--backend wgpu: this build has no wgpu backend yet (use --backend cpu)".into());
+        return Err(
+            "--backend wgpu: this build has no wgpu backend yet (use --backend cpu)".into(),
+        );
     }
     if a.mode == Mode::Hybrid {
-        return Err("--mode hybrid: the irradiance cache is not implemented yet (use --mode pt)".into());
+        return Err(
+            "--mode hybrid: the irradiance cache is not implemented yet (use --mode pt)".into(),
+        );
     }
-    let (rw, rh, reference) =
-        candela_io::read_exr(&a.reference).map_err(|e| format!("--reference {}: {e}", a.reference.display()))?;
+    let (rw, rh, reference) = candela_io::read_exr(&a.reference)
+        .map_err(|e| format!("--reference {}: {e}", a.reference.display()))?;
     let setup = scene_setup::load(a.scene.as_deref(), &a.camera)?;
     let (w, h) = (setup.width, setup.height);
     let reference = if (rw, rh) == (w, h) {
@@ -98,7 +106,8 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
                 s.max_spp = value as u32;
             }
             let t = std::time::Instant::now();
-            let (img, stats) = driver::render(&mut device, &setup.scene, &s, &mut ClockHost::new()).map_err(|e| e.to_string())?;
+            let (img, stats) = driver::render(&mut device, &setup.scene, &s, &mut ClockHost::new())
+                .map_err(|e| e.to_string())?;
             let time_s = t.elapsed().as_secs_f64();
             let err = metrics::compare(&img.pixels, &reference);
             eprintln!(
@@ -128,14 +137,28 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
         let _ = writeln!(
             csv,
             "cpu,pt,{},{},{},{:.4},{:.2},{},{:.6e},{:.6e},{:.6e},{:.6e},\"{}\",{:.4}",
-            p.kind, p.value, p.seed, p.time_s, p.spp_mean, p.rays, p.err.relmse, p.err.rmse, p.err.mae, p.estimated,
-            info.name, setup.build_s
+            p.kind,
+            p.value,
+            p.seed,
+            p.time_s,
+            p.spp_mean,
+            p.rays,
+            p.err.relmse,
+            p.err.rmse,
+            p.err.mae,
+            p.estimated,
+            info.name,
+            setup.build_s
         );
     }
     let csv_path = PathBuf::from(format!("{}.csv", a.output.display()));
     std::fs::write(&csv_path, csv).map_err(|e| format!("-o {}: {e}", csv_path.display()))?;
     for kind in ["threshold", "spp"] {
-        let pts: Vec<(f64, f64)> = points.iter().filter(|p| p.kind == kind).map(|p| (p.time_s, p.err.relmse)).collect();
+        let pts: Vec<(f64, f64)> = points
+            .iter()
+            .filter(|p| p.kind == kind)
+            .map(|p| (p.time_s, p.err.relmse))
+            .collect();
         if pts.is_empty() {
             continue;
         }

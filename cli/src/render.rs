@@ -14,22 +14,36 @@ use crate::stats::{to_json, Value};
 
 /// Checks that `path` names an image format we write.
 pub fn check_output(path: &Path) -> Result<(), String> {
-    match path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()) {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+    {
         Some(e) if e == "exr" || e == "png" => Ok(()),
-        _ => Err(format!("-o {}: the output must end in .exr or .png", path.display())),
+        _ => Err(format!(
+            "-o {}: the output must end in .exr or .png",
+            path.display()
+        )),
     }
 }
 
 /// Runs `candela render`.
 pub fn run(a: RenderArgs) -> Result<(), String> {
     if a.backend == Backend::Wgpu {
-        return Err("--backend wgpu: this build has no wgpu backend yet (use --backend cpu)".into());
+        return Err(
+            "--backend wgpu: this build has no wgpu backend yet (use --backend cpu)".into(),
+        );
     }
     if a.mode == Mode::Hybrid {
-        return Err("--mode hybrid: the irradiance cache is not implemented yet (use --mode pt)".into());
+        return Err(
+            "--mode hybrid: the irradiance cache is not implemented yet (use --mode pt)".into(),
+        );
     }
     if a.min_spp > a.max_spp {
-        return Err(format!("--min-spp {} is larger than --max-spp {}", a.min_spp, a.max_spp));
+        return Err(format!(
+            "--min-spp {} is larger than --max-spp {}",
+            a.min_spp, a.max_spp
+        ));
     }
     check_output(&a.output)?;
     let total = std::time::Instant::now();
@@ -42,7 +56,11 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
     let settings = RenderSettings {
         width: setup.width,
         height: setup.height,
-        tile_size: if a.tile_size == 8 { TileSize::Eight } else { TileSize::Sixteen },
+        tile_size: if a.tile_size == 8 {
+            TileSize::Eight
+        } else {
+            TileSize::Sixteen
+        },
         seed: a.seed,
         max_depth: a.max_depth,
         shadow_rays: a.shadow_rays,
@@ -57,8 +75,8 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
         ..RenderSettings::default()
     };
     let mut host = CliHost::new(a.quiet);
-    let (image, stats) =
-        driver::render(&mut device, &setup.scene, &settings, &mut host).map_err(|e| e.to_string())?;
+    let (image, stats) = driver::render(&mut device, &setup.scene, &settings, &mut host)
+        .map_err(|e| e.to_string())?;
     host.finish();
     candela_io::write_image(&a.output, image.width, image.height, &image.pixels)
         .map_err(|e| format!("-o {}: {e}", a.output.display()))?;
@@ -93,7 +111,10 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
             ("cache_s", Value::Num(0.0)),
             ("render_s", Value::Num(stats.render_s)),
             ("rays", Value::Num(stats.rays as f64)),
-            ("rays_per_s", Value::Num(stats.rays as f64 / stats.render_s.max(1e-9))),
+            (
+                "rays_per_s",
+                Value::Num(stats.rays as f64 / stats.render_s.max(1e-9)),
+            ),
             ("spp_mean", Value::Num(stats.spp_mean)),
             ("spp_max", Value::Num(stats.spp_max as f64)),
             ("passes", Value::Num(stats.passes as f64)),

@@ -54,11 +54,14 @@ pub fn load(path: Option<&Path>, cam: &CameraArgs) -> Result<Setup, String> {
     let width = cam.width.or(loaded.width).unwrap_or(1024);
     let height = cam.height.or(loaded.height).unwrap_or(768);
     if (width as u64) * (height as u64) > (1u64 << 28) {
-        return Err(format!("--width {width} --height {height}: more than 2^28 pixels"));
+        return Err(format!(
+            "--width {width} --height {height}: more than 2^28 pixels"
+        ));
     }
     let name = path.map_or("built-in scene".to_string(), |p| p.display().to_string());
     let t = std::time::Instant::now();
-    let scene = PreparedScene::new(&scene, &KdParams::default()).map_err(|e| format!("{name}: {e}"))?;
+    let scene =
+        PreparedScene::new(&scene, &KdParams::default()).map_err(|e| format!("{name}: {e}"))?;
     Ok(Setup {
         scene,
         width,

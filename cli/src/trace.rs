@@ -46,7 +46,9 @@ pub fn encode_hits(hits: &[Hit]) -> Vec<u8> {
 /// Runs `candela trace`.
 pub fn run(a: TraceArgs) -> Result<(), String> {
     if a.backend == Backend::Wgpu {
-        return Err("--backend wgpu: this build has no wgpu backend yet (use --backend cpu)".into());
+        return Err(
+            "--backend wgpu: this build has no wgpu backend yet (use --backend cpu)".into(),
+        );
     }
     let rays = read_rays(&a.rays)?;
     let setup = scene_setup::load(Some(&a.scene), &Default::default())?;
@@ -58,7 +60,9 @@ pub fn run(a: TraceArgs) -> Result<(), String> {
         Traversal::Split => TraversalMode::Split,
     };
     let t = std::time::Instant::now();
-    device.trace(&rays, &mut hits, mode).map_err(|e| e.to_string())?;
+    device
+        .trace(&rays, &mut hits, mode)
+        .map_err(|e| e.to_string())?;
     let secs = t.elapsed().as_secs_f64();
     let tmp = a.hits.with_extension("tmp");
     std::fs::write(&tmp, encode_hits(&hits))

@@ -95,5 +95,10 @@ pub trait Device {
 
     /// Closest hits of arbitrary rays through the device's traversal and intersection (for
     /// `candela trace` and cross-backend tests).
-    fn trace(&mut self, rays: &[Ray], hits: &mut [Hit], mode: TraversalMode) -> Result<(), Self::Error>;
+    fn trace(
+        &mut self,
+        rays: &[Ray],
+        hits: &mut [Hit],
+        mode: TraversalMode,
+    ) -> Result<(), Self::Error>;
 }

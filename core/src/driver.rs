@@ -123,7 +123,11 @@ pub trait Host {
     /// Monotonic seconds (any origin). Hosts without a clock return 0 (no time limit).
     fn now(&self) -> f64;
     /// Called after each pass. `snapshot` reads the current image from the device on demand.
-    fn on_pass(&mut self, report: &PassReport, snapshot: &mut dyn FnMut() -> Option<Image>) -> Control {
+    fn on_pass(
+        &mut self,
+        report: &PassReport,
+        snapshot: &mut dyn FnMut() -> Option<Image>,
+    ) -> Control {
         let _ = (report, snapshot);
         Control::Continue
     }
@@ -207,7 +211,11 @@ pub fn render<D: Device, H: Host>(
     host: &mut H,
 ) -> Result<(Image, RenderStats), D::Error> {
     let start = host.now();
-    let grid = TileGrid::new(settings.width.max(1), settings.height.max(1), settings.tile_size);
+    let grid = TileGrid::new(
+        settings.width.max(1),
+        settings.height.max(1),
+        settings.tile_size,
+    );
     let t2 = settings.tile_size.pixels();
     let mut frame = frame_params(scene, settings, &grid);
     let camera = scene.camera.frame(grid.width, grid.height);

@@ -57,7 +57,12 @@ pub fn mean_rgb(x: &[[f32; 3]]) -> [f64; 3] {
 }
 
 /// `n`×`n` box downsampling (`w`, `h` divisible by `n`; extra rows/columns are dropped).
-pub fn downsample_box(w: u32, h: u32, rgb: &[[f32; 3]], n: u32) -> (u32, u32, alloc::vec::Vec<[f32; 3]>) {
+pub fn downsample_box(
+    w: u32,
+    h: u32,
+    rgb: &[[f32; 3]],
+    n: u32,
+) -> (u32, u32, alloc::vec::Vec<[f32; 3]>) {
     let n = n.max(1);
     let (ow, oh) = (w / n, h / n);
     let mut out = alloc::vec![[0.0f32; 3]; (ow * oh) as usize];

@@ -1,12 +1,29 @@
-//! Shared helpers of Candela's integration tests: image metrics and test-data paths.
+//! Shared helpers of Candela's integration tests: image metrics, test-data paths, and the
+//! backend-generic harness of the hard-case suite (`tests/hard_*.rs`).
+//!
+//! | module | job |
+//! |---|---|
+//! | [`harness`] | the [`harness::TestBackend`] trait and the list of backends every case runs on |
+//! | [`scenes`] | building small scenes in code, fixed-spp render settings |
+//! | [`meshes`] | generated meshes: cube, icosphere, double cone |
+//! | [`brute`] | brute-force f32 and f64 reference intersectors |
+//! | [`rng`] | a deterministic random-number generator for rays |
 
 use std::path::PathBuf;
+
+pub mod brute;
+pub mod harness;
+pub mod meshes;
+pub mod rng;
+pub mod scenes;
 
 pub use candela_core::metrics::{compare, mean_rgb};
 
 /// `tests/data/<rel>`.
 pub fn data(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data").join(rel)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("data")
+        .join(rel)
 }
 
 /// DESIGN.md's relMSE: mean over pixels and channels of (x − r)² / (r² + 0.01).

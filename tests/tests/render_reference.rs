@@ -9,7 +9,12 @@ use candela_core::scene::PreparedScene;
 use candela_cpu::CpuDevice;
 use candela_tests::{data, mean_rgb, relmse};
 
-fn render(spp: (u32, u32, f32), seed: u32, threads: usize, traversal: TraversalMode) -> Vec<[f32; 3]> {
+fn render(
+    spp: (u32, u32, f32),
+    seed: u32,
+    threads: usize,
+    traversal: TraversalMode,
+) -> Vec<[f32; 3]> {
     let loaded = candela_io::builtin_scene();
     let scene = PreparedScene::new(&loaded.scene, &KdParams::default()).unwrap();
     let mut dev = CpuDevice::new(threads);
@@ -26,14 +31,18 @@ fn render(spp: (u32, u32, f32), seed: u32, threads: usize, traversal: TraversalM
     };
     let (img, stats) = driver::render(&mut dev, &scene, &settings, &mut SilentHost).unwrap();
     assert!(stats.spp_max <= spp.1 && stats.spp_mean >= spp.0 as f64);
-    eprintln!("{:.1} spp mean, {} spp max, {:.2e} estimated relMSE", stats.spp_mean, stats.spp_max, stats.error_estimate);
+    eprintln!(
+        "{:.1} spp mean, {} spp max, {:.2e} estimated relMSE",
+        stats.spp_mean, stats.spp_max, stats.error_estimate
+    );
     assert_eq!(stats.invalid_samples, 0, "non-finite samples");
     img.pixels
 }
 
 #[test]
 fn cpu_render_matches_mitsuba_reference() {
-    let (w, h, reference) = candela_io::read_exr(&data("cornell-teapot/reference-128x96.exr")).unwrap();
+    let (w, h, reference) =
+        candela_io::read_exr(&data("cornell-teapot/reference-128x96.exr")).unwrap();
     assert_eq!((w, h), (128, 96));
     // Adaptive: most pixels converge early, the anti-aliased edges of the light take the most.
     let img = render((128, 16384, 0.03), 1, 0, TraversalMode::Merged);
@@ -42,7 +51,12 @@ fn cpu_render_matches_mitsuba_reference() {
     eprintln!("relMSE {e:.3e}, mean {m:?} vs reference {r:?}");
     assert!(e <= 1e-4, "relMSE {e:.3e} > 1e-4");
     for c in 0..3 {
-        assert!((m[c] - r[c]).abs() <= 0.01 * r[c], "channel {c}: mean {} vs {}", m[c], r[c]);
+        assert!(
+            (m[c] - r[c]).abs() <= 0.01 * r[c],
+            "channel {c}: mean {} vs {}",
+            m[c],
+            r[c]
+        );
     }
 }
 
@@ -55,5 +69,8 @@ fn image_does_not_depend_on_thread_count_or_traversal_kernel() {
     let differing = a.iter().zip(&c).filter(|(x, y)| x != y).count();
     // Split traversal finds the same closest hits; exact float ties could pick another leaf's
     // copy of the same triangle, which gives the identical hit, so images must match exactly.
-    assert_eq!(differing, 0, "merged and split traversal disagree on {differing} pixels");
+    assert_eq!(
+        differing, 0,
+        "merged and split traversal disagree on {differing} pixels"
+    );
 }

@@ -55,8 +55,16 @@ impl FilmPixel {
     pub fn half_means(&self, n: u32) -> (Vec3, Vec3) {
         let n_even = n.div_ceil(2);
         let n_odd = n / 2;
-        let mo = if n_odd > 0 { self.odd() / n_odd as f32 } else { Vec3::ZERO };
-        let me = if n_even > 0 { self.even() / n_even as f32 } else { Vec3::ZERO };
+        let mo = if n_odd > 0 {
+            self.odd() / n_odd as f32
+        } else {
+            Vec3::ZERO
+        };
+        let me = if n_even > 0 {
+            self.even() / n_even as f32
+        } else {
+            Vec3::ZERO
+        };
         (mo, me)
     }
 }

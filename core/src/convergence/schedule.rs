@@ -79,7 +79,7 @@ impl Schedule {
     pub fn tile_finished(&self, t: &TileRecord) -> bool {
         let s = &self.settings;
         t.counter >= s.max_spp
-            || (t.counter >= s.min_spp && t.counter % 2 == 0 && t.max_diff < s.error)
+            || (t.counter >= s.min_spp && t.counter.is_multiple_of(2) && t.max_diff < s.error)
     }
 
     /// Takes the next batch: at most `TMAX / rpp` tiles from the front of the list, each with

@@ -58,7 +58,11 @@ impl Ray {
     /// True when every component is finite, the direction is non-zero and `t_min <= t_max`
     /// (`t_max` may be +inf). Invalid rays are reported as misses by every tracer.
     pub fn is_valid(&self) -> bool {
-        let finite = self.origin.iter().chain(self.dir.iter()).all(|c| c.is_finite());
+        let finite = self
+            .origin
+            .iter()
+            .chain(self.dir.iter())
+            .all(|c| c.is_finite());
         finite
             && self.dir.iter().any(|&c| c != 0.0)
             && self.t_min.is_finite()

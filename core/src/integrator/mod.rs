@@ -6,7 +6,7 @@
 //!
 //! Stage order for one pass (driven by [`crate::driver`]):
 //! 1. [`generate`] — a camera ray per (tile, sample, Morton pixel) slot;
-//! 2–3. traversal + intersection ([`crate::accel`]) — closest hits;
+//! 2. and 3. traversal + intersection ([`crate::accel`]) — closest hits;
 //! 4. [`shadow`] — `shadow_rays` light samples per vertex, their occlusion as a bit mask;
 //! 5. [`shade`] — emission (MIS-weighted) and the unoccluded direct light;
 //! 6. [`materials`] — BSDF sampling of the continuation ray, Russian roulette, termination;

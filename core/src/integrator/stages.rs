@@ -96,9 +96,19 @@ struct NeeSample {
 /// Light sample `k` of the vertex at `bounce`; `None` when it cannot contribute (no lights, the
 /// light faces away, a degenerate distance).
 #[inline]
-fn nee_sample(scene: &PreparedScene, rng: &PathRng, bounce: u32, k: u32, v: &Vertex) -> Option<NeeSample> {
+fn nee_sample(
+    scene: &PreparedScene,
+    rng: &PathRng,
+    bounce: u32,
+    k: u32,
+    v: &Vertex,
+) -> Option<NeeSample> {
     let d = Dim::Light as u32 + 3 * k;
-    let u = [rng.get(bounce, d), rng.get(bounce, d + 1), rng.get(bounce, d + 2)];
+    let u = [
+        rng.get(bounce, d),
+        rng.get(bounce, d + 1),
+        rng.get(bounce, d + 2),
+    ];
     let ls = scene
         .lights
         .sample(&scene.tris, &scene.tri_material, &scene.materials, u)?;
@@ -114,7 +124,11 @@ fn nee_sample(scene: &PreparedScene, rng: &PathRng, bounce: u32, k: u32, v: &Ver
         return None; // one-sided emitter seen from behind
     }
     let le = scene.materials[scene.tri_material[ls.triangle as usize] as usize].emission();
-    let side = if wi.dot(v.sp.ng) >= 0.0 { v.sp.ng } else { -v.sp.ng };
+    let side = if wi.dot(v.sp.ng) >= 0.0 {
+        v.sp.ng
+    } else {
+        -v.sp.ng
+    };
     let origin = offset_ray_origin(v.sp.p, side);
     // cos_y > 0: the light's front normal faces the vertex, so lift the target toward it.
     let target = offset_ray_origin(ls.point, ls.normal);
@@ -174,7 +188,14 @@ fn power_heuristic(a: f32, b: f32) -> f32 {
 
 /// Stage 5, shading: adds the emission seen at the hit (MIS-weighted against light sampling) and
 /// the direct light of the unoccluded shadow samples in `mask`.
-pub fn shade(scene: &PreparedScene, frame: &FrameParams, path: &mut PathState, ray: &Ray, hit: &Hit, mask: u32) {
+pub fn shade(
+    scene: &PreparedScene,
+    frame: &FrameParams,
+    path: &mut PathState,
+    ray: &Ray,
+    hit: &Hit,
+    mask: u32,
+) {
     if !path.alive() || !hit.is_hit() {
         return;
     }
@@ -221,7 +242,13 @@ pub fn shade(scene: &PreparedScene, frame: &FrameParams, path: &mut PathState, r
 /// Stage 6, materials: samples the continuation ray, applies Russian roulette (Mitsuba's rule:
 /// from depth `rr_depth`, `q = min(max(β)·η², 0.95)`), or ends the path. Returns whether the path
 /// lives on; `ray` becomes the next ray.
-pub fn materials(scene: &PreparedScene, frame: &FrameParams, path: &mut PathState, ray: &mut Ray, hit: &Hit) -> bool {
+pub fn materials(
+    scene: &PreparedScene,
+    frame: &FrameParams,
+    path: &mut PathState,
+    ray: &mut Ray,
+    hit: &Hit,
+) -> bool {
     if !path.alive() {
         return false;
     }
@@ -235,7 +262,11 @@ pub fn materials(scene: &PreparedScene, frame: &FrameParams, path: &mut PathStat
     let v = vertex(scene, ray, hit);
     let rng = PathRng::from_key(path.rng_key);
     let b = path.bounce;
-    let u = [rng.at(b, Dim::Bsdf0), rng.at(b, Dim::Bsdf1), rng.at(b, Dim::Bsdf2)];
+    let u = [
+        rng.at(b, Dim::Bsdf0),
+        rng.at(b, Dim::Bsdf1),
+        rng.at(b, Dim::Bsdf2),
+    ];
     let Some(bs) = bsdf::sample(v.material, v.wo, u) else {
         return kill(path);
     };
@@ -253,12 +284,20 @@ pub fn materials(scene: &PreparedScene, frame: &FrameParams, path: &mut PathStat
     if !(beta.max_element() > 0.0) || !beta.is_finite() {
         return kill(path);
     }
-    let side = if wi.dot(v.sp.ng) >= 0.0 { v.sp.ng } else { -v.sp.ng };
+    let side = if wi.dot(v.sp.ng) >= 0.0 {
+        v.sp.ng
+    } else {
+        -v.sp.ng
+    };
     *ray = Ray::new(offset_ray_origin(v.sp.p, side), wi, 0.0, f32::INFINITY);
     path.throughput = beta.to_array();
     path.eta = eta;
     path.bsdf_pdf = bs.pdf;
-    path.flags = if bs.delta { PATH_ALIVE | PATH_SPECULAR } else { PATH_ALIVE };
+    path.flags = if bs.delta {
+        PATH_ALIVE | PATH_SPECULAR
+    } else {
+        PATH_ALIVE
+    };
     path.bounce += 1;
     true
 }
@@ -293,7 +332,11 @@ pub fn save_tile(
                 l = Vec3::ZERO;
                 invalid += 1;
             }
-            let sums = if (tile.counter + s) % 2 == 1 { &mut px.odd } else { &mut px.even };
+            let sums = if (tile.counter + s) % 2 == 1 {
+                &mut px.odd
+            } else {
+                &mut px.even
+            };
             sums[0] += l.x;
             sums[1] += l.y;
             sums[2] += l.z;

@@ -8,6 +8,4 @@ pub mod rng;
 pub mod warp;
 
 pub use rng::{Dim, PathRng};
-pub use warp::{
-    concentric_disk, cosine_hemisphere, orthonormal_basis, uniform_triangle, Frame,
-};
+pub use warp::{concentric_disk, cosine_hemisphere, orthonormal_basis, uniform_triangle, Frame};

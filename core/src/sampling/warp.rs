@@ -14,7 +14,10 @@ pub fn concentric_disk(u1: f32, u2: f32) -> Vec2 {
     let (r, phi) = if a.abs() > b.abs() {
         (a, core::f32::consts::FRAC_PI_4 * (b / a))
     } else {
-        (b, core::f32::consts::FRAC_PI_2 - core::f32::consts::FRAC_PI_4 * (a / b))
+        (
+            b,
+            core::f32::consts::FRAC_PI_2 - core::f32::consts::FRAC_PI_4 * (a / b),
+        )
     };
     Vec2::new(r * math::cos(phi), r * math::sin(phi))
 }
@@ -83,7 +86,12 @@ mod tests {
 
     #[test]
     fn basis_is_orthonormal() {
-        for n in [Vec3::Z, -Vec3::Z, Vec3::X, Vec3::new(0.3, -0.5, 0.8).normalize()] {
+        for n in [
+            Vec3::Z,
+            -Vec3::Z,
+            Vec3::X,
+            Vec3::new(0.3, -0.5, 0.8).normalize(),
+        ] {
             let f = Frame::new(n);
             assert!((f.s.length() - 1.0).abs() < 1e-5);
             assert!(f.s.dot(f.t).abs() < 1e-5 && f.s.dot(n).abs() < 1e-5);

@@ -5,7 +5,9 @@ use alloc::vec::Vec;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
-use super::{validate, Camera, Features, LightTable, Material, Scene, SceneError, SceneReport, NO_NORMAL};
+use super::{
+    validate, Camera, Features, LightTable, Material, Scene, SceneError, SceneReport, NO_NORMAL,
+};
 use crate::accel::{KdParams, KdTree};
 use crate::geometry::TriVerts;
 use crate::math::Aabb;

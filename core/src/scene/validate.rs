@@ -70,9 +70,15 @@ impl fmt::Display for SceneError {
                 write!(f, "triangle {triangle} references missing normal {normal}")
             }
             SceneError::MaterialOutOfRange { triangle, material } => {
-                write!(f, "triangle {triangle} references missing material {material}")
+                write!(
+                    f,
+                    "triangle {triangle} references missing material {material}"
+                )
             }
-            SceneError::InvalidMaterial { material, parameter } => {
+            SceneError::InvalidMaterial {
+                material,
+                parameter,
+            } => {
                 write!(f, "material {material}: invalid {parameter}")
             }
             SceneError::InvalidCamera { parameter } => write!(f, "camera: invalid {parameter}"),
@@ -110,7 +116,12 @@ pub fn validate(scene: &Scene) -> Result<SceneReport, SceneError> {
         return Err(SceneError::NonFiniteNormal { normal });
     }
     for (material, m) in scene.materials.iter().enumerate() {
-        let bad = |parameter| Err(SceneError::InvalidMaterial { material, parameter });
+        let bad = |parameter| {
+            Err(SceneError::InvalidMaterial {
+                material,
+                parameter,
+            })
+        };
         if !m.albedo.iter().all(|c| c.is_finite() && *c >= 0.0) {
             return bad("reflectance (Kd/Ks)");
         }
@@ -138,8 +149,7 @@ pub fn validate(scene: &Scene) -> Result<SceneReport, SceneError> {
             if let Some(&normal) = t.normals.iter().find(|&&n| n >= nn) {
                 return Err(SceneError::NormalOutOfRange { triangle, normal });
             }
-            if t
-                .normals
+            if t.normals
                 .iter()
                 .any(|&n| scene.normals[n as usize].length_squared() == 0.0)
             {

@@ -106,7 +106,10 @@ mod tests {
                 }
             }
             assert_eq!(inside, 37 * 21);
-            assert!(seen.iter().all(|&c| c == 1), "a pixel was written twice or never");
+            assert!(
+                seen.iter().all(|&c| c == 1),
+                "a pixel was written twice or never"
+            );
         }
     }
 }

@@ -5,11 +5,13 @@
 
 use candela_core::accel::KdParams;
 use candela_core::device::Device;
-use candela_core::driver::{self, RenderSettings, ClockHost};
+use candela_core::driver::{self, ClockHost, RenderSettings};
 use candela_core::scene::PreparedScene;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let out = std::env::args().nth(1).unwrap_or_else(|| "builtin.png".into());
+    let out = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "builtin.png".into());
     let loaded = candela_io::builtin_scene();
     let scene = PreparedScene::new(&loaded.scene, &KdParams::default())?;
     let mut device = candela_cpu::CpuDevice::new(0);
@@ -21,6 +23,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let (image, stats) = driver::render(&mut device, &scene, &settings, &mut ClockHost::new())?;
     candela_io::write_image(out.as_ref(), image.width, image.height, &image.pixels)?;
-    println!("wrote {out}: {:.1} spp mean, {} rays", stats.spp_mean, stats.rays);
+    println!(
+        "wrote {out}: {:.1} spp mean, {} rays",
+        stats.spp_mean, stats.rays
+    );
     Ok(())
 }

@@ -4,12 +4,15 @@
 
 use candela_core::accel::KdParams;
 use candela_core::device::Device;
-use candela_core::driver::{self, RenderSettings, ClockHost};
+use candela_core::driver::{self, ClockHost, RenderSettings};
 use candela_core::scene::PreparedScene;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let (Some(obj), out) = (args.next(), args.next().unwrap_or_else(|| "render.exr".into())) else {
+    let (Some(obj), out) = (
+        args.next(),
+        args.next().unwrap_or_else(|| "render.exr".into()),
+    ) else {
         eprintln!("usage: render_obj SCENE.obj [OUT.exr]");
         std::process::exit(2);
     };
@@ -28,6 +31,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let (image, stats) = driver::render(&mut device, &scene, &settings, &mut ClockHost::new())?;
     candela_io::write_image(out.as_ref(), image.width, image.height, &image.pixels)?;
-    println!("wrote {out}: {:.1} spp mean, {:.2} s", stats.spp_mean, stats.render_s);
+    println!(
+        "wrote {out}: {:.1} spp mean, {:.2} s",
+        stats.spp_mean, stats.render_s
+    );
     Ok(())
 }
