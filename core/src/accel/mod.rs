@@ -1,24 +1,41 @@
 //! The SAH kd-tree (Wald & Havran 2006): O(N log N) build with perfect splits, a flat 8-byte
 //! node array plus a leaf index list, stack traversal and the paper's leaf-list traversal with
 //! kd-restart.
+//!
+//! | file | job |
+//! |---|---|
+//! | `node.rs` | the 8-byte [`KdNode`] and its accessors |
+//! | `clip.rs` | perfect-split bounds: Sutherland–Hodgman clipping in f64 |
+//! | `build.rs` | the event-sweep builder |
+//! | `traverse.rs` | the stack walk ([`KdTree::intersect`], [`KdTree::occluded`]) and the shared robustness rules |
+//! | `leaf_list.rs` | the paper's traversal/intersection kernels over GPU-storable state |
+//!
+//! Triangles are referenced by their index in the slice given to [`KdTree::build`]; the same
+//! slice must be passed to the queries. Zero-area triangles and triangles with NaN or infinite
+//! coordinates are dropped by the build (and counted), so they are never hit.
+//!
+//! Ray semantics for every query: hits with `ray.t_min < t <= ray.t_max`; the closest wins, and
+//! equal `t` goes to the lower triangle index. Invalid rays ([`Ray::is_valid`]) miss.
 
 use alloc::vec::Vec;
 
 use crate::geometry::{Hit, Ray, TriVerts};
 use crate::math::Aabb;
-use bytemuck::{Pod, Zeroable};
 
-/// A flat kd-tree node (8 bytes, PBRT layout): `word0` = split position bits (inner) or first
-/// index into [`KdTree::leaf_tris`] (leaf); `word1 = (above_child_or_count << 2) | axis`, axis 3
-/// = leaf. The below child is the next node.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
-pub struct KdNode {
-    /// Split bits or first leaf index.
-    pub word0: u32,
-    /// Child / count and axis.
-    pub word1: u32,
-}
+mod build;
+mod clip;
+pub mod leaf_list;
+mod node;
+#[cfg(test)]
+pub(crate) mod test_meshes;
+#[cfg(test)]
+mod tests;
+pub mod traverse;
+
+pub use leaf_list::{
+    intersect_leaves, traverse_leaves, LeafList, TraceState, LEAF_LIST_LEN, MAX_RESTARTS,
+};
+pub use node::KdNode;
 
 /// Build parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -60,10 +77,13 @@ pub struct KdStats {
     pub depth: u32,
     /// Triangle references in leaves.
     pub leaf_refs: u32,
-    /// SAH cost of the tree.
+    /// SAH cost of the tree: `Σ_inner K_T·SA(n)/SA(root) + Σ_leaf K_I·N(l)·SA(l)/SA(root)`
+    /// (without the empty-space bonus).
     pub sah_cost: f32,
     /// Zero-area triangles dropped before the build.
     pub degenerate: u32,
+    /// Triangles with NaN or infinite coordinates dropped before the build.
+    pub invalid: u32,
 }
 
 /// A built kd-tree.
@@ -71,7 +91,7 @@ pub struct KdStats {
 pub struct KdTree {
     /// Nodes, root first.
     pub nodes: Vec<KdNode>,
-    /// Triangle indices referenced by leaves.
+    /// Triangle indices referenced by leaves (ascending within each leaf).
     pub leaf_tris: Vec<u32>,
     /// Scene bounds.
     pub bounds: Aabb,
@@ -87,17 +107,40 @@ impl Default for Aabb {
     }
 }
 
+/// Buckets of [`KdTree::leaf_histogram`]: leaves with 0..=15 triangles, then 16 or more.
+pub const LEAF_HISTOGRAM_BUCKETS: usize = 17;
+
 impl KdTree {
     /// Builds the tree over `tris`.
-    pub fn build(_tris: &[TriVerts], _params: &KdParams) -> KdTree {
-        todo!("kd build")
+    pub fn build(tris: &[TriVerts], params: &KdParams) -> KdTree {
+        build::build(tris, params)
     }
-    /// Closest hit in `[ray.t_min, ray.t_max]`.
-    pub fn intersect(&self, _tris: &[TriVerts], _ray: &Ray) -> Hit {
-        todo!("kd intersect")
+    /// Closest hit in `(ray.t_min, ray.t_max]`.
+    pub fn intersect(&self, tris: &[TriVerts], ray: &Ray) -> Hit {
+        traverse::trace(self, tris, ray, false)
     }
-    /// True when anything lies in `[ray.t_min, ray.t_max]`.
-    pub fn occluded(&self, _tris: &[TriVerts], _ray: &Ray) -> bool {
-        todo!("kd occluded")
+    /// True when anything lies in `(ray.t_min, ray.t_max]`.
+    pub fn occluded(&self, tris: &[TriVerts], ray: &Ray) -> bool {
+        traverse::trace(self, tris, ray, true).is_hit()
+    }
+    /// Closest hit through the paper's leaf-list kernels with kd-restart
+    /// ([`traverse_leaves`] / [`intersect_leaves`] in a loop). Equal to [`KdTree::intersect`].
+    pub fn intersect_restart(&self, tris: &[TriVerts], ray: &Ray) -> Hit {
+        leaf_list::run(self, tris, ray, TraceState::new(ray)).hit()
+    }
+    /// Occlusion through the leaf-list kernels. Equal to [`KdTree::occluded`].
+    pub fn occluded_restart(&self, tris: &[TriVerts], ray: &Ray) -> bool {
+        leaf_list::run(self, tris, ray, TraceState::new_occlusion(ray))
+            .hit()
+            .is_hit()
+    }
+    /// Leaf counts by size: entry `i < 16` counts leaves with `i` triangles, entry 16 those with
+    /// 16 or more.
+    pub fn leaf_histogram(&self) -> [u32; LEAF_HISTOGRAM_BUCKETS] {
+        let mut h = [0u32; LEAF_HISTOGRAM_BUCKETS];
+        for n in self.nodes.iter().filter(|n| n.is_leaf()) {
+            h[(n.count() as usize).min(LEAF_HISTOGRAM_BUCKETS - 1)] += 1;
+        }
+        h
     }
 }

@@ -1,4 +1,27 @@
 //! Watertight ray–triangle intersection (Woop, Benthin & Wald 2013, JCGT 2(1)).
+//!
+//! The ray is turned into a shear transform that maps its direction onto `+z`; each vertex is
+//! projected through one helper ([`RayPrecomp`] + `project`), so a vertex shared by several
+//! triangles gets bit-identical 2-D coordinates in all of them. The three 2-D edge functions
+//! then decide inside/outside. Two rules make the test gap-free along shared edges:
+//!
+//! * exact zeros count as inside (a ray through an edge or vertex hits at least one triangle);
+//! * every vertex is projected through the same helper, so a shared edge's endpoints have the
+//!   same 2-D coordinates in both triangles, and the two triangles evaluate that edge as
+//!   `a·b − c·d` and `c·d − a·b`: exact negatives in IEEE arithmetic (both products round the
+//!   same, and round-to-nearest is symmetric), so a point cannot be outside both.
+//!
+//! **GPU port.** A GPU compiler may contract `a·b − c·d` into an FMA (SPIR-V allows it, WGSL
+//! cannot forbid it), and `fma(a,b,−cd)` is not the negation of `fma(c,d,−ab)`. A port must
+//! therefore evaluate each edge with its endpoints in a canonical order (the lexicographically
+//! smaller projected point first) and negate the result when the triangle's own order is the
+//! other one, so both triangles run the identical instruction sequence (ALGORITHMS.md §3).
+//! [`intersect_triangle_canonical`] is that form and is what the WGSL mirrors. Rust never
+//! contracts, so on the CPU the canonical form returns the same values as
+//! [`intersect_triangle`] (zeros may differ in sign only), which a test checks; the CPU uses the
+//! plain form because the ordering costs 25–45 % of ray throughput (data-dependent branches).
+//!
+//! There is no back-face culling: walls block light from both sides.
 
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
@@ -47,25 +70,357 @@ impl TriVerts {
 pub struct RayPrecomp {
     /// Ray origin.
     pub org: Vec3,
-    /// Permuted axes (kz = dominant direction axis).
+    /// Permuted axes `[kx, ky, kz]` (kz = dominant direction axis).
     pub k: [usize; 3],
-    /// Shear constants Sx, Sy, Sz.
+    /// Shear constants Sx, Sy, Sz. All NaN for an invalid ray, which makes every test fail.
     pub s: [f32; 3],
+    /// The origin in permuted order: `[org[kx], org[ky], org[kz]]`.
+    pub org_k: [f32; 3],
 }
 
 impl RayPrecomp {
-    /// Precomputes the shear for `ray`.
-    pub fn new(_ray: &Ray) -> RayPrecomp {
-        todo!("watertight test: ray precomputation")
+    /// Precomputes the shear for `ray`. A ray with a NaN or infinite component or a zero
+    /// direction gets NaN shear constants, so [`intersect_triangle`] never reports a hit for it.
+    pub fn new(ray: &Ray) -> RayPrecomp {
+        let d = ray.dir;
+        let a = d.map(|c| f32::from_bits(c.to_bits() & 0x7fff_ffff));
+        // Dominant axis; ties go to the lower axis so the choice is deterministic.
+        let kz = if a[0] >= a[1] && a[0] >= a[2] {
+            0
+        } else if a[1] >= a[2] {
+            1
+        } else {
+            2
+        };
+        let mut kx = if kz == 2 { 0 } else { kz + 1 };
+        let mut ky = if kx == 2 { 0 } else { kx + 1 };
+        // Keep the winding of the projected triangle: a negative z swaps the x/y roles.
+        if d[kz] < 0.0 {
+            core::mem::swap(&mut kx, &mut ky);
+        }
+        let finite = ray.origin.iter().chain(d.iter()).all(|c| c.is_finite());
+        let s = if finite && d[kz] != 0.0 {
+            [d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]]
+        } else {
+            [f32::NAN; 3]
+        };
+        let o = ray.origin;
+        RayPrecomp {
+            org: Vec3::from_array(o),
+            k: [kx, ky, kz],
+            s,
+            org_k: [o[kx], o[ky], o[kz]],
+        }
     }
 }
 
-/// Tests `tri` against the ray; returns `(t, u, v)` for a hit with `t_min < t <= t_best`.
+/// A vertex in the ray's sheared space: 2-D position and the scaled depth `Sz·(v−o)[kz]`.
+#[derive(Clone, Copy)]
+struct Projected {
+    x: f32,
+    y: f32,
+    z: f32,
+}
+
+/// The one projection every vertex goes through (bit-identical for shared vertices).
+#[inline(always)]
+fn project(pre: &RayPrecomp, v: &[f32; 4]) -> Projected {
+    // `& 3` lets the compiler drop the bounds checks (k is always < 3).
+    let ax = v[pre.k[0] & 3] - pre.org_k[0];
+    let ay = v[pre.k[1] & 3] - pre.org_k[1];
+    let az = v[pre.k[2] & 3] - pre.org_k[2];
+    Projected {
+        x: ax - pre.s[0] * az,
+        y: ay - pre.s[1] * az,
+        z: pre.s[2] * az,
+    }
+}
+
+/// The 2-D edge function `p.x·q.y − p.y·q.x`.
+#[inline(always)]
+fn edge(p: Projected, q: Projected) -> f32 {
+    p.x * q.y - p.y * q.x
+}
+
+/// [`edge`] with the endpoints in canonical (lexicographic) order, negated when they were
+/// swapped: the FMA-proof form a GPU port must use.
+#[inline(always)]
+fn edge_canonical(p: Projected, q: Projected) -> f32 {
+    let q_first = q.x < p.x || (q.x == p.x && q.y < p.y);
+    if q_first {
+        -(q.x * p.y - q.y * p.x)
+    } else {
+        p.x * q.y - p.y * q.x
+    }
+}
+
+/// Tests `tri` against the ray; returns `(t, u, v)` for a hit with `t_min < t <= t_best`, where
+/// `u` is the barycentric weight of `p1` and `v` that of `p2`.
+///
+/// Two-sided; exact zeros of the edge functions count as inside; a triangle whose projection
+/// has zero area is never hit. Any NaN along the way (NaN ray, NaN or infinite vertex) makes a
+/// comparison false and so rejects the hit. Ties at `t == t_best` are accepted so the caller can
+/// keep the lower triangle index.
+#[inline]
 pub fn intersect_triangle(
-    _pre: &RayPrecomp,
-    _tri: &TriVerts,
-    _t_min: f32,
-    _t_best: f32,
+    pre: &RayPrecomp,
+    tri: &TriVerts,
+    t_min: f32,
+    t_best: f32,
 ) -> Option<(f32, f32, f32)> {
-    todo!("watertight test")
+    intersect_with(pre, tri, t_min, t_best, edge)
+}
+
+/// [`intersect_triangle`] with canonically ordered edge evaluation (see the module docs): the
+/// form the WGSL kernels mirror. Same answers as [`intersect_triangle`] on the CPU.
+#[inline]
+pub fn intersect_triangle_canonical(
+    pre: &RayPrecomp,
+    tri: &TriVerts,
+    t_min: f32,
+    t_best: f32,
+) -> Option<(f32, f32, f32)> {
+    intersect_with(pre, tri, t_min, t_best, edge_canonical)
+}
+
+#[inline(always)]
+fn intersect_with(
+    pre: &RayPrecomp,
+    tri: &TriVerts,
+    t_min: f32,
+    t_best: f32,
+    edge: impl Fn(Projected, Projected) -> f32,
+) -> Option<(f32, f32, f32)> {
+    let a = project(pre, &tri.p0);
+    let b = project(pre, &tri.p1);
+    let c = project(pre, &tri.p2);
+    // U, V, W are the weights of p0, p1, p2 (signed twice-areas of the sub-triangles).
+    let u = edge(c, b);
+    let v = edge(a, c);
+    let w = edge(b, a);
+    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+        return None;
+    }
+    let det = u + v + w;
+    if det == 0.0 {
+        return None;
+    }
+    let t_scaled = u * a.z + v * b.z + w * c.z;
+    // Range test without the division: t_min·|det| < T·sign(det) <= t_best·|det|.
+    let sign = det.to_bits() & 0x8000_0000;
+    let abs_det = f32::from_bits(det.to_bits() ^ sign);
+    let t_signed = f32::from_bits(t_scaled.to_bits() ^ sign);
+    if !(t_signed > t_min * abs_det && t_signed <= t_best * abs_det) {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let t = t_scaled * inv;
+    // The division rounds: re-check so the returned t itself lies in (t_min, t_best].
+    if !(t > t_min && t <= t_best && t < f32::INFINITY) {
+        return None;
+    }
+    Some((t, v * inv, w * inv))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::accel::test_meshes::{self, Mesh};
+    use crate::math::next_up;
+
+    fn ray(o: Vec3, d: Vec3) -> Ray {
+        Ray::new(o, d, 0.0, f32::INFINITY)
+    }
+
+    /// Number of triangles of `mesh` the ray hits (brute force), with the CPU and the
+    /// canonical (GPU) form; they must agree.
+    fn hits(mesh: &Mesh, r: &Ray) -> usize {
+        let pre = RayPrecomp::new(r);
+        let n = mesh
+            .tris
+            .iter()
+            .filter(|t| intersect_triangle(&pre, t, r.t_min, r.t_max).is_some())
+            .count();
+        let m = mesh
+            .tris
+            .iter()
+            .filter(|t| intersect_triangle_canonical(&pre, t, r.t_min, r.t_max).is_some())
+            .count();
+        assert_eq!(n, m);
+        n
+    }
+
+    #[test]
+    fn basic_hit_and_barycentrics() {
+        let tri = TriVerts::new(
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        );
+        let r = ray(Vec3::new(0.25, 0.5, 2.0), Vec3::new(0.0, 0.0, -1.0));
+        let (t, u, v) = intersect_triangle(&RayPrecomp::new(&r), &tri, 0.0, f32::INFINITY).unwrap();
+        assert_eq!(t, 2.0);
+        assert!((u - 0.25).abs() < 1e-7 && (v - 0.5).abs() < 1e-7, "{u} {v}");
+        // Two-sided: from below too.
+        let r = ray(Vec3::new(0.25, 0.5, -3.0), Vec3::new(0.0, 0.0, 1.0));
+        let (t, u, v) = intersect_triangle(&RayPrecomp::new(&r), &tri, 0.0, f32::INFINITY).unwrap();
+        assert_eq!(t, 3.0);
+        assert!((u - 0.25).abs() < 1e-7 && (v - 0.5).abs() < 1e-7);
+        // Interval: t_min exclusive, t_best inclusive.
+        let pre = RayPrecomp::new(&r);
+        assert!(intersect_triangle(&pre, &tri, 3.0, 10.0).is_none());
+        assert!(intersect_triangle(&pre, &tri, 0.0, 3.0).is_some());
+        assert!(intersect_triangle(&pre, &tri, 0.0, 2.9999998).is_none());
+        // Outside.
+        let r = ray(Vec3::new(0.75, 0.5, 2.0), Vec3::new(0.0, 0.0, -1.0));
+        assert!(intersect_triangle(&RayPrecomp::new(&r), &tri, 0.0, f32::INFINITY).is_none());
+    }
+
+    #[test]
+    fn nan_and_degenerate_inputs_never_hit() {
+        let tri = TriVerts::new(Vec3::ZERO, Vec3::X, Vec3::Y);
+        let o = Vec3::new(0.2, 0.2, 1.0);
+        for d in [
+            Vec3::new(f32::NAN, 0.0, -1.0),
+            Vec3::ZERO,
+            Vec3::new(0.0, 0.0, f32::NEG_INFINITY),
+        ] {
+            let r = ray(o, d);
+            assert!(intersect_triangle(&RayPrecomp::new(&r), &tri, 0.0, f32::INFINITY).is_none());
+        }
+        let r = ray(Vec3::new(f32::NAN, 0.2, 1.0), -Vec3::Z);
+        assert!(intersect_triangle(&RayPrecomp::new(&r), &tri, 0.0, f32::INFINITY).is_none());
+        let pre = RayPrecomp::new(&ray(o, -Vec3::Z));
+        let nan_tri = TriVerts::new(Vec3::new(f32::NAN, 0.0, 0.0), Vec3::X, Vec3::Y);
+        assert!(intersect_triangle(&pre, &nan_tri, 0.0, f32::INFINITY).is_none());
+        let inf_tri = TriVerts::new(Vec3::new(f32::INFINITY, 0.0, 0.0), Vec3::X, Vec3::Y);
+        assert!(intersect_triangle(&pre, &inf_tri, 0.0, f32::INFINITY).is_none());
+        // Zero-area triangles (collinear, repeated vertex) are never hit, even dead on.
+        for t in [
+            TriVerts::new(Vec3::ZERO, Vec3::X, Vec3::X * 2.0),
+            TriVerts::new(Vec3::new(0.2, 0.2, 0.0), Vec3::new(0.2, 0.2, 0.0), Vec3::Y),
+        ] {
+            let r = ray(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z);
+            assert!(intersect_triangle(&RayPrecomp::new(&r), &t, 0.0, f32::INFINITY).is_none());
+        }
+    }
+
+    #[test]
+    fn edge_is_exactly_antisymmetric() {
+        let mut r = test_meshes::Rng(42);
+        for _ in 0..100_000 {
+            let p = Projected {
+                x: r.next() - 0.5,
+                y: (r.next() - 0.5) * 1e3,
+                z: 0.0,
+            };
+            let q = Projected {
+                x: (r.next() - 0.5) * 1e-3,
+                y: r.next() - 0.5,
+                z: 0.0,
+            };
+            assert_eq!(edge(p, q), -edge(q, p));
+            assert_eq!(edge(p, q), edge_canonical(p, q));
+            assert_eq!(
+                edge_canonical(p, q).to_bits(),
+                (-edge_canonical(q, p)).to_bits()
+            );
+        }
+    }
+
+    /// The canonical (GPU) form answers exactly like the CPU form, on random rays and on rays
+    /// aimed at shared edges and vertices.
+    #[test]
+    fn canonical_form_agrees() {
+        let mut r = test_meshes::Rng(7);
+        let mesh = test_meshes::icosphere(2).translated(Vec3::new(3.0, -1e3, 0.5));
+        let mut checked = 0;
+        for target in mesh.targets() {
+            for k in 0..2 {
+                let dir = test_meshes::dir_through(target, mesh.centre, k);
+                let o = target - dir * (3.0 + r.next()) * mesh.radius;
+                let ray = Ray::new(o, target - o, 0.0, f32::INFINITY);
+                let pre = RayPrecomp::new(&ray);
+                for t in &mesh.tris {
+                    let a = intersect_triangle(&pre, t, 0.0, f32::INFINITY);
+                    let b = intersect_triangle_canonical(&pre, t, 0.0, f32::INFINITY);
+                    assert_eq!(a, b, "{ray:?} {t:?}");
+                    checked += a.is_some() as u32;
+                }
+            }
+        }
+        assert!(checked > 1000);
+    }
+
+    /// Rays aimed exactly at vertices, edge midpoints and points just beside edges of closed
+    /// meshes: from outside every ray toward the mesh centre must hit at least once; from inside
+    /// (at the centre) every ray must hit. Also translated by 1e5.
+    #[test]
+    fn closed_meshes_are_watertight() {
+        for offset in [Vec3::ZERO, Vec3::splat(1e5), Vec3::new(-1e5, 3.0e4, 7.0)] {
+            for mesh in [
+                test_meshes::icosphere(3),
+                test_meshes::cube(),
+                test_meshes::fan_pyramid(17),
+            ] {
+                let mesh = mesh.translated(offset);
+                let (mut tested, mut leaks) = (0, 0);
+                for target in mesh.targets() {
+                    // From inside.
+                    let r = ray(mesh.centre, target - mesh.centre);
+                    tested += 1;
+                    if hits(&mesh, &r) == 0 {
+                        leaks += 1;
+                    }
+                    // From outside, along a few directions through the target.
+                    for k in 0..4 {
+                        let dir = test_meshes::dir_through(target, mesh.centre, k);
+                        let o = target - dir * (4.0 * mesh.radius);
+                        let r = ray(o, target - o);
+                        tested += 1;
+                        if hits(&mesh, &r) == 0 {
+                            leaks += 1;
+                        }
+                    }
+                }
+                assert_eq!(leaks, 0, "{} leaks of {tested} at offset {offset}", leaks);
+            }
+        }
+    }
+
+    #[test]
+    fn rays_in_the_plane_and_one_ulp_off() {
+        // A unit quad in z = 0.5, rays parallel to it at z = 0.5 ± 1 ULP and in it.
+        let z = 0.5f32;
+        let q = test_meshes::quad_z(z, 0.0, 0.0, 1.0, 1.0);
+        for zz in [z, next_up(z), crate::math::next_down(z)] {
+            for d in [Vec3::X, Vec3::new(1.0, 0.3, 0.0), Vec3::new(-0.0, 1.0, 0.0)] {
+                let r = ray(Vec3::new(-1.0, 0.25, zz), d);
+                let pre = RayPrecomp::new(&r);
+                // A ray in or parallel to the plane never "hits" the face (its projection has
+                // zero area).
+                assert!(q
+                    .iter()
+                    .all(|t| intersect_triangle(&pre, t, 0.0, f32::INFINITY).is_none()));
+            }
+        }
+        // Rays with ±0.0 components hitting straight on.
+        for d in [
+            Vec3::new(0.0, 0.0, -1.0),
+            Vec3::new(-0.0, -0.0, -1.0),
+            Vec3::new(-0.0, 0.0, 1.0),
+        ] {
+            let o = Vec3::new(0.5, 0.5, z - d.z);
+            let r = ray(o, d);
+            let pre = RayPrecomp::new(&r);
+            let n = q
+                .iter()
+                .filter(|t| {
+                    intersect_triangle(&pre, t, 0.0, f32::INFINITY).is_some_and(|h| h.0 == 1.0)
+                })
+                .count();
+            // The diagonal (0,0)-(1,1) passes through (0.5,0.5): both halves report it.
+            assert_eq!(n, 2, "{d}");
+        }
+    }
 }
