@@ -9,7 +9,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         eprintln!("usage: downsample_exr IN.exr N OUT.exr");
         std::process::exit(2);
     };
-    let n: u32 = n.parse().map_err(|_| format!("N = '{n}' is not a positive whole number"))?;
+    let n: u32 = n
+        .parse()
+        .map_err(|_| format!("N = '{n}' is not a positive whole number"))?;
     let (w, h, rgb) = candela_io::read_exr(input.as_ref())?;
     if n == 0 || w % n != 0 || h % n != 0 {
         return Err(format!("{input}: {w}x{h} is not divisible by {n}").into());
