@@ -114,14 +114,19 @@ pub fn brute_f64(scene: &PreparedScene, ray: &Ray) -> Option<Hit64> {
 pub fn check_against_brute(scene: &PreparedScene, ray: &Ray, got: &Hit) -> Result<(), String> {
     let want = brute_f32(scene, ray);
     if want.is_hit() != got.is_hit() {
-        return Err(format!("ray {ray:?}: brute force {want:?}, backend {got:?}"));
+        return Err(format!(
+            "ray {ray:?}: brute force {want:?}, backend {got:?}"
+        ));
     }
     if !want.is_hit() {
         return Ok(());
     }
     let close = |a: f32, b: f32| (a - b).abs() <= 1e-6 * a.abs().max(b.abs()) + f32::MIN_POSITIVE;
     if !close(want.t, got.t) {
-        return Err(format!("ray {ray:?}: t {} vs brute force {}", got.t, want.t));
+        return Err(format!(
+            "ray {ray:?}: t {} vs brute force {}",
+            got.t, want.t
+        ));
     }
     if want.triangle != got.triangle {
         // Accept only a genuine tie: the backend's triangle is hit at the same t.

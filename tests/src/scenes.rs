@@ -1,9 +1,9 @@
 //! Building small scenes in code: a [`SceneBuilder`] over [`Scene`], and render settings for
 //! fixed-sample-count test renders.
 
+use candela_core::accel::KdParams;
 use candela_core::driver::RenderSettings;
 use candela_core::scene::{Camera, Material, PreparedScene, Scene, Triangle};
-use candela_core::accel::KdParams;
 use candela_core::Vec3;
 
 use crate::meshes::Mesh;
