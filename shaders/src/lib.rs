@@ -1,0 +1,279 @@
+//! # candela-shaders
+//!
+//! The WGSL sources of Candela's GPU stages (PAPER §4.1): one file per stage plus shared
+//! modules, exposed as `&'static str`s and assembled by plain concatenation into one source per
+//! stage file ([`source`]). The Rust twin of every function is in `candela-core`; the WGSL
+//! mirrors it line by line, and the shared records in `types.wgsl` mirror core's `#[repr(C)]`
+//! structs (checked by `tests/layout.rs` with naga's layouter).
+//!
+//! | module | job |
+//! |---|---|
+//! | `types.wgsl` | the shared records |
+//! | `common.wgsl` | constants, float helpers in glam's evaluation order, Morton decode |
+//! | `features.wgsl` | pipeline-overridable `HAS_*` constants ([`feature_constants`]) |
+//! | `rng.wgsl` | the counter-based random numbers, bit for bit |
+//! | `warp.wgsl` | sample warps and the shading frame |
+//! | `camera.wgsl` | primary rays |
+//! | `geometry.wgsl` | watertight triangle test, slab test, origin offsetting |
+//! | `kdtree.wgsl` | stack traversal and the leaf-list kernels with kd-restart |
+//! | `bsdf.wgsl` | the five material models |
+//! | `surface.wgsl` | scene access: materials, surface points |
+//! | `lights.wgsl` | emitter sampling, next-event samples, MIS |
+//! | `bindings.wgsl` | every buffer binding (a kernel binds the subset it uses, [`Kernel::bindings`]) |
+//!
+//! Stage files: `generate`, `compact`, `trace_merged`, `trace_persistent`, `traverse`,
+//! `intersect`, `shadow`, `shade`, `materials`, `save`.
+
+pub mod records;
+
+pub use records::SceneInfo;
+
+/// A named WGSL source file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Module {
+    /// File name without extension.
+    pub name: &'static str,
+    /// WGSL text.
+    pub source: &'static str,
+}
+
+macro_rules! wgsl {
+    ($($(#[$m:meta])* $id:ident = $file:literal;)*) => {
+        $($(#[$m])* pub const $id: Module = Module {
+            name: $file,
+            source: include_str!(concat!("../wgsl/", $file, ".wgsl")),
+        };)*
+        /// Every WGSL file, shared modules first.
+        pub const ALL: &[Module] = &[$($id),*];
+    };
+}
+
+wgsl! {
+    /// Shared records.
+    TYPES = "types";
+    /// Constants and float helpers.
+    COMMON = "common";
+    /// Pipeline-overridable feature constants.
+    FEATURES = "features";
+    /// Random numbers.
+    RNG = "rng";
+    /// Sample warps.
+    WARP = "warp";
+    /// The camera.
+    CAMERA = "camera";
+    /// Ray geometry.
+    GEOMETRY = "geometry";
+    /// kd-tree traversal.
+    KDTREE = "kdtree";
+    /// Materials.
+    BSDF = "bsdf";
+    /// Scene access.
+    SURFACE = "surface";
+    /// Light sampling.
+    LIGHTS = "lights";
+    /// Buffer bindings.
+    BINDINGS = "bindings";
+    /// Stage 1.
+    GENERATE = "generate";
+    /// Stream compaction.
+    COMPACT = "compact";
+    /// Stages 2+3 merged.
+    TRACE_MERGED = "trace_merged";
+    /// Stages 2+3 merged, persistent threads.
+    TRACE_PERSISTENT = "trace_persistent";
+    /// Stage 2 (split).
+    TRAVERSE = "traverse";
+    /// Stage 3 (split).
+    INTERSECT = "intersect";
+    /// Stage 4.
+    SHADOW = "shadow";
+    /// Stage 5.
+    SHADE = "shade";
+    /// Stage 6.
+    MATERIALS = "materials";
+    /// Stage 7.
+    SAVE = "save";
+}
+
+/// The shared modules every stage source starts with (after the prelude).
+pub const SHARED: &[Module] = &[
+    TYPES, COMMON, FEATURES, RNG, WARP, CAMERA, GEOMETRY, KDTREE, BSDF, SURFACE, LIGHTS, BINDINGS,
+];
+
+/// The stage files.
+pub const STAGES: &[Module] = &[
+    GENERATE,
+    COMPACT,
+    TRACE_MERGED,
+    TRACE_PERSISTENT,
+    TRAVERSE,
+    INTERSECT,
+    SHADOW,
+    SHADE,
+    MATERIALS,
+    SAVE,
+];
+
+/// The traversal stack size used when none is given (`accel::MAX_DEPTH`).
+pub const DEFAULT_STACK: u32 = 64;
+
+/// The generated prelude: `KD_STACK`, the per-thread traversal stack size (the tree's depth
+/// bound, clamped to 1..=64).
+pub fn prelude(stack: u32) -> String {
+    format!(
+        "// Generated prelude.\nconst KD_STACK: u32 = {}u;\n\n",
+        stack.clamp(1, 64)
+    )
+}
+
+/// The full source of stage file `stage`: prelude, shared modules, stage file.
+pub fn source(stage: Module, stack: u32) -> String {
+    let mut s = prelude(stack);
+    for m in SHARED.iter().chain(std::iter::once(&stage)) {
+        s.push_str("// ---- ");
+        s.push_str(m.name);
+        s.push_str(".wgsl ----\n");
+        s.push_str(m.source);
+        s.push('\n');
+    }
+    s
+}
+
+/// Binding numbers of `bindings.wgsl` that are uniforms.
+pub const UNIFORM_BINDINGS: &[u32] = &[0, 1, 2];
+/// Binding numbers of `bindings.wgsl` that are read-only storage.
+pub const READ_ONLY_BINDINGS: &[u32] = &[4, 5, 6];
+
+/// One compute entry point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Kernel {
+    /// Stage 1.
+    Generate,
+    /// Compaction: workgroup scans of the alive flags.
+    CompactScan,
+    /// Compaction: scan of the block totals.
+    CompactSums,
+    /// Compaction: the scatter.
+    CompactScatter,
+    /// Compaction: publish the new lane count.
+    CompactFinish,
+    /// Stages 2+3 merged.
+    TraverseIntersect,
+    /// Stages 2+3 merged, persistent threads.
+    TraverseIntersectPersistent,
+    /// Split traversal: fresh trace states.
+    TraceInit,
+    /// Stage 2.
+    Traverse,
+    /// Stage 3.
+    Intersect,
+    /// Stage 4.
+    Shadow,
+    /// Stage 5.
+    Shade,
+    /// Stage 6.
+    Materials,
+    /// Stage 7: end the surviving paths.
+    SaveFlush,
+    /// Stage 7: accumulate and reduce per tile.
+    Save,
+}
+
+impl Kernel {
+    /// Every kernel.
+    pub const ALL: [Kernel; 15] = [
+        Kernel::Generate,
+        Kernel::CompactScan,
+        Kernel::CompactSums,
+        Kernel::CompactScatter,
+        Kernel::CompactFinish,
+        Kernel::TraverseIntersect,
+        Kernel::TraverseIntersectPersistent,
+        Kernel::TraceInit,
+        Kernel::Traverse,
+        Kernel::Intersect,
+        Kernel::Shadow,
+        Kernel::Shade,
+        Kernel::Materials,
+        Kernel::SaveFlush,
+        Kernel::Save,
+    ];
+
+    /// The WGSL entry point (also the pipeline label).
+    pub fn entry_point(self) -> &'static str {
+        match self {
+            Kernel::Generate => "generate",
+            Kernel::CompactScan => "compact_scan",
+            Kernel::CompactSums => "compact_sums",
+            Kernel::CompactScatter => "compact_scatter",
+            Kernel::CompactFinish => "compact_finish",
+            Kernel::TraverseIntersect => "traverse_intersect",
+            Kernel::TraverseIntersectPersistent => "traverse_intersect_persistent",
+            Kernel::TraceInit => "trace_init",
+            Kernel::Traverse => "traverse",
+            Kernel::Intersect => "intersect",
+            Kernel::Shadow => "shadow",
+            Kernel::Shade => "shade",
+            Kernel::Materials => "materials",
+            Kernel::SaveFlush => "save_flush",
+            Kernel::Save => "save",
+        }
+    }
+
+    /// The stage file that holds it.
+    pub fn module(self) -> Module {
+        match self {
+            Kernel::Generate => GENERATE,
+            Kernel::CompactScan
+            | Kernel::CompactSums
+            | Kernel::CompactScatter
+            | Kernel::CompactFinish => COMPACT,
+            Kernel::TraverseIntersect => TRACE_MERGED,
+            Kernel::TraverseIntersectPersistent => TRACE_PERSISTENT,
+            Kernel::TraceInit | Kernel::Traverse => TRAVERSE,
+            Kernel::Intersect => INTERSECT,
+            Kernel::Shadow => SHADOW,
+            Kernel::Shade => SHADE,
+            Kernel::Materials => MATERIALS,
+            Kernel::SaveFlush | Kernel::Save => SAVE,
+        }
+    }
+
+    /// The bindings (of `bindings.wgsl`) the entry point uses, ascending. `tests/bindings.rs`
+    /// checks these against naga's analysis of the entry point.
+    pub fn bindings(self) -> &'static [u32] {
+        match self {
+            Kernel::Generate => &[0, 1, 3, 7, 10, 11],
+            Kernel::CompactScan => &[3, 11, 18, 19],
+            Kernel::CompactSums => &[3, 19],
+            Kernel::CompactScatter => &[3, 9, 10, 11, 16, 17, 18, 19],
+            Kernel::CompactFinish => &[3],
+            Kernel::TraverseIntersect | Kernel::TraverseIntersectPersistent => {
+                &[2, 3, 4, 5, 10, 12]
+            }
+            Kernel::TraceInit => &[3, 10, 14],
+            Kernel::Traverse => &[2, 3, 5, 10, 14, 15],
+            Kernel::Intersect => &[2, 3, 4, 5, 10, 12, 14, 15],
+            Kernel::Shadow => &[0, 2, 3, 4, 5, 6, 10, 11, 12, 13],
+            Kernel::Shade => &[0, 2, 3, 4, 5, 6, 10, 11, 12, 13],
+            Kernel::Materials => &[0, 2, 3, 4, 5, 6, 10, 11, 12],
+            Kernel::SaveFlush => &[3, 9, 11],
+            Kernel::Save => &[0, 3, 7, 8, 9],
+        }
+    }
+}
+
+/// The `HAS_*` override values for a [`candela_core`-style] feature bit mask (bit 0 glossy,
+/// 1 mirror, 2 glass, 4 shading normals, 5 depth of field, 6 motion blur), as
+/// `(name, value)` pairs for `PipelineCompilationOptions::constants`.
+pub fn feature_constants(bits: u32) -> [(&'static str, f64); 6] {
+    let b = |i: u32| if bits & (1 << i) != 0 { 1.0 } else { 0.0 };
+    [
+        ("HAS_GLOSSY", b(0)),
+        ("HAS_MIRROR", b(1)),
+        ("HAS_GLASS", b(2)),
+        ("HAS_NORMALS", b(4)),
+        ("HAS_DOF", b(5)),
+        ("HAS_MOTION", b(6)),
+    ]
+}

@@ -1,0 +1,121 @@
+// Constants and float helpers shared by every stage. Vector helpers spell out glam's evaluation
+// order (`(x*x + y*y) + z*z`, `v * (1/len)`) so the GPU rounds as the CPU does where it can.
+
+const INF_BITS: u32 = 0x7f800000u;
+const SIGN_BIT: u32 = 0x80000000u;
+const ABS_MASK: u32 = 0x7fffffffu;
+const NO_HIT: u32 = 0xffffffffu;
+
+// PathState flags (candela_core::integrator::path).
+const PATH_ALIVE: u32 = 1u;
+const PATH_SPECULAR: u32 = 2u;
+
+// ctrl words (candela_shaders::ctrl).
+const CTRL_ALIVE: u32 = 0u;
+const CTRL_NEXT: u32 = 1u;
+const CTRL_PENDING: u32 = 2u;
+const CTRL_SHADOW: u32 = 3u;
+const CTRL_INVALID: u32 = 4u;
+const CTRL_WORK: u32 = 5u;
+const CTRL_RAYS: u32 = 6u;
+const CTRL_TOTAL: u32 = 7u;
+
+fn f_inf() -> f32 {
+    return bitcast<f32>(INF_BITS);
+}
+
+fn is_finite_f(x: f32) -> bool {
+    return (bitcast<u32>(x) & INF_BITS) != INF_BITS;
+}
+
+fn is_nan_f(x: f32) -> bool {
+    return (bitcast<u32>(x) & ABS_MASK) > INF_BITS;
+}
+
+fn is_finite3(v: vec3<f32>) -> bool {
+    return is_finite_f(v.x) && is_finite_f(v.y) && is_finite_f(v.z);
+}
+
+fn abs_f(x: f32) -> f32 {
+    return bitcast<f32>(bitcast<u32>(x) & ABS_MASK);
+}
+
+fn sign_negative(x: f32) -> bool {
+    return (bitcast<u32>(x) & SIGN_BIT) != 0u;
+}
+
+// candela_core::math::next_up.
+fn next_up(x: f32) -> f32 {
+    if is_nan_f(x) || bitcast<u32>(x) == INF_BITS {
+        return x;
+    }
+    if x == 0.0 {
+        return bitcast<f32>(1u);
+    }
+    let b = bitcast<u32>(x);
+    if x > 0.0 {
+        return bitcast<f32>(b + 1u);
+    }
+    return bitcast<f32>(b - 1u);
+}
+
+fn next_down(x: f32) -> f32 {
+    return -next_up(-x);
+}
+
+// Rust's f32::max / f32::min on non-NaN inputs.
+fn fmax(a: f32, b: f32) -> f32 {
+    return select(b, a, a > b);
+}
+
+fn fmin(a: f32, b: f32) -> f32 {
+    return select(b, a, a < b);
+}
+
+fn dot3(a: vec3<f32>, b: vec3<f32>) -> f32 {
+    return (a.x * b.x + a.y * b.y) + a.z * b.z;
+}
+
+fn cross3(a: vec3<f32>, b: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(a.y * b.z - b.y * a.z, a.z * b.x - b.z * a.x, a.x * b.y - b.x * a.y);
+}
+
+fn length3(v: vec3<f32>) -> f32 {
+    return sqrt(dot3(v, v));
+}
+
+fn normalize3(v: vec3<f32>) -> vec3<f32> {
+    return v * (1.0 / length3(v));
+}
+
+// glam's normalize_or.
+fn normalize_or(v: vec3<f32>, fallback: vec3<f32>) -> vec3<f32> {
+    let rcp = 1.0 / length3(v);
+    if is_finite_f(rcp) && rcp > 0.0 {
+        return v * rcp;
+    }
+    return fallback;
+}
+
+// glam's max_element.
+fn max_element(v: vec3<f32>) -> f32 {
+    let a = select(v.y, v.x, v.x > v.y);
+    return select(v.z, a, a > v.z);
+}
+
+// Rec. 709 luminance (scene::lights::luminance).
+fn luminance(c: vec3<f32>) -> f32 {
+    return (0.2126 * c.x + 0.7152 * c.y) + 0.0722 * c.z;
+}
+
+// 2-D Morton decode (tiles::morton).
+fn morton_compact(m_in: u32) -> u32 {
+    var m = m_in & 0x5555u;
+    m = (m | (m >> 1u)) & 0x3333u;
+    m = (m | (m >> 2u)) & 0x0F0Fu;
+    return (m | (m >> 4u)) & 0x00FFu;
+}
+
+fn morton_decode(m: u32) -> vec2<u32> {
+    return vec2<u32>(morton_compact(m), morton_compact(m >> 1u));
+}

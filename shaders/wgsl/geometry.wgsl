@@ -1,0 +1,165 @@
+// Ray geometry (candela_core::geometry): validity, the watertight triangle test with
+// canonical edge order, the robust slab test and ray-origin offsetting.
+
+// gamma(3) = 3ε/(1 − 3ε), ε = 2^-24.
+const GAMMA3: f32 = 1.788139627478813e-7;
+// geometry::slab::SLAB_FAR_SCALE = 1 + 2γ(3).
+const SLAB_FAR_SCALE: f32 = 1.0000003576278687;
+// accel::traverse::PLANE_MARGIN = 1 + 4γ(3).
+const PLANE_MARGIN: f32 = 1.0000007152557373;
+
+// Ray::is_valid.
+fn ray_is_valid(r: Ray) -> bool {
+    let finite = is_finite3(r.origin) && is_finite3(r.dir);
+    let nonzero = r.dir.x != 0.0 || r.dir.y != 0.0 || r.dir.z != 0.0;
+    return finite && nonzero && is_finite_f(r.t_min) && !is_nan_f(r.t_max) && r.t_min >= 0.0
+        && r.t_min <= r.t_max;
+}
+
+// RayPrecomp: permuted axes and shear constants.
+struct RayPrecomp {
+    k: vec3<u32>,
+    s: vec3<f32>,
+    org_k: vec3<f32>,
+}
+
+fn ray_precomp(org: vec3<f32>, d: vec3<f32>) -> RayPrecomp {
+    let a = abs(d);
+    var kz = 2u;
+    if a.x >= a.y && a.x >= a.z {
+        kz = 0u;
+    } else if a.y >= a.z {
+        kz = 1u;
+    }
+    var kx = select(kz + 1u, 0u, kz == 2u);
+    var ky = select(kx + 1u, 0u, kx == 2u);
+    if d[kz] < 0.0 {
+        let t = kx;
+        kx = ky;
+        ky = t;
+    }
+    let s = vec3<f32>(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
+    return RayPrecomp(vec3<u32>(kx, ky, kz), s, vec3<f32>(org[kx], org[ky], org[kz]));
+}
+
+// The one projection every vertex goes through (bit-identical for shared vertices).
+fn project(pre: RayPrecomp, v: vec4<f32>) -> vec3<f32> {
+    let ax = v[pre.k.x] - pre.org_k.x;
+    let ay = v[pre.k.y] - pre.org_k.y;
+    let az = v[pre.k.z] - pre.org_k.z;
+    return vec3<f32>(ax - pre.s.x * az, ay - pre.s.y * az, pre.s.z * az);
+}
+
+// The edge function p.x·q.y − p.y·q.x with its endpoints in canonical (lexicographic) order,
+// negated when swapped: both triangles sharing an edge run the same instructions, so FMA
+// contraction cannot open a crack (ALGORITHMS.md §3).
+fn edge_fn(p: vec3<f32>, q: vec3<f32>) -> f32 {
+    let q_first = (q.x < p.x) || ((q.x == p.x) && (q.y < p.y));
+    let a = select(p, q, q_first);
+    let b = select(q, p, q_first);
+    let e = a.x * b.y - a.y * b.x;
+    return bitcast<f32>(bitcast<u32>(e) ^ select(0u, SIGN_BIT, q_first));
+}
+
+struct TriHit {
+    ok: bool,
+    t: f32,
+    u: f32,
+    v: f32,
+}
+
+// geometry::intersect_triangle: a hit with t_min < t <= t_best.
+fn intersect_triangle(pre: RayPrecomp, tri: TriVerts, t_min: f32, t_best: f32) -> TriHit {
+    var out = TriHit(false, 0.0, 0.0, 0.0);
+    let a = project(pre, tri.p0);
+    let b = project(pre, tri.p1);
+    let c = project(pre, tri.p2);
+    let u = edge_fn(c, b);
+    let v = edge_fn(a, c);
+    let w = edge_fn(b, a);
+    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+        return out;
+    }
+    let det = u + v + w;
+    if det == 0.0 {
+        return out;
+    }
+    let t_scaled = (u * a.z + v * b.z) + w * c.z;
+    let sign = bitcast<u32>(det) & SIGN_BIT;
+    let abs_det = bitcast<f32>(bitcast<u32>(det) ^ sign);
+    let t_signed = bitcast<f32>(bitcast<u32>(t_scaled) ^ sign);
+    if !(t_signed > t_min * abs_det && t_signed <= t_best * abs_det) {
+        return out;
+    }
+    let inv = 1.0 / det;
+    let t = t_scaled * inv;
+    if !(t > t_min && t <= t_best && is_finite_f(t)) {
+        return out;
+    }
+    out.ok = true;
+    out.t = t;
+    out.u = v * inv;
+    out.v = w * inv;
+    return out;
+}
+
+struct Interval {
+    ok: bool,
+    t0: f32,
+    t1: f32,
+}
+
+// geometry::slab::slab. Comparisons are written out: NaN never updates the interval.
+fn slab(lo: vec3<f32>, hi: vec3<f32>, o: vec3<f32>, inv: vec3<f32>, t_min: f32, t_max: f32) -> Interval {
+    var t0 = t_min;
+    var t1 = t_max;
+    for (var i = 0u; i < 3u; i++) {
+        var tn = (lo[i] - o[i]) * inv[i];
+        var tf = (hi[i] - o[i]) * inv[i];
+        if sign_negative(inv[i]) {
+            let t = tn;
+            tn = tf;
+            tf = t;
+        }
+        tf = tf * SLAB_FAR_SCALE;
+        if tn > t0 {
+            t0 = tn;
+        }
+        if tf < t1 {
+            t1 = tf;
+        }
+        if t0 > t1 {
+            return Interval(false, t0, t1);
+        }
+    }
+    return Interval(true, t0, t1);
+}
+
+const OFFSET_ORIGIN: f32 = 0.03125;
+const OFFSET_FLOAT_SCALE: f32 = 1.52587890625e-5;
+const OFFSET_INT_SCALE: f32 = 256.0;
+
+// geometry::offset::offset_ray_origin (Wächter & Binder 2019).
+fn offset_ray_origin(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    var out: vec3<f32>;
+    for (var i = 0u; i < 3u; i++) {
+        let ni = OFFSET_INT_SCALE * n[i];
+        // Rust's saturating `as i32` (|n| <= 1 keeps it in range; NaN maps to 0).
+        var k = 0i;
+        if !is_nan_f(ni) {
+            k = i32(clamp(ni, -2147483520.0, 2147483520.0));
+        }
+        let bits = bitcast<i32>(bitcast<u32>(p[i]));
+        let step = select(k, -k, p[i] < 0.0);
+        let stepped = bitcast<f32>(bitcast<u32>(bits + step));
+        let a = abs_f(p[i]);
+        if !is_finite_f(p[i]) {
+            out[i] = p[i];
+        } else if a < OFFSET_ORIGIN {
+            out[i] = p[i] + OFFSET_FLOAT_SCALE * n[i];
+        } else {
+            out[i] = stepped;
+        }
+    }
+    return out;
+}

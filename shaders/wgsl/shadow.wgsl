@@ -1,0 +1,46 @@
+// Stage 4, shadow (integrator::shadow): the `shadow_rays` light samples of each vertex, traced
+// for occlusion (any hit); the unoccluded ones form a bit mask.
+
+var<workgroup> shadow_traced: atomic<u32>;
+
+@compute @workgroup_size(WG)
+fn shadow(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+          @builtin(local_invocation_index) lid: u32) {
+    let i = lane_index(gid, nwg, WG);
+    if lid == 0u {
+        atomicStore(&shadow_traced, 0u);
+    }
+    workgroupBarrier();
+    if i < lane_count() {
+        let path = paths[i];
+        let hit = hits[i];
+        var mask = 0u;
+        var traced = 0u;
+        if (path.flags & PATH_ALIVE) != 0u && hit.triangle != NO_HIT {
+            let v = make_vertex(rays[i], hit);
+            if does_nee(path, v.material) {
+                let n = min(frame.shadow_rays, 32u);
+                for (var k = 0u; k < n; k++) {
+                    let s = nee_sample(path.rng_key, path.bounce, k, v);
+                    if s.ok {
+                        traced += 1u;
+                        if kd_trace(s.ray, true).triangle == NO_HIT {
+                            mask = mask | (1u << k);
+                        }
+                    }
+                }
+            }
+        }
+        masks[i] = mask;
+        if traced > 0u {
+            atomicAdd(&shadow_traced, traced);
+        }
+    }
+    workgroupBarrier();
+    if lid == 0u {
+        let t = atomicLoad(&shadow_traced);
+        if t > 0u {
+            atomicAdd(&ctrl[CTRL_SHADOW], t);
+        }
+    }
+}

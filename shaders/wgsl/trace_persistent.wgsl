@@ -1,0 +1,28 @@
+// Stages 2+3 merged, persistent threads (Aila & Laine 2009): only enough workgroups to fill the
+// machine are launched; each fetches batches of rays from a global atomic counter until none are
+// left. No workgroup ever waits for another.
+
+const PERSISTENT_BATCH: u32 = 256u;
+
+var<workgroup> batch_base: u32;
+
+@compute @workgroup_size(WG)
+fn traverse_intersect_persistent(@builtin(local_invocation_index) lid: u32) {
+    let n = lane_count();
+    loop {
+        if lid == 0u {
+            batch_base = atomicAdd(&ctrl[CTRL_WORK], PERSISTENT_BATCH);
+        }
+        let base = workgroupUniformLoad(&batch_base);
+        if base >= n {
+            break;
+        }
+        for (var j = lid; j < PERSISTENT_BATCH; j += WG) {
+            let i = base + j;
+            if i < n {
+                hits[i] = kd_trace(rays[i], false);
+            }
+        }
+        workgroupBarrier();
+    }
+}
