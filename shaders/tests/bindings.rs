@@ -1,0 +1,46 @@
+//! Each kernel's declared binding list ([`Kernel::bindings`]) is exactly what naga finds the
+//! entry point using, and no kernel binds more storage buffers than the default limit (8).
+
+use std::collections::BTreeSet;
+
+use candela_shaders::{source, Kernel, DEFAULT_STACK, READ_ONLY_BINDINGS, UNIFORM_BINDINGS};
+
+#[test]
+fn kernel_binding_lists_are_exact() {
+    for k in Kernel::ALL {
+        let src = source(k.module(), DEFAULT_STACK);
+        let module = naga::front::wgsl::parse_str(&src).unwrap();
+        let info = naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::default(),
+        )
+        .validate(&module)
+        .unwrap();
+        let ep = module
+            .entry_points
+            .iter()
+            .position(|e| e.name == k.entry_point())
+            .unwrap_or_else(|| panic!("no entry point {}", k.entry_point()));
+        let fi = info.get_entry_point(ep);
+        let used: BTreeSet<u32> = module
+            .global_variables
+            .iter()
+            .filter(|(h, _)| !fi[*h].is_empty())
+            .filter_map(|(_, g)| g.binding.as_ref().map(|b| b.binding))
+            .collect();
+        let declared: BTreeSet<u32> = k.bindings().iter().copied().collect();
+        assert_eq!(used, declared, "{:?}", k);
+        let storage = declared
+            .iter()
+            .filter(|b| !UNIFORM_BINDINGS.contains(b))
+            .count();
+        assert!(storage <= 8, "{k:?} binds {storage} storage buffers");
+        // Access modes: the read-only list matches the declarations.
+        for (_, g) in module.global_variables.iter() {
+            if let (Some(b), naga::AddressSpace::Storage { access }) = (&g.binding, g.space) {
+                let ro = !access.contains(naga::StorageAccess::STORE);
+                assert_eq!(ro, READ_ONLY_BINDINGS.contains(&b.binding), "binding {}", b.binding);
+            }
+        }
+    }
+}

@@ -1,0 +1,151 @@
+//! The WGSL records have exactly the size, alignment and member offsets of their Rust twins
+//! (naga's layouter against `size_of`/`align_of`/`offset_of!`); the Rust side is the source.
+
+use std::mem::{align_of, offset_of, size_of};
+
+use candela_shaders::{source, TRACE_MERGED};
+
+struct Layouts {
+    module: naga::Module,
+    layouter: naga::proc::Layouter,
+}
+
+impl Layouts {
+    fn new() -> Layouts {
+        let src = source(TRACE_MERGED, 64);
+        let module = naga::front::wgsl::parse_str(&src).expect("parses");
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).expect("layouts");
+        Layouts { module, layouter }
+    }
+
+    /// (size, alignment, [(member, offset)]) of WGSL struct `name`.
+    fn get(&self, name: &str) -> (u32, u32, Vec<(String, u32)>) {
+        let (h, ty) = self
+            .module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("no WGSL struct {name}"));
+        let naga::TypeInner::Struct { members, .. } = &ty.inner else {
+            panic!("{name} is not a struct");
+        };
+        let l = &self.layouter[h];
+        let m = members
+            .iter()
+            .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+            .collect();
+        (l.size, l.alignment.round_up(1), m)
+    }
+}
+
+macro_rules! check {
+    ($l:expr, $name:literal, $ty:ty, [$($field:ident),* $(,)?]) => {{
+        let (size, align, members) = $l.get($name);
+        assert_eq!(size as usize, size_of::<$ty>(), "{}: size", $name);
+        // Rust may be less aligned (arrays of f32 vs vec4), never more.
+        assert!(align as usize >= align_of::<$ty>(), "{}: alignment {align}", $name);
+        assert_eq!(size % align, 0, "{}: size not a multiple of its alignment", $name);
+        let rust: Vec<(String, u32)> =
+            vec![$((stringify!($field).to_string(), offset_of!($ty, $field) as u32)),*];
+        assert_eq!(members, rust, "{}: members", $name);
+    }};
+}
+
+#[test]
+fn wgsl_records_match_rust() {
+    use candela_core::accel::{KdNode, LeafList, TraceState};
+    use candela_core::convergence::{FilmPixel, TileRecord};
+    use candela_core::geometry::{Hit, Ray, TriVerts};
+    use candela_core::integrator::{FrameParams, PathState};
+    use candela_core::scene::lights::EmitterEntry;
+    use candela_core::scene::{CameraFrame, Material, TriNormals};
+    use candela_shaders::SceneInfo;
+
+    let l = Layouts::new();
+    check!(l, "Ray", Ray, [origin, t_min, dir, t_max]);
+    check!(l, "Hit", Hit, [t, triangle, u, v]);
+    check!(l, "TriVerts", TriVerts, [p0, p1, p2]);
+    check!(l, "TriNormals", TriNormals, [n0, n1, n2]);
+    check!(l, "Material", Material, [kind, alpha, ior, _pad, albedo, emission]);
+    check!(l, "CameraFrame", CameraFrame, [eye0, u0, v0, w0, eye1, u1, v1, w1, size]);
+    check!(
+        l,
+        "FrameParams",
+        FrameParams,
+        [
+            width,
+            height,
+            tile_edge,
+            tiles_x,
+            seed,
+            max_depth,
+            rr_depth,
+            shadow_rays,
+            rays_per_pixel,
+            features,
+            _pad
+        ]
+    );
+    check!(
+        l,
+        "PathState",
+        PathState,
+        [
+            throughput, rng_key, radiance, slot, bounce, flags, bsdf_pdf, eta, time, id, sample,
+            pixel
+        ]
+    );
+    check!(l, "TileRecord", TileRecord, [index, counter, max_diff, samples]);
+    check!(l, "FilmPixel", FilmPixel, [odd, even]);
+    check!(l, "KdNode", KdNode, [word0, word1]);
+    check!(l, "EmitterEntry", EmitterEntry, [triangle, cdf]);
+    check!(l, "LeafList", LeafList, [leaves, t_exit, count, exhausted]);
+    check!(l, "TraceState", TraceState, [best, t_cur, restarts, done, flags]);
+    check!(
+        l,
+        "SceneInfo",
+        SceneInfo,
+        [
+            bounds_min,
+            bounds_max,
+            node_count,
+            leaf_base,
+            leaf_count,
+            tri_material_base,
+            emitter_base,
+            emitter_count,
+            normals_base,
+            tri_count
+        ]
+    );
+}
+
+#[test]
+fn wgsl_constants_match_rust() {
+    let src = candela_shaders::COMMON.source;
+    let konst = |name: &str| -> u32 {
+        let line = src
+            .lines()
+            .find(|l| l.starts_with(&format!("const {name}: u32 = ")))
+            .unwrap_or_else(|| panic!("no const {name}"));
+        let v = line.split('=').nth(1).unwrap().trim().trim_end_matches(';');
+        v.trim_end_matches('u').parse().unwrap()
+    };
+    use candela_core::integrator::path::{PATH_ALIVE, PATH_SPECULAR};
+    use candela_shaders::records::ctrl;
+    assert_eq!(konst("PATH_ALIVE"), PATH_ALIVE);
+    assert_eq!(konst("PATH_SPECULAR"), PATH_SPECULAR);
+    assert_eq!(konst("CTRL_ALIVE") as usize, ctrl::ALIVE);
+    assert_eq!(konst("CTRL_NEXT") as usize, ctrl::NEXT);
+    assert_eq!(konst("CTRL_PENDING") as usize, ctrl::PENDING);
+    assert_eq!(konst("CTRL_SHADOW") as usize, ctrl::SHADOW);
+    assert_eq!(konst("CTRL_INVALID") as usize, ctrl::INVALID);
+    assert_eq!(konst("CTRL_WORK") as usize, ctrl::WORK);
+    assert_eq!(konst("CTRL_RAYS") as usize, ctrl::RAYS);
+    let kd = candela_shaders::KDTREE.source;
+    let line = kd.lines().find(|l| l.starts_with("const LEAF_LIST_LEN")).unwrap();
+    assert!(line.contains(&format!("= {}u;", candela_core::accel::LEAF_LIST_LEN)));
+    let line = kd.lines().find(|l| l.starts_with("const MAX_RESTARTS")).unwrap();
+    assert!(line.contains(&format!("= {}u;", candela_core::accel::MAX_RESTARTS)));
+}
