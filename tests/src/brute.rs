@@ -3,11 +3,15 @@
 //! traversal's fault), `brute_f64` is an independent double-precision Möller–Trumbore on the
 //! exact f32 inputs (so a disagreement is a precision problem).
 
-use candela_core::geometry::{intersect_triangle, Hit, Ray, RayPrecomp};
+use candela_core::geometry::{intersect_triangle, Hit, Ray, RayPrecomp, TriVerts};
 use candela_core::scene::PreparedScene;
 
 /// Closest hit over all triangles with the core's f32 watertight test; equal `t` keeps the lower
 /// triangle index. Invalid rays miss.
+///
+/// Triangles of exactly zero area (collinear or repeated vertices, decided in f64 as the kd-tree
+/// build decides it) are skipped, as the build drops them: the f32 test alone can report a hit
+/// on such a triangle, because the shear of the projection rounds its zero area away.
 pub fn brute_f32(scene: &PreparedScene, ray: &Ray) -> Hit {
     if !ray.is_valid() {
         return Hit::MISS;
@@ -16,6 +20,9 @@ pub fn brute_f32(scene: &PreparedScene, ray: &Ray) -> Hit {
     let mut best = Hit::MISS;
     let mut t_best = ray.t_max;
     for (i, tri) in scene.tris.iter().enumerate() {
+        if is_degenerate(tri) {
+            continue;
+        }
         if let Some((t, u, v)) = intersect_triangle(&pre, tri, ray.t_min, t_best) {
             if t < best.t || (t == best.t && (i as u32) < best.triangle) {
                 best = Hit {
@@ -29,6 +36,12 @@ pub fn brute_f32(scene: &PreparedScene, ray: &Ray) -> Hit {
         }
     }
     best
+}
+
+/// True when the triangle's vertices are collinear or repeated in exact (f64) arithmetic.
+pub fn is_degenerate(tri: &TriVerts) -> bool {
+    let (a, b, c) = (wide(tri.p0), wide(tri.p1), wide(tri.p2));
+    cross(sub(b, a), sub(c, a)) == [0.0; 3]
 }
 
 /// A double-precision hit: `t`, triangle and barycentrics.
@@ -111,7 +124,48 @@ pub fn brute_f64(scene: &PreparedScene, ray: &Ray) -> Option<Hit64> {
 /// `1e-6` relative, and the same triangle unless the brute force finds the backend's triangle
 /// at the same `t` (an exact tie between coplanar or edge-sharing triangles). Returns a
 /// description of the first difference.
+///
+/// Where the f32 test and exact arithmetic disagree (a ray 1 ULP outside an edge whose edge
+/// function underflows to 0 and so counts as inside, near the denormals), the exact answer of
+/// [`brute_f64`] is accepted as well.
+///
+/// A ray that starts on a surface may or may not see that surface at `t` ≈ 0, depending on
+/// rounding (a kd-tree that places the surface on the far side of the plane the ray leaves never
+/// tests it). So a brute-force hit closer to the origin than a few ULPs of the origin's
+/// coordinates is ambiguous: then the answer of the brute force beyond that distance is accepted
+/// too.
 pub fn check_against_brute(scene: &PreparedScene, ray: &Ray, got: &Hit) -> Result<(), String> {
+    let first = compare(scene, ray, got);
+    if first.is_ok() {
+        return first;
+    }
+    let want = brute_f32(scene, ray);
+    let ulp = |x: f32| f32::from_bits(x.abs().to_bits() + 1) - x.abs();
+    let t_amb = 16.0 * ulp(ray.o().abs().max_element().max(f32::MIN_POSITIVE)) / ray.d().length();
+    if want.is_hit() && want.t <= t_amb {
+        let beyond = Ray {
+            t_min: t_amb.max(ray.t_min),
+            ..*ray
+        };
+        if compare(scene, &beyond, got).is_ok() {
+            return Ok(());
+        }
+    }
+    let exact = brute_f64(scene, ray);
+    let agrees = match exact {
+        None => !got.is_hit(),
+        Some(e) => {
+            got.triangle == e.triangle
+                && (got.t as f64 - e.t).abs() <= 1e-6 * e.t.abs() + f32::MIN_POSITIVE as f64
+        }
+    };
+    if agrees {
+        return Ok(());
+    }
+    first
+}
+
+fn compare(scene: &PreparedScene, ray: &Ray, got: &Hit) -> Result<(), String> {
     let want = brute_f32(scene, ray);
     if want.is_hit() != got.is_hit() {
         return Err(format!(
