@@ -1,1 +1,669 @@
-//! x
+//! # candela-wgpu
+//!
+//! The GPU [`Device`] of Candela: the seven stages of PAPER §4.1 as WGSL compute kernels
+//! (`candela-shaders`) on wgpu, tested against the CPU backend.
+//!
+//! * **Lanes as structure of arrays.** Rays, paths, hits, shadow masks and the split
+//!   traversal's states and leaf lists live in separate storage buffers, allocated once per
+//!   frame ([`frame`]). After ray generation and after every bounce an order-preserving
+//!   prefix-sum compaction moves the live lanes into the other half of a ping-pong pair, so
+//!   dead paths occupy no threads and the Morton coherence of the rays survives.
+//! * **Traversal.** The merged traverse+intersect kernel (one ray per thread, or persistent
+//!   threads fetching batches from an atomic counter, [`MergedKernel`]) and the paper's split
+//!   kernels (leaf lists + kd-restart), selected per render by
+//!   [`TraversalMode`](candela_core::device::TraversalMode).
+//! * **Only what the scene needs.** Pipelines are specialised with the scene's feature bits
+//!   (pipeline-overridable constants), and the traversal stack is sized by the tree's depth
+//!   bound.
+//! * **Limits and errors.** Every buffer is checked against the adapter's limits before it is
+//!   created; validation and out-of-memory errors are caught with error scopes and returned as
+//!   [`WgpuError`], never panicked on.
+//!
+//! ```no_run
+//! use candela_core::{accel::KdParams, driver, scene::{PreparedScene, Scene}};
+//! use candela_core::device::Device;
+//! # fn scene() -> Scene { Scene::default() }
+//! let prepared = PreparedScene::new(&scene(), &KdParams::default()).unwrap();
+//! let mut device = candela_wgpu::WgpuDevice::new().unwrap();
+//! device.load_scene(&prepared).unwrap();
+//! let settings = driver::RenderSettings { width: 320, height: 240, ..Default::default() };
+//! let (image, stats) = driver::render(&mut device, &prepared, &settings, &mut driver::SilentHost).unwrap();
+//! ```
+
+pub mod error;
+pub mod frame;
+pub mod gpu;
+pub mod programs;
+pub mod scene;
+
+use candela_core::convergence::{FilmPixel, TileRecord};
+use candela_core::device::{Device, DeviceInfo, TraversalMode};
+use candela_core::geometry::{Hit, Ray};
+use candela_core::integrator::{FrameParams, PathState};
+use candela_core::scene::{CameraFrame, PreparedScene};
+use candela_shaders::records::ctrl;
+use candela_shaders::Kernel;
+
+pub use error::WgpuError;
+use frame::FrameBuffers;
+use gpu::Gpu;
+use programs::Programs;
+use scene::SceneBuffers;
+
+/// Paths per pass by default (4096 tiles of 16×16 at one ray per pixel), lowered to what the
+/// adapter's limits allow.
+pub const DEFAULT_MAX_PATHS: u32 = 1 << 20;
+
+/// Workgroup width of the per-lane kernels (`WG` in `bindings.wgsl`).
+const WG: u32 = 64;
+/// Workgroup width of the compaction kernels (`SCAN_WG`).
+const SCAN_WG: u32 = 256;
+/// Rays per batch of the persistent kernel (`PERSISTENT_BATCH`).
+const BATCH: u32 = 256;
+
+/// Which merged traverse+intersect kernel [`TraversalMode::Merged`] runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum MergedKernel {
+    /// One ray per thread.
+    #[default]
+    PerRay,
+    /// Persistent threads: a fixed number of workgroups fetch ray batches from an atomic
+    /// counter.
+    Persistent,
+}
+
+/// The rays, paths, hits and shadow masks of the live lanes, on the host (test and debug hook:
+/// run one stage on both backends from the same input).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LaneData {
+    /// Current rays.
+    pub rays: Vec<Ray>,
+    /// Path states.
+    pub paths: Vec<PathState>,
+    /// Closest hits.
+    pub hits: Vec<Hit>,
+    /// Shadow masks.
+    pub masks: Vec<u32>,
+}
+
+/// One dispatch of a recorded sequence.
+#[derive(Clone, Copy)]
+enum Op {
+    /// Kernel over `items` items (threads, or workgroups for `Save`/single-group kernels).
+    Run(Kernel, u32),
+    /// Zero control word `w`.
+    Clear(usize),
+    /// Flip the ping-pong parity (after a compaction).
+    Flip,
+}
+
+/// The wgpu device.
+pub struct WgpuDevice {
+    gpu: Gpu,
+    max_paths: u32,
+    merged: MergedKernel,
+    persistent_groups: u32,
+    programs: Option<Programs>,
+    scene: Option<SceneBuffers>,
+    frame: Option<FrameBuffers>,
+    params: Option<FrameParams>,
+    n_tiles: u32,
+    parity: usize,
+    /// Upper bound of the live lanes (exact after `alive_paths`).
+    alive: u32,
+    split_fresh: bool,
+    pass_open: bool,
+    rays: u64,
+    invalid: u64,
+}
+
+impl WgpuDevice {
+    /// Creates its own adapter (high performance, any backend) and device, with the adapter's
+    /// full limits.
+    pub fn new() -> Result<WgpuDevice, WgpuError> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            apply_limit_buckets: false,
+        }))
+        .map_err(|e| WgpuError::NoAdapter(e.to_string()))?;
+        let info = adapter.get_info();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("candela"),
+            required_features: wgpu::Features::empty(),
+            required_limits: adapter.limits(),
+            experimental_features: wgpu::ExperimentalFeatures::default(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            trace: wgpu::Trace::Off,
+        }))
+        .map_err(|e| WgpuError::RequestDevice(e.to_string()))?;
+        Ok(WgpuDevice::wrap(Gpu::new(device, queue, info, true)))
+    }
+
+    /// The same as [`WgpuDevice::new`] (for harnesses that spell out that it blocks).
+    pub fn new_blocking() -> Result<WgpuDevice, WgpuError> {
+        WgpuDevice::new()
+    }
+
+    /// Uses a device the host already owns (its limits as requested by the host). Errors of
+    /// Candela's work are caught with error scopes; the host's uncaptured-error handler is left
+    /// alone.
+    pub fn from_device(
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        adapter_info: wgpu::AdapterInfo,
+    ) -> WgpuDevice {
+        WgpuDevice::wrap(Gpu::new(device, queue, adapter_info, false))
+    }
+
+    fn wrap(gpu: Gpu) -> WgpuDevice {
+        // The largest lane buffer (a leaf list per lane) must fit one binding.
+        let by_limit = gpu
+            .limits
+            .max_storage_buffer_binding_size
+            .min(gpu.limits.max_buffer_size)
+            / std::mem::size_of::<candela_core::accel::LeafList>() as u64;
+        let max_paths = (DEFAULT_MAX_PATHS as u64).min(by_limit).max(256) as u32;
+        WgpuDevice {
+            gpu,
+            max_paths: max_paths / 256 * 256,
+            merged: MergedKernel::default(),
+            persistent_groups: 4096,
+            programs: None,
+            scene: None,
+            frame: None,
+            params: None,
+            n_tiles: 0,
+            parity: 0,
+            alive: 0,
+            split_fresh: true,
+            pass_open: false,
+            rays: 0,
+            invalid: 0,
+        }
+    }
+
+    /// Changes the ray budget of a pass (the paper's `TMAX · T²`); takes effect at the next
+    /// `begin_frame`.
+    pub fn with_max_paths(mut self, max_paths: u32) -> WgpuDevice {
+        self.max_paths = max_paths.clamp(256, self.max_paths.max(256)) / 256 * 256;
+        self
+    }
+
+    /// Selects the merged kernel.
+    pub fn set_merged_kernel(&mut self, k: MergedKernel) {
+        self.merged = k;
+    }
+
+    /// The merged kernel in use.
+    pub fn merged_kernel(&self) -> MergedKernel {
+        self.merged
+    }
+
+    /// Workgroups the persistent kernel launches (at most).
+    pub fn set_persistent_groups(&mut self, groups: u32) {
+        self.persistent_groups = groups.max(1);
+    }
+
+    /// The adapter's description.
+    pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
+        &self.gpu.info
+    }
+
+    /// The wgpu device (for hosts that share it).
+    pub fn wgpu_device(&self) -> &wgpu::Device {
+        &self.gpu.device
+    }
+
+    /// Blocks until all queued GPU work is done (for timing).
+    pub fn wait_idle(&self) -> Result<(), WgpuError> {
+        self.gpu.wait()
+    }
+
+    // ---- internals ----
+
+    fn frame_ref(&self, what: &'static str) -> Result<&FrameBuffers, WgpuError> {
+        self.frame.as_ref().ok_or(WgpuError::NotReady(what))
+    }
+
+    /// Makes sure pipelines exist for the scene's stack size and `features`.
+    fn ensure_programs(&mut self, features: u32) -> Result<(), WgpuError> {
+        let scene = self
+            .scene
+            .as_ref()
+            .ok_or(WgpuError::NotReady("pipelines"))?;
+        let want = scene.features | features;
+        let ok = self
+            .programs
+            .as_ref()
+            .is_some_and(|p| p.stack == scene.stack && p.features & want == want);
+        if !ok {
+            self.programs = Some(Programs::new(&self.gpu, scene.stack, want)?);
+            if let Some(f) = self.frame.as_mut() {
+                f.bind(
+                    &self.gpu,
+                    self.programs
+                        .as_ref()
+                        .ok_or(WgpuError::NotReady("pipelines"))?,
+                    scene,
+                )?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Makes sure frame buffers exist with at least `lanes` lanes and `slots` film pixels.
+    fn ensure_frame(&mut self, slots: u32, lanes: u32, fresh: bool) -> Result<(), WgpuError> {
+        let have = self
+            .frame
+            .as_ref()
+            .is_some_and(|f| f.capacity >= lanes && (f.slots == slots || !fresh));
+        if !have || fresh {
+            let slots = if fresh {
+                slots
+            } else {
+                self.frame.as_ref().map_or(slots, |f| f.slots)
+            };
+            let cap = lanes.max(self.frame.as_ref().map_or(0, |f| f.capacity));
+            let mut f = FrameBuffers::new(&self.gpu, slots, cap)?;
+            if let (Some(p), Some(s)) = (&self.programs, &self.scene) {
+                f.bind(&self.gpu, p, s)?;
+            }
+            // A grown frame keeps the frame constants (the camera is rewritten by begin_frame;
+            // growing mid-frame keeps the film as well, see ensure_frame's callers).
+            if let Some(params) = self.params {
+                self.gpu
+                    .queue
+                    .write_buffer(&f.frame, 0, bytemuck::bytes_of(&params));
+            }
+            self.frame = Some(f);
+            self.parity = 0;
+        }
+        Ok(())
+    }
+
+    fn write_ctrl(&self, words: &[(usize, u32)]) -> Result<(), WgpuError> {
+        let f = self.frame_ref("ctrl")?;
+        for &(w, v) in words {
+            self.gpu
+                .queue
+                .write_buffer(&f.ctrl, (w * 4) as u64, bytemuck::bytes_of(&v));
+        }
+        Ok(())
+    }
+
+    fn read_ctrl(&self) -> Result<[u32; ctrl::WORDS], WgpuError> {
+        let f = self.frame_ref("ctrl")?;
+        let bytes = self.gpu.read(&f.ctrl, 0, (ctrl::WORDS * 4) as u64)?;
+        let mut out = [0u32; ctrl::WORDS];
+        out.copy_from_slice(bytemuck::cast_slice(&bytes));
+        Ok(out)
+    }
+
+    /// Encodes and submits `ops`; returns the parity after them.
+    fn submit(&mut self, label: &str, ops: &[Op]) -> Result<(), WgpuError> {
+        let programs = self
+            .programs
+            .as_ref()
+            .ok_or(WgpuError::NotReady("dispatch"))?;
+        let f = self.frame.as_ref().ok_or(WgpuError::NotReady("dispatch"))?;
+        if !f.is_bound() {
+            return Err(WgpuError::NotReady("dispatch (no scene bound)"));
+        }
+        let mut parity = self.parity;
+        let gpu = &self.gpu;
+        gpu.scoped(|| {
+            let mut enc = gpu
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) });
+            for op in ops {
+                match *op {
+                    Op::Clear(w) => enc.clear_buffer(&f.ctrl, (w * 4) as u64, Some(4)),
+                    Op::Flip => parity ^= 1,
+                    Op::Run(k, items) => {
+                        let (x, y) = match k {
+                            Kernel::CompactSums | Kernel::CompactFinish => (1, 1),
+                            Kernel::Save => (items.max(1), 1),
+                            Kernel::CompactScan | Kernel::CompactScatter => {
+                                gpu.groups(items, SCAN_WG)
+                            }
+                            _ => gpu.groups(items, WG),
+                        };
+                        if items == 0 && !matches!(k, Kernel::CompactSums | Kernel::CompactFinish) {
+                            continue;
+                        }
+                        let group = f
+                            .group(k, parity)
+                            .ok_or(WgpuError::NotReady("bind group"))?;
+                        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                            label: Some(k.entry_point()),
+                            timestamp_writes: None,
+                        });
+                        pass.set_pipeline(&programs.get(k).pipeline);
+                        pass.set_bind_group(0, group, &[]);
+                        pass.dispatch_workgroups(x, y, 1);
+                    }
+                }
+            }
+            gpu.queue.submit([enc.finish()]);
+            Ok(())
+        })?;
+        self.parity = parity;
+        Ok(())
+    }
+
+    fn compaction(n: u32) -> [Op; 5] {
+        [
+            Op::Run(Kernel::CompactScan, n),
+            Op::Run(Kernel::CompactSums, 1),
+            Op::Run(Kernel::CompactScatter, n),
+            Op::Run(Kernel::CompactFinish, 1),
+            Op::Flip,
+        ]
+    }
+
+    fn merged_ops(&self, n: u32) -> Vec<Op> {
+        match self.merged {
+            MergedKernel::PerRay => vec![Op::Run(Kernel::TraverseIntersect, n)],
+            MergedKernel::Persistent => {
+                let groups = n.div_ceil(BATCH).min(self.persistent_groups);
+                vec![
+                    Op::Clear(ctrl::WORK),
+                    Op::Run(Kernel::TraverseIntersectPersistent, groups * WG),
+                ]
+            }
+        }
+    }
+
+    /// Adds the pass's counters to the frame totals (once per pass).
+    fn account_pass(&mut self) -> Result<(), WgpuError> {
+        if !self.pass_open {
+            return Ok(());
+        }
+        let c = self.read_ctrl()?;
+        self.rays += c[ctrl::RAYS] as u64 + c[ctrl::SHADOW] as u64;
+        self.invalid += c[ctrl::INVALID] as u64;
+        self.pass_open = false;
+        Ok(())
+    }
+
+    // ---- host hooks (tests, debugging) ----
+
+    /// Reads the live lanes (the first `alive_paths()` of them).
+    pub fn read_lanes(&mut self) -> Result<LaneData, WgpuError> {
+        let n = self.alive_paths()? as u64;
+        let f = self.frame_ref("read_lanes")?;
+        let p = self.parity;
+        let rays = self.gpu.read(&f.rays[p], 0, n * 32)?;
+        let paths = self.gpu.read(&f.paths[p], 0, n * 64)?;
+        let hits = self.gpu.read(&f.hits, 0, n * 16)?;
+        let masks = self.gpu.read(&f.masks, 0, n * 4)?;
+        Ok(LaneData {
+            rays: bytemuck::cast_slice(&rays).to_vec(),
+            paths: bytemuck::cast_slice(&paths).to_vec(),
+            hits: bytemuck::cast_slice(&hits).to_vec(),
+            masks: bytemuck::cast_slice(&masks).to_vec(),
+        })
+    }
+
+    /// Replaces the live lanes (all four arrays must have the same length, at most the frame's
+    /// capacity).
+    pub fn write_lanes(&mut self, lanes: &LaneData) -> Result<(), WgpuError> {
+        let n = lanes.rays.len();
+        if lanes.paths.len() != n || lanes.hits.len() != n || lanes.masks.len() != n {
+            return Err(WgpuError::SizeMismatch("write_lanes arrays"));
+        }
+        let f = self.frame_ref("write_lanes")?;
+        if n > f.capacity as usize {
+            return Err(WgpuError::SizeMismatch(
+                "write_lanes (more lanes than the frame holds)",
+            ));
+        }
+        let p = self.parity;
+        let q = &self.gpu.queue;
+        q.write_buffer(&f.rays[p], 0, bytemuck::cast_slice(&lanes.rays));
+        q.write_buffer(&f.paths[p], 0, bytemuck::cast_slice(&lanes.paths));
+        q.write_buffer(&f.hits, 0, bytemuck::cast_slice(&lanes.hits));
+        q.write_buffer(&f.masks, 0, bytemuck::cast_slice(&lanes.masks));
+        self.write_ctrl(&[(ctrl::ALIVE, n as u32)])?;
+        self.alive = n as u32;
+        self.split_fresh = true;
+        Ok(())
+    }
+
+    /// The per-path results of the pass so far (radiance by path id, `w` unused).
+    pub fn read_results(&mut self, count: usize) -> Result<Vec<[f32; 4]>, WgpuError> {
+        let f = self.frame_ref("read_results")?;
+        if count > f.capacity as usize {
+            return Err(WgpuError::SizeMismatch("read_results count"));
+        }
+        let bytes = self.gpu.read(&f.results, 0, count as u64 * 16)?;
+        Ok(bytemuck::cast_slice(&bytes).to_vec())
+    }
+}
+
+impl Device for WgpuDevice {
+    type Error = WgpuError;
+
+    fn info(&self) -> DeviceInfo {
+        DeviceInfo {
+            backend: "wgpu",
+            name: format!("{} ({:?})", self.gpu.info.name, self.gpu.info.backend),
+            max_paths: self.max_paths,
+        }
+    }
+
+    fn load_scene(&mut self, scene: &PreparedScene) -> Result<(), WgpuError> {
+        let s = SceneBuffers::upload(&self.gpu, scene)?;
+        self.scene = Some(s);
+        let extra = self.programs.as_ref().map_or(0, |p| p.features);
+        self.ensure_programs(extra & ((1 << 5) | (1 << 6)))?;
+        if let (Some(f), Some(p), Some(s)) = (self.frame.as_mut(), &self.programs, &self.scene) {
+            f.bind(&self.gpu, p, s)?;
+        }
+        Ok(())
+    }
+
+    fn begin_frame(
+        &mut self,
+        frame: &FrameParams,
+        camera: &CameraFrame,
+        slots: usize,
+    ) -> Result<(), WgpuError> {
+        if self.scene.is_none() {
+            return Err(WgpuError::NotReady("begin_frame"));
+        }
+        // The camera may need lens or motion code the scene's features did not ask for.
+        let cam_bits = (if camera.v0[3] > 0.0 { 1 << 5 } else { 0 })
+            | (if camera.v1[3] > 0.0 { 1 << 6 } else { 0 });
+        self.ensure_programs(frame.features | cam_bits)?;
+        let slots = u32::try_from(slots).map_err(|_| WgpuError::SizeMismatch("film slots"))?;
+        self.params = Some(*frame);
+        self.ensure_frame(slots, self.max_paths, true)?;
+        let f = self.frame_ref("begin_frame")?;
+        self.gpu
+            .queue
+            .write_buffer(&f.frame, 0, bytemuck::bytes_of(frame));
+        self.gpu
+            .queue
+            .write_buffer(&f.camera, 0, bytemuck::bytes_of(camera));
+        self.rays = 0;
+        self.invalid = 0;
+        self.pass_open = false;
+        Ok(())
+    }
+
+    fn begin_pass(&mut self, frame: &FrameParams, tiles: &[TileRecord]) -> Result<(), WgpuError> {
+        self.account_pass()?;
+        let f = self.frame_ref("begin_pass")?;
+        let t2 = (frame.tile_edge * frame.tile_edge) as u64;
+        let total = tiles.len() as u64 * frame.rays_per_pixel.max(1) as u64 * t2;
+        if total > f.capacity as u64 {
+            let total = u32::try_from(total).map_err(|_| WgpuError::SizeMismatch("pass size"))?;
+            let slots = f.slots;
+            self.ensure_frame(slots, total, false)?;
+        }
+        self.params = Some(*frame);
+        let f = self.frame_ref("begin_pass")?;
+        if tiles.len() as u64 * 16 > f.tiles.size() {
+            return Err(WgpuError::SizeMismatch("begin_pass tiles"));
+        }
+        self.gpu
+            .queue
+            .write_buffer(&f.frame, 0, bytemuck::bytes_of(frame));
+        self.gpu
+            .queue
+            .write_buffer(&f.tiles, 0, bytemuck::cast_slice(tiles));
+        let mut words = [0u32; ctrl::WORDS];
+        words[ctrl::ALIVE] = total as u32;
+        self.gpu
+            .queue
+            .write_buffer(&f.ctrl, 0, bytemuck::cast_slice(&words));
+        self.n_tiles = tiles.len() as u32;
+        self.alive = total as u32;
+        self.pass_open = true;
+        Ok(())
+    }
+
+    fn generate_rays(&mut self) -> Result<(), WgpuError> {
+        let n = self.alive;
+        let mut ops = vec![Op::Run(Kernel::Generate, n)];
+        ops.extend(WgpuDevice::compaction(n));
+        self.submit("generate", &ops)?;
+        self.split_fresh = true;
+        Ok(())
+    }
+
+    fn traverse(&mut self) -> Result<(), WgpuError> {
+        let n = self.alive;
+        let mut ops = Vec::new();
+        if self.split_fresh {
+            ops.push(Op::Run(Kernel::TraceInit, n));
+            self.split_fresh = false;
+        }
+        ops.push(Op::Run(Kernel::Traverse, n));
+        self.submit("traverse", &ops)
+    }
+
+    fn intersect(&mut self) -> Result<u32, WgpuError> {
+        let n = self.alive;
+        self.submit(
+            "intersect",
+            &[Op::Clear(ctrl::PENDING), Op::Run(Kernel::Intersect, n)],
+        )?;
+        Ok(self.read_ctrl()?[ctrl::PENDING])
+    }
+
+    fn traverse_intersect(&mut self) -> Result<(), WgpuError> {
+        let ops = self.merged_ops(self.alive);
+        self.submit("traverse_intersect", &ops)
+    }
+
+    fn shadow(&mut self) -> Result<(), WgpuError> {
+        self.submit("shadow", &[Op::Run(Kernel::Shadow, self.alive)])
+    }
+
+    fn shade(&mut self) -> Result<(), WgpuError> {
+        self.submit("shade", &[Op::Run(Kernel::Shade, self.alive)])
+    }
+
+    fn materials(&mut self) -> Result<(), WgpuError> {
+        let n = self.alive;
+        let mut ops = vec![Op::Run(Kernel::Materials, n)];
+        ops.extend(WgpuDevice::compaction(n));
+        self.submit("materials", &ops)?;
+        self.split_fresh = true;
+        Ok(())
+    }
+
+    fn alive_paths(&mut self) -> Result<u32, WgpuError> {
+        let n = self.read_ctrl()?[ctrl::ALIVE];
+        self.alive = n;
+        Ok(n)
+    }
+
+    fn save(&mut self) -> Result<(), WgpuError> {
+        self.submit(
+            "save",
+            &[
+                Op::Run(Kernel::SaveFlush, self.alive),
+                Op::Run(Kernel::Save, self.n_tiles),
+            ],
+        )
+    }
+
+    fn read_tiles(&mut self, out: &mut [TileRecord]) -> Result<(), WgpuError> {
+        if out.len() != self.n_tiles as usize {
+            return Err(WgpuError::SizeMismatch("read_tiles output"));
+        }
+        let f = self.frame_ref("read_tiles")?;
+        let bytes = self.gpu.read(&f.tiles, 0, out.len() as u64 * 16)?;
+        out.copy_from_slice(bytemuck::cast_slice(&bytes));
+        self.account_pass()
+    }
+
+    fn read_film(&mut self, out: &mut [FilmPixel]) -> Result<(), WgpuError> {
+        let f = self.frame_ref("read_film")?;
+        if out.len() != f.slots as usize {
+            return Err(WgpuError::SizeMismatch("read_film output"));
+        }
+        let bytes = self.gpu.read(&f.film, 0, out.len() as u64 * 32)?;
+        out.copy_from_slice(bytemuck::cast_slice(&bytes));
+        Ok(())
+    }
+
+    fn counters(&mut self) -> Result<(u64, u64), WgpuError> {
+        self.account_pass()?;
+        Ok((self.rays, self.invalid))
+    }
+
+    fn trace(
+        &mut self,
+        rays: &[Ray],
+        hits: &mut [Hit],
+        mode: TraversalMode,
+    ) -> Result<(), WgpuError> {
+        if rays.len() != hits.len() {
+            return Err(WgpuError::SizeMismatch("trace hits"));
+        }
+        if self.scene.is_none() {
+            return Err(WgpuError::NotReady("trace"));
+        }
+        self.ensure_programs(0)?;
+        // The render's lanes are reused (a frame in progress loses its pass state).
+        let chunk = self.max_paths as usize;
+        let slots = self.frame.as_ref().map_or(1, |f| f.slots);
+        self.ensure_frame(slots, (rays.len().min(chunk)) as u32, false)?;
+        let cap = self.frame_ref("trace")?.capacity as usize;
+        for (rs, hs) in rays.chunks(cap).zip(hits.chunks_mut(cap)) {
+            let n = rs.len() as u32;
+            let f = self.frame_ref("trace")?;
+            self.gpu
+                .queue
+                .write_buffer(&f.rays[self.parity], 0, bytemuck::cast_slice(rs));
+            self.write_ctrl(&[(ctrl::ALIVE, n)])?;
+            self.alive = n;
+            match mode {
+                TraversalMode::Merged => {
+                    let ops = self.merged_ops(n);
+                    self.submit("trace", &ops)?;
+                }
+                TraversalMode::Split => {
+                    self.split_fresh = true;
+                    for _ in 0..candela_core::accel::MAX_RESTARTS + 1 {
+                        self.traverse()?;
+                        if self.intersect()? == 0 {
+                            break;
+                        }
+                    }
+                }
+            }
+            let f = self.frame_ref("trace")?;
+            let bytes = self.gpu.read(&f.hits, 0, n as u64 * 16)?;
+            hs.copy_from_slice(bytemuck::cast_slice(&bytes));
+        }
+        Ok(())
+    }
+}

@@ -251,7 +251,7 @@ impl Kernel {
             Kernel::TraverseIntersect | Kernel::TraverseIntersectPersistent => {
                 &[2, 3, 4, 5, 10, 12]
             }
-            Kernel::TraceInit => &[3, 10, 14],
+            Kernel::TraceInit => &[3, 10, 12, 14],
             Kernel::Traverse => &[2, 3, 5, 10, 14, 15],
             Kernel::Intersect => &[2, 3, 4, 5, 10, 12, 14, 15],
             Kernel::Shadow => &[0, 2, 3, 4, 5, 6, 10, 11, 12, 13],

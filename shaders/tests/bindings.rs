@@ -39,7 +39,12 @@ fn kernel_binding_lists_are_exact() {
         for (_, g) in module.global_variables.iter() {
             if let (Some(b), naga::AddressSpace::Storage { access }) = (&g.binding, g.space) {
                 let ro = !access.contains(naga::StorageAccess::STORE);
-                assert_eq!(ro, READ_ONLY_BINDINGS.contains(&b.binding), "binding {}", b.binding);
+                assert_eq!(
+                    ro,
+                    READ_ONLY_BINDINGS.contains(&b.binding),
+                    "binding {}",
+                    b.binding
+                );
             }
         }
     }

@@ -67,8 +67,18 @@ fn wgsl_records_match_rust() {
     check!(l, "Hit", Hit, [t, triangle, u, v]);
     check!(l, "TriVerts", TriVerts, [p0, p1, p2]);
     check!(l, "TriNormals", TriNormals, [n0, n1, n2]);
-    check!(l, "Material", Material, [kind, alpha, ior, _pad, albedo, emission]);
-    check!(l, "CameraFrame", CameraFrame, [eye0, u0, v0, w0, eye1, u1, v1, w1, size]);
+    check!(
+        l,
+        "Material",
+        Material,
+        [kind, alpha, ior, _pad, albedo, emission]
+    );
+    check!(
+        l,
+        "CameraFrame",
+        CameraFrame,
+        [eye0, u0, v0, w0, eye1, u1, v1, w1, size]
+    );
     check!(
         l,
         "FrameParams",
@@ -96,12 +106,22 @@ fn wgsl_records_match_rust() {
             pixel
         ]
     );
-    check!(l, "TileRecord", TileRecord, [index, counter, max_diff, samples]);
+    check!(
+        l,
+        "TileRecord",
+        TileRecord,
+        [index, counter, max_diff, samples]
+    );
     check!(l, "FilmPixel", FilmPixel, [odd, even]);
     check!(l, "KdNode", KdNode, [word0, word1]);
     check!(l, "EmitterEntry", EmitterEntry, [triangle, cdf]);
     check!(l, "LeafList", LeafList, [leaves, t_exit, count, exhausted]);
-    check!(l, "TraceState", TraceState, [best, t_cur, restarts, done, flags]);
+    check!(
+        l,
+        "TraceState",
+        TraceState,
+        [best, t_cur, restarts, done, flags]
+    );
     check!(
         l,
         "SceneInfo",
@@ -144,8 +164,14 @@ fn wgsl_constants_match_rust() {
     assert_eq!(konst("CTRL_WORK") as usize, ctrl::WORK);
     assert_eq!(konst("CTRL_RAYS") as usize, ctrl::RAYS);
     let kd = candela_shaders::KDTREE.source;
-    let line = kd.lines().find(|l| l.starts_with("const LEAF_LIST_LEN")).unwrap();
+    let line = kd
+        .lines()
+        .find(|l| l.starts_with("const LEAF_LIST_LEN"))
+        .unwrap();
     assert!(line.contains(&format!("= {}u;", candela_core::accel::LEAF_LIST_LEN)));
-    let line = kd.lines().find(|l| l.starts_with("const MAX_RESTARTS")).unwrap();
+    let line = kd
+        .lines()
+        .find(|l| l.starts_with("const MAX_RESTARTS"))
+        .unwrap();
     assert!(line.contains(&format!("= {}u;", candela_core::accel::MAX_RESTARTS)));
 }

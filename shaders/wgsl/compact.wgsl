@@ -29,13 +29,17 @@ fn compact_scan(@builtin(local_invocation_index) lid: u32, @builtin(workgroup_id
                 @builtin(num_workgroups) nwg: vec3<u32>) {
     let block = wid.y * nwg.x + wid.x;
     let i = block * SCAN_WG + lid;
+    let n = lane_count();
     var flag = 0u;
-    if i < lane_count() {
+    if i < n {
         flag = select(0u, 1u, (paths[i].flags & PATH_ALIVE) != 0u);
     }
     let inclusive = workgroup_inclusive_scan(lid, flag);
-    scan[i] = (inclusive - flag) | select(0u, SCAN_FLAG, flag != 0u);
-    if lid == SCAN_WG - 1u {
+    // Guarded writes: a 2-D dispatch may overshoot the buffers.
+    if i < n {
+        scan[i] = (inclusive - flag) | select(0u, SCAN_FLAG, flag != 0u);
+    }
+    if lid == SCAN_WG - 1u && block * SCAN_WG < n {
         block_sums[block] = inclusive;
     }
 }

@@ -1,6 +1,7 @@
 // Stage 2 (split): the next non-empty leaves of every unresolved ray (leaf_list::traverse_leaves).
 
-// Fresh trace state for every lane's new ray.
+// Fresh trace state for every lane's new ray; its hit starts as a miss (rays that are invalid
+// start resolved and keep it).
 @compute @workgroup_size(WG)
 fn trace_init(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let i = lane_index(gid, nwg, WG);
@@ -8,6 +9,7 @@ fn trace_init(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
         return;
     }
     trace_states[i] = trace_state_new(rays[i], false);
+    hits[i] = miss_hit();
 }
 
 @compute @workgroup_size(WG)

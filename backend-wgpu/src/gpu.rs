@@ -1,0 +1,181 @@
+//! The device, queue and adapter facts, plus the few helpers every other module uses: error
+//! scopes, limit-checked buffer creation, read-back and dispatch sizing.
+
+use std::sync::{Arc, Mutex};
+
+use crate::error::WgpuError;
+
+/// A wgpu device with its queue, adapter info and limits.
+pub struct Gpu {
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// The adapter it came from.
+    pub info: wgpu::AdapterInfo,
+    /// The device's limits.
+    pub limits: wgpu::Limits,
+    /// Errors that escaped every scope (only when we own the device).
+    uncaptured: Arc<Mutex<Vec<String>>>,
+}
+
+impl Gpu {
+    /// Wraps a device; when `own` is set, uncaptured errors are recorded instead of panicking.
+    pub fn new(
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+        info: wgpu::AdapterInfo,
+        own: bool,
+    ) -> Gpu {
+        let uncaptured = Arc::new(Mutex::new(Vec::new()));
+        if own {
+            let sink = uncaptured.clone();
+            device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+                if let Ok(mut v) = sink.lock() {
+                    v.push(e.to_string());
+                }
+            }));
+        }
+        let limits = device.limits();
+        Gpu {
+            device,
+            queue,
+            info,
+            limits,
+            uncaptured,
+        }
+    }
+
+    /// Runs `f` inside validation and out-of-memory error scopes; any error becomes `Err`.
+    pub fn scoped<T>(&self, f: impl FnOnce() -> Result<T, WgpuError>) -> Result<T, WgpuError> {
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let val = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let r = f();
+        let e_val = pollster::block_on(val.pop());
+        let e_oom = pollster::block_on(oom.pop());
+        if let Some(e) = e_val.or(e_oom) {
+            return Err(e.into());
+        }
+        if let Ok(mut v) = self.uncaptured.lock() {
+            if let Some(e) = v.drain(..).next() {
+                return Err(WgpuError::Device(e));
+            }
+        }
+        r
+    }
+
+    /// Refuses a buffer of `bytes` that a shader binds whole, naming the limit it breaks.
+    pub fn check_binding(&self, what: &'static str, bytes: u64) -> Result<(), WgpuError> {
+        if bytes > self.limits.max_buffer_size {
+            return Err(WgpuError::Limit {
+                what,
+                limit: "max_buffer_size",
+                needed: bytes,
+                allowed: self.limits.max_buffer_size,
+            });
+        }
+        if bytes > self.limits.max_storage_buffer_binding_size {
+            return Err(WgpuError::Limit {
+                what,
+                limit: "max_storage_buffer_binding_size",
+                needed: bytes,
+                allowed: self.limits.max_storage_buffer_binding_size,
+            });
+        }
+        Ok(())
+    }
+
+    /// A storage buffer of at least `bytes` (rounded up to 16, never empty), limit-checked.
+    pub fn storage(&self, what: &'static str, bytes: u64) -> Result<wgpu::Buffer, WgpuError> {
+        let size = bytes.max(16).div_ceil(16) * 16;
+        self.check_binding(what, size)?;
+        Ok(self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(what),
+            size,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_DST
+                | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        }))
+    }
+
+    /// A storage buffer holding `data` (padded to 16 bytes, never empty).
+    pub fn storage_init(&self, what: &'static str, data: &[u8]) -> Result<wgpu::Buffer, WgpuError> {
+        let b = self.storage(what, data.len() as u64)?;
+        if !data.is_empty() {
+            let mut padded = data.to_vec();
+            padded.resize(data.len().div_ceil(4) * 4, 0);
+            self.queue.write_buffer(&b, 0, &padded);
+        }
+        Ok(b)
+    }
+
+    /// A uniform buffer of `bytes`.
+    pub fn uniform(&self, what: &'static str, bytes: u64) -> wgpu::Buffer {
+        self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(what),
+            size: bytes.max(16).div_ceil(16) * 16,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        })
+    }
+
+    /// Copies `size` bytes at `offset` of `src` back to the host (waits for the GPU).
+    pub fn read(&self, src: &wgpu::Buffer, offset: u64, size: u64) -> Result<Vec<u8>, WgpuError> {
+        if size == 0 {
+            return Ok(Vec::new());
+        }
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("readback"),
+            });
+        enc.copy_buffer_to_buffer(src, offset, &staging, 0, size);
+        self.queue.submit([enc.finish()]);
+        let (tx, rx) = std::sync::mpsc::channel();
+        staging.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| WgpuError::Device(e.to_string()))?;
+        match rx.recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(WgpuError::Device(format!("map failed: {e}"))),
+            Err(_) => return Err(WgpuError::Device("map callback never ran".into())),
+        }
+        let data = staging
+            .slice(..)
+            .get_mapped_range()
+            .map_err(|e| WgpuError::Device(e.to_string()))?
+            .to_vec();
+        staging.unmap();
+        Ok(data)
+    }
+
+    /// Waits until the queue is idle.
+    pub fn wait(&self) -> Result<(), WgpuError> {
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map(|_| ())
+            .map_err(|e| WgpuError::Device(e.to_string()))
+    }
+
+    /// Workgroup counts covering `items` items with `wg`-wide workgroups, spilling into y past
+    /// the per-dimension limit (shaders compute `y·nx·wg + x`).
+    pub fn groups(&self, items: u32, wg: u32) -> (u32, u32) {
+        let g = items.div_ceil(wg).max(1);
+        let max = self.limits.max_compute_workgroups_per_dimension.max(1);
+        if g <= max {
+            (g, 1)
+        } else {
+            (max, g.div_ceil(max))
+        }
+    }
+}

@@ -1,0 +1,107 @@
+//! The compute pipelines of one scene configuration (traversal stack size, feature bits): one
+//! shader module per stage file, one explicit bind-group layout per kernel holding exactly the
+//! bindings its entry point uses.
+
+use std::collections::HashMap;
+
+use candela_shaders::{feature_constants, source, Kernel, READ_ONLY_BINDINGS, UNIFORM_BINDINGS};
+
+use crate::error::WgpuError;
+use crate::gpu::Gpu;
+
+/// A kernel's pipeline and the layout its bind groups are made for.
+pub struct Program {
+    /// The pipeline.
+    pub pipeline: wgpu::ComputePipeline,
+    /// Its group-0 layout.
+    pub layout: wgpu::BindGroupLayout,
+}
+
+/// Every kernel, compiled for one (stack, features) configuration.
+pub struct Programs {
+    /// Traversal stack entries.
+    pub stack: u32,
+    /// Feature bits the pipelines were specialised for.
+    pub features: u32,
+    programs: HashMap<Kernel, Program>,
+}
+
+impl Programs {
+    /// Compiles every kernel.
+    pub fn new(gpu: &Gpu, stack: u32, features: u32) -> Result<Programs, WgpuError> {
+        gpu.scoped(|| {
+            let constants = feature_constants(features);
+            let mut modules = HashMap::new();
+            let mut programs = HashMap::new();
+            for k in Kernel::ALL {
+                let m = k.module();
+                let module = modules.entry(m.name).or_insert_with(|| {
+                    let src = source(m, stack);
+                    gpu.device
+                        .create_shader_module(wgpu::ShaderModuleDescriptor {
+                            label: Some(m.name),
+                            source: wgpu::ShaderSource::Wgsl(src.into()),
+                        })
+                });
+                let entries: Vec<wgpu::BindGroupLayoutEntry> = k
+                    .bindings()
+                    .iter()
+                    .map(|&b| wgpu::BindGroupLayoutEntry {
+                        binding: b,
+                        visibility: wgpu::ShaderStages::COMPUTE,
+                        ty: wgpu::BindingType::Buffer {
+                            ty: if UNIFORM_BINDINGS.contains(&b) {
+                                wgpu::BufferBindingType::Uniform
+                            } else {
+                                wgpu::BufferBindingType::Storage {
+                                    read_only: READ_ONLY_BINDINGS.contains(&b),
+                                }
+                            },
+                            has_dynamic_offset: false,
+                            min_binding_size: None,
+                        },
+                        count: None,
+                    })
+                    .collect();
+                let layout =
+                    gpu.device
+                        .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                            label: Some(k.entry_point()),
+                            entries: &entries,
+                        });
+                let pl = gpu
+                    .device
+                    .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                        label: Some(k.entry_point()),
+                        bind_group_layouts: &[Some(&layout)],
+                        immediate_size: 0,
+                    });
+                let pipeline =
+                    gpu.device
+                        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                            label: Some(k.entry_point()),
+                            layout: Some(&pl),
+                            module,
+                            entry_point: Some(k.entry_point()),
+                            compilation_options: wgpu::PipelineCompilationOptions {
+                                constants: &constants,
+                                zero_initialize_workgroup_memory: true,
+                            },
+                            cache: None,
+                        });
+                programs.insert(k, Program { pipeline, layout });
+            }
+            Ok(Programs {
+                stack,
+                features,
+                programs,
+            })
+        })
+    }
+
+    /// The program of `k`.
+    pub fn get(&self, k: Kernel) -> &Program {
+        // Every kernel is inserted by `new`.
+        &self.programs[&k]
+    }
+}

@@ -1,0 +1,158 @@
+//! Traversal + intersection on the GPU (merged per-ray, merged persistent threads, and the
+//! split leaf-list kernels with kd-restart) give the CPU's hits on the same rays: the same
+//! triangle, `t` within 1e-5 relative (in practice bit-identical: the arithmetic is the same
+//! and the edge functions are FMA-safe).
+
+mod wgpu_common;
+
+use candela_core::accel::KdParams;
+use candela_core::device::{Device, TraversalMode};
+use candela_core::geometry::{Hit, Ray, TriVerts};
+use candela_core::scene::{Material, PreparedScene, Scene, Triangle};
+use candela_core::Vec3;
+use candela_cpu::CpuDevice;
+use candela_wgpu::{MergedKernel, WgpuDevice};
+use wgpu_common::{builtin, device, random_rays, read_rays, Rnd};
+
+fn compare(name: &str, cpu: &[Hit], gpu: &[Hit]) {
+    let mut bad = 0;
+    let mut identical = 0;
+    for (i, (c, g)) in cpu.iter().zip(gpu).enumerate() {
+        let same_tri = c.triangle == g.triangle;
+        let t_ok = if c.is_hit() {
+            (c.t - g.t).abs() <= 1e-5 * c.t.abs().max(1e-30)
+        } else {
+            !g.is_hit()
+        };
+        if c == g {
+            identical += 1;
+        }
+        if !(same_tri && t_ok) {
+            if bad < 5 {
+                eprintln!("{name}: ray {i}: cpu {c:?} gpu {g:?}");
+            }
+            bad += 1;
+        }
+    }
+    eprintln!(
+        "{name}: {} rays, {} hits, {identical} bit-identical, {bad} differ",
+        cpu.len(),
+        cpu.iter().filter(|h| h.is_hit()).count()
+    );
+    assert_eq!(bad, 0, "{name}: {bad} of {} rays differ", cpu.len());
+}
+
+fn check_all(name: &str, gpu: &mut WgpuDevice, scene: &PreparedScene, rays: &[Ray]) {
+    let mut cpu_dev = CpuDevice::new(0);
+    cpu_dev.load_scene(scene).unwrap();
+    let mut cpu = vec![Hit::MISS; rays.len()];
+    cpu_dev
+        .trace(rays, &mut cpu, TraversalMode::Merged)
+        .unwrap();
+    gpu.load_scene(scene).unwrap();
+    for (label, mode, kernel) in [
+        ("merged", TraversalMode::Merged, MergedKernel::PerRay),
+        (
+            "persistent",
+            TraversalMode::Merged,
+            MergedKernel::Persistent,
+        ),
+        ("split", TraversalMode::Split, MergedKernel::PerRay),
+    ] {
+        gpu.set_merged_kernel(kernel);
+        let mut hits = vec![Hit::MISS; rays.len()];
+        gpu.trace(rays, &mut hits, mode).unwrap();
+        compare(&format!("{name}/{label}"), &cpu, &hits);
+    }
+}
+
+/// A generated mesh: a bumpy grid of shared-vertex triangles plus random soup, so the tree has
+/// split planes through vertices and many shared edges.
+fn generated_mesh() -> PreparedScene {
+    let mut s = Scene {
+        materials: vec![Material::default_grey()],
+        ..Scene::default()
+    };
+    let n = 24u32;
+    for j in 0..=n {
+        for i in 0..=n {
+            let (x, z) = (i as f32 / n as f32, j as f32 / n as f32);
+            let y = 0.1 * ((7.0 * x).sin() * (5.0 * z).cos());
+            s.positions.push(Vec3::new(x, y, z));
+        }
+    }
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i;
+            s.triangles.push(Triangle::flat([a, a + 1, a + n + 2], 0));
+            s.triangles
+                .push(Triangle::flat([a, a + n + 2, a + n + 1], 0));
+        }
+    }
+    let mut r = Rnd(77);
+    for _ in 0..500 {
+        let c = r.in_box(Vec3::splat(-0.2), Vec3::splat(1.2));
+        let base = s.positions.len() as u32;
+        for _ in 0..3 {
+            s.positions
+                .push(c + r.in_box(Vec3::splat(-0.05), Vec3::splat(0.05)));
+        }
+        s.triangles
+            .push(Triangle::flat([base, base + 1, base + 2], 0));
+    }
+    PreparedScene::new(&s, &KdParams::default()).unwrap()
+}
+
+#[test]
+fn gpu_hits_equal_cpu_hits_on_a_generated_mesh() {
+    let Some(mut gpu) = device() else { return };
+    let scene = generated_mesh();
+    let rays = random_rays(&scene, 20_000, 1234);
+    check_all("generated", &mut gpu, &scene, &rays);
+    // Rays through grid vertices and along grid edges (watertightness, split planes).
+    let mut edge_rays = Vec::new();
+    for j in 0..24 {
+        for i in 0..24 {
+            let x = i as f32 / 24.0;
+            let z = j as f32 / 24.0;
+            edge_rays.push(Ray::new(
+                Vec3::new(x, 1.0, z),
+                Vec3::new(0.0, -1.0, 0.0),
+                0.0,
+                f32::INFINITY,
+            ));
+            edge_rays.push(Ray::new(
+                Vec3::new(x + 1.0 / 48.0, 1.0, z),
+                Vec3::new(0.0, -1.0, 0.0),
+                0.0,
+                f32::INFINITY,
+            ));
+        }
+    }
+    check_all("grid vertices", &mut gpu, &scene, &edge_rays);
+    let _ = TriVerts::new(Vec3::ZERO, Vec3::X, Vec3::Y);
+}
+
+#[test]
+fn gpu_hits_equal_cpu_hits_on_the_cornell_teapot() {
+    let Some(mut gpu) = device() else { return };
+    let dir = candela_tests::data("cornell-teapot-rays");
+    let obj = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../io/data/cornell-teapot/cornell-teapot.obj");
+    let scene = match candela_io::load_obj(&obj) {
+        Ok(l) => PreparedScene::new(&l.scene, &KdParams::default()).unwrap(),
+        Err(_) => builtin(),
+    };
+    let mut any = false;
+    for set in ["primary", "bounce", "shadow"] {
+        if let Some(rays) = read_rays(&dir.join(format!("{set}.rays.bin"))) {
+            check_all(set, &mut gpu, &scene, &rays);
+            any = true;
+        }
+    }
+    if !any {
+        eprintln!("no tests/data/cornell-teapot-rays: generated rays instead");
+        let rays = random_rays(&scene, 20_000, 99);
+        check_all("cornell-teapot random", &mut gpu, &scene, &rays);
+    }
+}
