@@ -14,6 +14,7 @@
 //! | [`bsdf`] | material evaluation, importance sampling and pdfs |
 //! | [`tiles`] | Morton order inside 16×16 (or 8×8) tiles |
 //! | [`convergence`] | the paper's odd/even error estimate, tile records and the adaptive pass schedule |
+//! | [`irradiance`] | the irradiance cache: screen-space placement, gather strata, records with gradients, neighbour clamping, interpolation, octree and hash-grid lookups |
 //! | [`integrator`] | the per-path work of each of the seven stages: the CPU reference every backend mirrors |
 //! | [`device`] | the `Device` trait: the seven stages as batch operations |
 //! | [`driver`] | the render loop, generic over any `Device` |
@@ -35,6 +36,7 @@ pub mod device;
 pub mod driver;
 pub mod geometry;
 pub mod integrator;
+pub mod irradiance;
 pub mod math;
 pub mod metrics;
 pub mod sampling;

@@ -1,0 +1,398 @@
+//! The G-buffer the device renders for placement (PAPER §5.2 step 1), and the per-pixel
+//! discontinuity map the quadtree reads.
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+
+use crate::math;
+
+/// One G-buffer texel (row-major `y·W + x`): the first camera-ray hit through the pixel centre.
+/// 32 bytes; WGSL: `struct GBufferTexel { position: vec4<f32>, normal: vec4<f32> }`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GBufferTexel {
+    /// xyz: world-space hit point. w: 1 = valid hit on a Lambertian surface (a place for a
+    /// cache record), 0 = miss or non-diffuse surface (no record there).
+    pub position: [f32; 4],
+    /// xyz: unit shading normal, turned toward the camera. w: the pixel footprint, the
+    /// world-space size of one pixel at the hit's depth ([`footprint`]; not slant-corrected).
+    pub normal: [f32; 4],
+}
+
+impl GBufferTexel {
+    /// A valid Lambertian hit.
+    pub fn hit(p: Vec3, n: Vec3, footprint: f32) -> GBufferTexel {
+        GBufferTexel {
+            position: [p.x, p.y, p.z, 1.0],
+            normal: [n.x, n.y, n.z, footprint],
+        }
+    }
+    /// A miss (or a non-diffuse surface): all zero.
+    pub const MISS: GBufferTexel = GBufferTexel {
+        position: [0.0; 4],
+        normal: [0.0; 4],
+    };
+    /// True for a valid hit on a Lambertian surface.
+    #[inline]
+    pub fn valid(&self) -> bool {
+        self.position[3] > 0.5
+    }
+    /// The hit point.
+    #[inline]
+    pub fn p(&self) -> Vec3 {
+        Vec3::new(self.position[0], self.position[1], self.position[2])
+    }
+    /// The shading normal.
+    #[inline]
+    pub fn n(&self) -> Vec3 {
+        Vec3::new(self.normal[0], self.normal[1], self.normal[2])
+    }
+    /// The pixel footprint (world units).
+    #[inline]
+    pub fn footprint(&self) -> f32 {
+        self.normal[3]
+    }
+}
+
+/// The world-space size of one pixel at view depth `depth` (distance along the view axis) for a
+/// pinhole camera with vertical field of view `fov_y` (radians) and `height` pixels:
+/// `2·depth·tan(fov_y/2)/height`.
+pub fn footprint(depth: f32, fov_y: f32, height: u32) -> f32 {
+    2.0 * depth * math::tan(0.5 * fov_y) / height as f32
+}
+
+/// [`EdgeMap`] flag: no discontinuity at this pixel.
+pub const EDGE_NONE: u8 = 0;
+/// The pixel is invalid (miss or non-diffuse).
+pub const EDGE_INVALID: u8 = 1;
+/// A 4-neighbour is invalid while this pixel is valid.
+pub const EDGE_BORDER: u8 = 2;
+/// A depth silhouette separates this pixel from a 4-neighbour.
+pub const EDGE_SILHOUETTE: u8 = 4;
+/// The normal turns by more than the threshold toward a 4-neighbour (a crease).
+pub const EDGE_CREASE: u8 = 8;
+
+/// Per-pixel discontinuity flags of a G-buffer, with summed-area tables so that "does this
+/// rectangle hold a discontinuity / how many valid pixels does it hold" costs O(1).
+///
+/// Two valid 4-neighbours `a`, `b` with `Δ = p_b − p_a` are separated by a **silhouette** when
+/// `min(|Δ·n_a|, |Δ·n_b|) > depth_tol · max(f_a, f_b)` (`f` = footprint): the step leaves *both*
+/// tangent planes, which a grazing but continuous surface never does. They form a **crease** when
+/// `n_a·n_b < crease_cos`.
+#[derive(Clone, Debug)]
+pub struct EdgeMap {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `EDGE_*` bits per pixel, row-major.
+    pub flags: Vec<u8>,
+    /// Summed-area table of `flags != 0`, `(W+1)·(H+1)`.
+    sat_edge: Vec<u32>,
+    /// Summed-area table of valid pixels, `(W+1)·(H+1)`.
+    sat_valid: Vec<u32>,
+}
+
+impl EdgeMap {
+    /// Classifies every pixel of `gbuf` (`width × height`, row-major).
+    pub fn new(
+        gbuf: &[GBufferTexel],
+        width: u32,
+        height: u32,
+        depth_tol: f32,
+        crease_cos: f32,
+    ) -> EdgeMap {
+        let (w, h) = (width as usize, height as usize);
+        assert_eq!(
+            gbuf.len(),
+            w * h,
+            "G-buffer size does not match width × height"
+        );
+        let mut flags = vec![EDGE_NONE; w * h];
+        let pair = |a: &GBufferTexel, b: &GBufferTexel| -> u8 {
+            match (a.valid(), b.valid()) {
+                (false, _) => EDGE_INVALID,
+                (true, false) => EDGE_BORDER,
+                (true, true) => {
+                    let d = b.p() - a.p();
+                    let f = a.footprint().max(b.footprint());
+                    let mut bits = 0;
+                    if d.dot(a.n()).abs().min(d.dot(b.n()).abs()) > depth_tol * f {
+                        bits |= EDGE_SILHOUETTE;
+                    }
+                    if a.n().dot(b.n()) < crease_cos {
+                        bits |= EDGE_CREASE;
+                    }
+                    bits
+                }
+            }
+        };
+        for y in 0..h {
+            for x in 0..w {
+                let a = &gbuf[y * w + x];
+                let mut f = if a.valid() { EDGE_NONE } else { EDGE_INVALID };
+                if a.valid() {
+                    if x > 0 {
+                        f |= pair(a, &gbuf[y * w + x - 1]);
+                    }
+                    if x + 1 < w {
+                        f |= pair(a, &gbuf[y * w + x + 1]);
+                    }
+                    if y > 0 {
+                        f |= pair(a, &gbuf[(y - 1) * w + x]);
+                    }
+                    if y + 1 < h {
+                        f |= pair(a, &gbuf[(y + 1) * w + x]);
+                    }
+                }
+                flags[y * w + x] = f;
+            }
+        }
+        let sat = |pred: &dyn Fn(usize) -> bool| -> Vec<u32> {
+            let mut s = vec![0u32; (w + 1) * (h + 1)];
+            for y in 0..h {
+                let mut row = 0u32;
+                for x in 0..w {
+                    row += pred(y * w + x) as u32;
+                    s[(y + 1) * (w + 1) + x + 1] = s[y * (w + 1) + x + 1] + row;
+                }
+            }
+            s
+        };
+        let sat_edge = sat(&|i| flags[i] != EDGE_NONE);
+        let sat_valid = sat(&|i| gbuf[i].valid());
+        EdgeMap {
+            width,
+            height,
+            flags,
+            sat_edge,
+            sat_valid,
+        }
+    }
+
+    fn rect_sum(&self, s: &[u32], x0: u32, y0: u32, x1: u32, y1: u32) -> u32 {
+        let w1 = self.width as usize + 1;
+        let (x0, y0, x1, y1) = (x0 as usize, y0 as usize, x1 as usize, y1 as usize);
+        s[y1 * w1 + x1] + s[y0 * w1 + x0] - s[y0 * w1 + x1] - s[y1 * w1 + x0]
+    }
+
+    /// Flagged pixels in the half-open rectangle `[x0, x1) × [y0, y1)`.
+    pub fn edges_in(&self, x0: u32, y0: u32, x1: u32, y1: u32) -> u32 {
+        self.rect_sum(&self.sat_edge, x0, y0, x1, y1)
+    }
+
+    /// Valid pixels in the half-open rectangle `[x0, x1) × [y0, y1)`.
+    pub fn valid_in(&self, x0: u32, y0: u32, x1: u32, y1: u32) -> u32 {
+        self.rect_sum(&self.sat_valid, x0, y0, x1, y1)
+    }
+
+    /// The flags of pixel `(x, y)`.
+    #[inline]
+    pub fn at(&self, x: u32, y: u32) -> u8 {
+        self.flags[(y * self.width + x) as usize]
+    }
+}
+
+/// A pinhole camera for [`raycast_gbuffer`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AnalyticCamera {
+    /// Eye position.
+    pub eye: Vec3,
+    /// Point looked at.
+    pub look_at: Vec3,
+    /// Up vector.
+    pub up: Vec3,
+    /// Vertical field of view in degrees.
+    pub fov_y_deg: f32,
+}
+
+impl AnalyticCamera {
+    /// The unit ray direction through the centre of pixel `(x, y)` (row 0 at the top) and the
+    /// camera's forward axis.
+    pub fn ray(&self, x: u32, y: u32, width: u32, height: u32) -> (Vec3, Vec3) {
+        let fwd = (self.look_at - self.eye).normalize();
+        let right = fwd.cross(self.up).normalize();
+        let up = right.cross(fwd);
+        let th = math::tan(0.5 * self.fov_y_deg.to_radians());
+        let aspect = width as f32 / height as f32;
+        let sx = (2.0 * (x as f32 + 0.5) / width as f32 - 1.0) * th * aspect;
+        let sy = (1.0 - 2.0 * (y as f32 + 0.5) / height as f32) * th;
+        ((fwd + right * sx + up * sy).normalize(), fwd)
+    }
+}
+
+/// An analytic shape for test and benchmark G-buffers (no renderer needed).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AnalyticShape {
+    /// The parallelogram `origin + a·u + b·v`, `a, b ∈ [0, 1]`, seen from both sides.
+    Quad {
+        /// Corner.
+        origin: Vec3,
+        /// First edge.
+        u: Vec3,
+        /// Second edge.
+        v: Vec3,
+        /// Lambertian (a place for records) or not.
+        diffuse: bool,
+    },
+    /// A sphere, seen from outside.
+    Sphere {
+        /// Centre.
+        center: Vec3,
+        /// Radius.
+        radius: f32,
+        /// Lambertian or not.
+        diffuse: bool,
+    },
+}
+
+impl AnalyticShape {
+    /// Nearest hit `(t, geometric normal)` with `t ∈ (t_min, ∞)`.
+    pub fn intersect(&self, o: Vec3, d: Vec3, t_min: f32) -> Option<(f32, Vec3)> {
+        match *self {
+            AnalyticShape::Quad { origin, u, v, .. } => {
+                let n = u.cross(v);
+                let den = n.dot(d);
+                if den.abs() < 1e-12 {
+                    return None;
+                }
+                let t = n.dot(origin - o) / den;
+                if !(t > t_min) {
+                    return None;
+                }
+                let q = o + d * t - origin;
+                // Coordinates of q in the (u, v) basis through the dual basis.
+                let uu = u.dot(u);
+                let uv = u.dot(v);
+                let vv = v.dot(v);
+                let det = uu * vv - uv * uv;
+                let qu = q.dot(u);
+                let qv = q.dot(v);
+                let a = (vv * qu - uv * qv) / det;
+                let b = (uu * qv - uv * qu) / det;
+                ((0.0..=1.0).contains(&a) && (0.0..=1.0).contains(&b)).then(|| (t, n.normalize()))
+            }
+            AnalyticShape::Sphere { center, radius, .. } => {
+                let oc = o - center;
+                let b = oc.dot(d);
+                let c = oc.dot(oc) - radius * radius;
+                let disc = b * b - c;
+                if disc < 0.0 {
+                    return None;
+                }
+                let s = math::sqrt(disc);
+                let t = if -b - s > t_min { -b - s } else { -b + s };
+                (t > t_min).then(|| (t, (o + d * t - center) / radius))
+            }
+        }
+    }
+
+    /// Lambertian or not.
+    pub fn diffuse(&self) -> bool {
+        match *self {
+            AnalyticShape::Quad { diffuse, .. } | AnalyticShape::Sphere { diffuse, .. } => diffuse,
+        }
+    }
+}
+
+/// The nearest hit `(t, unit normal, shape index)` of a ray among `shapes`.
+pub fn raycast(
+    shapes: &[AnalyticShape],
+    o: Vec3,
+    d: Vec3,
+    t_min: f32,
+) -> Option<(f32, Vec3, usize)> {
+    let mut best: Option<(f32, Vec3, usize)> = None;
+    for (i, s) in shapes.iter().enumerate() {
+        if let Some((t, n)) = s.intersect(o, d, t_min) {
+            if best.is_none_or(|b| t < b.0) {
+                best = Some((t, n, i));
+            }
+        }
+    }
+    best
+}
+
+/// Ray-casts a G-buffer of analytic shapes (tests, benchmarks, and a reference for the devices'
+/// G-buffer pass): positions, normals turned toward the camera, footprints by [`footprint`];
+/// misses and non-diffuse hits are invalid.
+pub fn raycast_gbuffer(
+    shapes: &[AnalyticShape],
+    camera: &AnalyticCamera,
+    width: u32,
+    height: u32,
+) -> Vec<GBufferTexel> {
+    let fov = camera.fov_y_deg.to_radians();
+    let mut out = Vec::with_capacity((width * height) as usize);
+    for y in 0..height {
+        for x in 0..width {
+            let (d, fwd) = camera.ray(x, y, width, height);
+            out.push(match raycast(shapes, camera.eye, d, 0.0) {
+                Some((t, n, i)) if shapes[i].diffuse() => {
+                    let n = if n.dot(d) > 0.0 { -n } else { n };
+                    GBufferTexel::hit(
+                        camera.eye + d * t,
+                        n,
+                        footprint(t * d.dot(fwd), fov, height),
+                    )
+                }
+                _ => GBufferTexel::MISS,
+            });
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn irradiance_gbuffer_layout_and_edges() {
+        assert_eq!(core::mem::size_of::<GBufferTexel>(), 32);
+        assert_eq!(core::mem::align_of::<GBufferTexel>(), 4);
+        // Near plane on the left half at z = −2, far plane on the right at z = −6.
+        let (w, h) = (32u32, 16u32);
+        let cam = AnalyticCamera {
+            eye: Vec3::ZERO,
+            look_at: -Vec3::Z,
+            up: Vec3::Y,
+            fov_y_deg: 40.0,
+        };
+        let shapes = [
+            AnalyticShape::Quad {
+                origin: Vec3::new(-10.0, -10.0, -2.0),
+                u: Vec3::new(10.0, 0.0, 0.0),
+                v: Vec3::new(0.0, 20.0, 0.0),
+                diffuse: true,
+            },
+            AnalyticShape::Quad {
+                origin: Vec3::new(-30.0, -30.0, -6.0),
+                u: Vec3::new(60.0, 0.0, 0.0),
+                v: Vec3::new(0.0, 60.0, 0.0),
+                diffuse: true,
+            },
+        ];
+        let g = raycast_gbuffer(&shapes, &cam, w, h);
+        let e = EdgeMap::new(&g, w, h, 2.0, 0.97);
+        for y in 0..h {
+            for x in 0..w {
+                let f = e.at(x, y);
+                let expect = if x == 15 || x == 16 {
+                    EDGE_SILHOUETTE
+                } else {
+                    EDGE_NONE
+                };
+                assert_eq!(f, expect, "({x},{y})");
+            }
+        }
+        assert_eq!(e.edges_in(0, 0, 15, h), 0);
+        assert_eq!(e.edges_in(14, 3, 17, 5), 4);
+        assert_eq!(e.valid_in(0, 0, w, h), w * h);
+        // Footprint grows with depth.
+        assert!((g[0].footprint() * 3.0 - g[(w - 1) as usize].footprint()).abs() < 1e-5);
+    }
+}

@@ -1,0 +1,386 @@
+//! Weights and interpolation (ALGORITHMS §9 "Interpolation"; the interpolation of Křivánek et
+//! al.'s 2008 course, which the paper cites as [12]).
+//!
+//! `E(x, n) = Σ w_i · max(0, E_i + (n_i × n)·∇_r E_i + (x − p_i)·∇_t E_i) / Σ w_i`, used only if
+//! `Σ w_i ≥ w_min`, with the bounded weight of Tabellion & Lamorlette 2004:
+//! `w_i = 1 − κ · max(|x − p_i| / (R_i/2), sqrt(1 − n·n_i) / sqrt(1 − cos 10°))`, plus Ward's
+//! "in front" rejection `(x − p_i)·(n + n_i)/2 < −δ·R_i`.
+//!
+//! A lookup structure only decides *which* records it offers to a [`Selection`]; the selection
+//! keeps the `max_records` best (largest weight, ties to the lower index) and sums them in index
+//! order, so every structure returns the brute-force value exactly.
+
+use glam::Vec3;
+
+use super::record::CacheRecord;
+use super::SQRT_ONE_MINUS_COS_10;
+use crate::math;
+
+/// The most records one lookup can use (the size of a [`Selection`]).
+pub const MAX_RECORDS_CAP: usize = 64;
+
+/// Interpolation parameters (shared by all lookup structures and the GPU).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InterpParams {
+    /// κ of the Tabellion–Lamorlette weight: the influence radius is `R/(2κ)`. Default 1
+    /// (ALGORITHMS: 1–2).
+    pub kappa: f32,
+    /// Smallest `Σw` for a hit; below it the lookup is a miss. Default 0.2 (one record at 80 %
+    /// of its influence radius, or a few at their rims).
+    pub w_min: f32,
+    /// Records used per lookup at most (≤ [`MAX_RECORDS_CAP`]). Default 32.
+    pub max_records: u32,
+    /// Extrapolate with the gradients. Default on.
+    pub use_gradients: bool,
+    /// δ of the "in front" test, relative to `R_i`. Default 0.05.
+    pub front_delta: f32,
+    /// `1/sqrt(1 − cos θ_max)`: the normal term reaches 1 at `θ_max`. Default θ_max = 10°.
+    pub normal_scale: f32,
+}
+
+impl Default for InterpParams {
+    fn default() -> Self {
+        InterpParams {
+            kappa: 1.0,
+            w_min: 0.2,
+            max_records: 32,
+            use_gradients: true,
+            front_delta: 0.05,
+            normal_scale: 1.0 / SQRT_ONE_MINUS_COS_10,
+        }
+    }
+}
+
+impl InterpParams {
+    /// The influence radius `R_i/(2κ)` of a record: its weight is 0 beyond.
+    #[inline]
+    pub fn influence(&self, rec: &CacheRecord) -> f32 {
+        rec.radius() / (2.0 * self.kappa)
+    }
+
+    /// `(r_min, r_max)` in footprints for [`super::build_record`] so that the influence radius
+    /// covers `min_px..max_px` pixels of the record's footprint (ALGORITHMS: 3–20 px).
+    pub fn radius_bounds(&self, min_px: f32, max_px: f32) -> (f32, f32) {
+        (2.0 * self.kappa * min_px, 2.0 * self.kappa * max_px)
+    }
+
+    /// The same parameters with the normal term reaching 1 at `deg` degrees.
+    pub fn with_normal_tolerance_deg(self, deg: f32) -> InterpParams {
+        InterpParams {
+            normal_scale: 1.0 / math::sqrt(1.0 - math::cos(deg.to_radians())),
+            ..self
+        }
+    }
+}
+
+/// The Tabellion–Lamorlette weight of `rec` at `(x, n)` (0 = unused), with the "in front"
+/// rejection.
+#[inline]
+pub fn weight(rec: &CacheRecord, x: Vec3, n: Vec3, p: &InterpParams) -> f32 {
+    let r = rec.radius();
+    if !(r > 0.0) {
+        return 0.0;
+    }
+    let d = x - rec.p();
+    let ni = rec.n();
+    if 0.5 * d.dot(n + ni) < -p.front_delta * r {
+        return 0.0;
+    }
+    let e_pos = d.length() * 2.0 / r;
+    let e_nrm = math::sqrt((1.0 - n.dot(ni)).max(0.0)) * p.normal_scale;
+    (1.0 - p.kappa * e_pos.max(e_nrm)).max(0.0)
+}
+
+/// The record's extrapolated irradiance at `(x, n)`:
+/// `max(0, E_i + (n_i × n)·∇_r E_i + (x − p_i)·∇_t E_i)` per channel.
+#[inline]
+pub fn contribution(rec: &CacheRecord, x: Vec3, n: Vec3) -> Vec3 {
+    let rot = rec.n().cross(n);
+    let d = x - rec.p();
+    let e = rec.e();
+    Vec3::new(
+        e.x + rot.dot(rec.rot(0)) + d.dot(rec.trans(0)),
+        e.y + rot.dot(rec.rot(1)) + d.dot(rec.trans(1)),
+        e.z + rot.dot(rec.rot(2)) + d.dot(rec.trans(2)),
+    )
+    .max(Vec3::ZERO)
+}
+
+/// The records one lookup uses: at most `cap` of them, the largest weights (ties: lower index).
+/// A GPU keeps the same fixed-size array in registers.
+#[derive(Clone, Debug)]
+pub struct Selection {
+    w: [f32; MAX_RECORDS_CAP],
+    idx: [u32; MAX_RECORDS_CAP],
+    len: usize,
+    cap: usize,
+    /// Records whose weight was evaluated (a cost statistic).
+    pub visited: u32,
+}
+
+impl Selection {
+    /// An empty selection keeping at most `cap` (clamped to 1..=[`MAX_RECORDS_CAP`]) records.
+    pub fn new(cap: u32) -> Selection {
+        Selection {
+            w: [0.0; MAX_RECORDS_CAP],
+            idx: [0; MAX_RECORDS_CAP],
+            len: 0,
+            cap: (cap as usize).clamp(1, MAX_RECORDS_CAP),
+            visited: 0,
+        }
+    }
+
+    /// Evaluates record `i`'s weight at `(x, n)` and keeps it if it is among the best.
+    #[inline]
+    pub fn consider(
+        &mut self,
+        records: &[CacheRecord],
+        i: u32,
+        x: Vec3,
+        n: Vec3,
+        p: &InterpParams,
+    ) {
+        self.visited += 1;
+        let w = weight(&records[i as usize], x, n, p);
+        if w > 0.0 {
+            self.offer(i, w);
+        }
+    }
+
+    /// Offers record `i` with weight `w > 0`.
+    pub fn offer(&mut self, i: u32, w: f32) {
+        if self.len < self.cap {
+            self.w[self.len] = w;
+            self.idx[self.len] = i;
+            self.len += 1;
+            return;
+        }
+        // Replace the worst kept record if `(w, i)` beats it.
+        let mut worst = 0;
+        for s in 1..self.len {
+            if self.w[s] < self.w[worst]
+                || (self.w[s] == self.w[worst] && self.idx[s] > self.idx[worst])
+            {
+                worst = s;
+            }
+        }
+        if w > self.w[worst] || (w == self.w[worst] && i < self.idx[worst]) {
+            self.w[worst] = w;
+            self.idx[worst] = i;
+        }
+    }
+
+    /// The kept record indices, ascending.
+    pub fn indices(&mut self) -> &[u32] {
+        self.sort();
+        &self.idx[..self.len]
+    }
+
+    fn sort(&mut self) {
+        // Insertion sort by index (≤ 64 entries), carrying the weights.
+        for a in 1..self.len {
+            let (wi, ii) = (self.w[a], self.idx[a]);
+            let mut b = a;
+            while b > 0 && self.idx[b - 1] > ii {
+                self.w[b] = self.w[b - 1];
+                self.idx[b] = self.idx[b - 1];
+                b -= 1;
+            }
+            self.w[b] = wi;
+            self.idx[b] = ii;
+        }
+    }
+
+    /// `(Σ w_i, Σ w_i·E_i(x, n))` over the kept records, summed in index order.
+    pub fn finish(
+        &mut self,
+        records: &[CacheRecord],
+        x: Vec3,
+        n: Vec3,
+        p: &InterpParams,
+    ) -> (f32, Vec3) {
+        self.sort();
+        let mut sw = 0.0;
+        let mut se = Vec3::ZERO;
+        for s in 0..self.len {
+            let rec = &records[self.idx[s] as usize];
+            let e = if p.use_gradients {
+                contribution(rec, x, n)
+            } else {
+                rec.e()
+            };
+            sw += self.w[s];
+            se += e * self.w[s];
+        }
+        (sw, se)
+    }
+}
+
+/// A structure that finds the records around a query point.
+pub trait CacheLookup {
+    /// Offers every record that may have `w > 0` at `(x, n)`, each at most once, to `sel`
+    /// (through [`Selection::consider`]).
+    fn select(
+        &self,
+        records: &[CacheRecord],
+        x: Vec3,
+        n: Vec3,
+        p: &InterpParams,
+        sel: &mut Selection,
+    );
+
+    /// References (record indices) the structure stores.
+    fn references(&self) -> usize;
+
+    /// `(Σw, E)`: the weight sum and the interpolated irradiance (0 if `Σw = 0`).
+    fn interpolate(
+        &self,
+        records: &[CacheRecord],
+        x: Vec3,
+        n: Vec3,
+        p: &InterpParams,
+    ) -> (f32, Vec3) {
+        let mut sel = Selection::new(p.max_records);
+        self.select(records, x, n, p, &mut sel);
+        let (sw, se) = sel.finish(records, x, n, p);
+        (sw, if sw > 0.0 { se / sw } else { Vec3::ZERO })
+    }
+
+    /// The interpolated irradiance, or `None` on a miss (`Σw < w_min` or no record).
+    fn lookup(&self, records: &[CacheRecord], x: Vec3, n: Vec3, p: &InterpParams) -> Option<Vec3> {
+        let (sw, e) = self.interpolate(records, x, n, p);
+        (sw > 0.0 && sw >= p.w_min).then_some(e)
+    }
+
+    /// `Σw` at `(x, n)` (over the kept records): what the coverage pass tests.
+    fn coverage(&self, records: &[CacheRecord], x: Vec3, n: Vec3, p: &InterpParams) -> f32 {
+        let mut sel = Selection::new(p.max_records);
+        self.select(records, x, n, p, &mut sel);
+        sel.finish(records, x, n, p).0
+    }
+}
+
+/// Every record, in index order: the reference the structures are tested against.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct BruteForce;
+
+impl CacheLookup for BruteForce {
+    fn select(
+        &self,
+        records: &[CacheRecord],
+        x: Vec3,
+        n: Vec3,
+        p: &InterpParams,
+        sel: &mut Selection,
+    ) {
+        for i in 0..records.len() as u32 {
+            sel.consider(records, i, x, n, p);
+        }
+    }
+    fn references(&self) -> usize {
+        0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::rng::{pcg_hash, to_unit_float};
+    use alloc::vec::Vec;
+
+    fn rnd(s: &mut u32) -> f32 {
+        *s = pcg_hash(*s);
+        to_unit_float(*s)
+    }
+
+    #[test]
+    fn irradiance_weight_shape() {
+        let p = InterpParams::default();
+        let r = CacheRecord::constant(Vec3::ZERO, Vec3::Z, Vec3::ONE, 2.0);
+        assert_eq!(weight(&r, Vec3::ZERO, Vec3::Z, &p), 1.0);
+        // Influence radius R/(2κ) = 1.
+        assert!((weight(&r, Vec3::new(0.5, 0.0, 0.0), Vec3::Z, &p) - 0.5).abs() < 1e-6);
+        assert_eq!(weight(&r, Vec3::new(1.01, 0.0, 0.0), Vec3::Z, &p), 0.0);
+        // 10° of normal difference is the edge.
+        let n10 = Vec3::new(math::sin(0.17), 0.0, math::cos(0.17));
+        assert!(weight(&r, Vec3::ZERO, n10, &p) > 0.0);
+        let n11 = Vec3::new(math::sin(0.19), 0.0, math::cos(0.19));
+        assert_eq!(weight(&r, Vec3::ZERO, n11, &p), 0.0);
+        // In front: x below the record's tangent plane by more than δR = 0.1.
+        assert_eq!(weight(&r, Vec3::new(0.0, 0.0, -0.15), Vec3::Z, &p), 0.0);
+        assert!(weight(&r, Vec3::new(0.0, 0.0, 0.15), Vec3::Z, &p) > 0.0);
+        let k2 = InterpParams { kappa: 2.0, ..p };
+        assert_eq!(weight(&r, Vec3::new(0.6, 0.0, 0.0), Vec3::Z, &k2), 0.0);
+    }
+
+    /// Records on the plane z = 0 carrying the exact linear field `E(x) = a + G·x`: the
+    /// interpolation must reproduce it everywhere (with gradients), and a constant one too.
+    #[test]
+    fn irradiance_interpolation_reproduces_constant_and_linear_fields() {
+        let a = Vec3::new(2.0, 3.0, 4.0);
+        let g = [
+            Vec3::new(0.3, -0.2, 0.0),
+            Vec3::new(-0.1, 0.4, 0.0),
+            Vec3::new(0.25, 0.05, 0.0),
+        ];
+        let field = |x: Vec3| Vec3::new(a.x + g[0].dot(x), a.y + g[1].dot(x), a.z + g[2].dot(x));
+        let mut s = 5u32;
+        let mut lin = Vec::new();
+        let mut cst = Vec::new();
+        for _ in 0..400 {
+            let p = Vec3::new(rnd(&mut s) * 4.0 - 2.0, rnd(&mut s) * 4.0 - 2.0, 0.0);
+            let rad = 0.6 + rnd(&mut s);
+            let mut r = CacheRecord::constant(p, Vec3::Z, field(p), rad);
+            for (c, gc) in g.iter().enumerate() {
+                r.set_gradients(c, Vec3::ZERO, *gc);
+            }
+            lin.push(r);
+            cst.push(CacheRecord::constant(p, Vec3::Z, a, rad));
+        }
+        let p = InterpParams::default();
+        let mut hits = 0;
+        for _ in 0..500 {
+            let x = Vec3::new(rnd(&mut s) * 3.0 - 1.5, rnd(&mut s) * 3.0 - 1.5, 0.0);
+            if let Some(e) = BruteForce.lookup(&lin, x, Vec3::Z, &p) {
+                assert!(
+                    (e - field(x)).abs().max_element() < 1e-5,
+                    "{e} vs {}",
+                    field(x)
+                );
+                hits += 1;
+            }
+            let e = BruteForce.lookup(&cst, x, Vec3::Z, &p).unwrap();
+            assert!((e - a).abs().max_element() < 1e-5);
+        }
+        assert!(hits > 450);
+        // Without gradients the linear field is *not* reproduced (so the test can fail).
+        let no_g = InterpParams {
+            use_gradients: false,
+            ..p
+        };
+        let x = Vec3::new(0.3, -0.7, 0.0);
+        let e0 = BruteForce.lookup(&lin, x, Vec3::Z, &no_g).unwrap();
+        let e1 = BruteForce.lookup(&lin, x, Vec3::Z, &p).unwrap();
+        assert!((e1 - field(x)).abs().max_element() < 1e-5);
+        assert!((e0 - field(x)).abs().max_element() > 1e-3);
+    }
+
+    #[test]
+    fn irradiance_selection_keeps_the_best_and_misses_are_none() {
+        let mut sel = Selection::new(3);
+        for (i, w) in [(5, 0.1), (2, 0.5), (9, 0.5), (1, 0.3), (7, 0.9), (4, 0.5)] {
+            sel.offer(i, w);
+        }
+        assert_eq!(sel.indices(), &[2, 4, 7]);
+        let recs = [CacheRecord::constant(Vec3::ZERO, Vec3::Z, Vec3::ONE, 1.0)];
+        let p = InterpParams::default();
+        assert!(BruteForce
+            .lookup(&recs, Vec3::new(5.0, 0.0, 0.0), Vec3::Z, &p)
+            .is_none());
+        // Σw = 0.1 < w_min = 0.2: a miss, although one record is in range.
+        let x = Vec3::new(0.45, 0.0, 0.0);
+        assert!((BruteForce.coverage(&recs, x, Vec3::Z, &p) - 0.1).abs() < 1e-6);
+        assert!(BruteForce.lookup(&recs, x, Vec3::Z, &p).is_none());
+        assert!(BruteForce.lookup(&recs, x * 0.5, Vec3::Z, &p).is_some());
+    }
+}

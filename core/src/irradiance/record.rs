@@ -1,0 +1,627 @@
+//! A cache record from one point's gather: irradiance (Ward, Rubinstein & Clear 1988), validity
+//! radius (the minimum-distance estimate ALGORITHMS §9 recommends, or Ward's harmonic mean),
+//! rotational and translational gradients (Ward & Heckbert 1992, *Irradiance gradients*, in the
+//! corrected form of Křivánek et al., SIGGRAPH 2008 course *Practical global illumination with
+//! irradiance caching*, as written out in ALGORITHMS §9), and the radius safeguards (gradient
+//! limit, translational-gradient damping).
+
+use alloc::vec;
+
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+
+use super::placement::CachePoint;
+use super::stratify::Stratification;
+use crate::math;
+use crate::sampling::warp::Frame;
+
+/// What the device returns per gather ray. 16 bytes; WGSL: `vec4<f32>`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GatherSample {
+    /// rgb: indirect radiance `L_jk` arriving at the point along the ray (the radiance leaving
+    /// the first hit toward the point, *without* that hit's own emission; 0 for a ray that hits
+    /// an emitter's front only through emission). w: hit distance `r_jk`, `+inf` on a miss.
+    pub radiance: [f32; 4],
+}
+
+impl GatherSample {
+    /// A sample of radiance `l` at hit distance `r` (`f32::INFINITY` for a miss).
+    pub fn new(l: Vec3, r: f32) -> GatherSample {
+        GatherSample {
+            radiance: [l.x, l.y, l.z, r],
+        }
+    }
+    /// Radiance.
+    #[inline]
+    pub fn l(&self) -> Vec3 {
+        Vec3::new(self.radiance[0], self.radiance[1], self.radiance[2])
+    }
+    /// Hit distance.
+    #[inline]
+    pub fn r(&self) -> f32 {
+        self.radiance[3]
+    }
+}
+
+/// One irradiance-cache record: 9 × 16 bytes = 144 bytes (36 floats). WGSL:
+/// `struct CacheRecord { position: vec4<f32>, normal: vec4<f32>, irradiance: vec4<f32>,
+/// rot_grad: array<vec4<f32>, 3>, trans_grad: array<vec4<f32>, 3> }`.
+///
+/// Gradients are stored per colour channel (row `c` = the world-space gradient vector of channel
+/// `c`), so a shader evaluates `E_c + dot(n_i × n, rot_grad[c].xyz) + dot(x − p_i,
+/// trans_grad[c].xyz)`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct CacheRecord {
+    /// xyz: record position `p_i`. w: validity radius `R_i` (world units) after every clamp; the
+    /// weight vanishes at the influence radius `R_i/(2κ)`.
+    pub position: [f32; 4],
+    /// xyz: unit normal `n_i`. w: `R_est`, the radius estimate before the `[R⁻, R⁺]` clamp and
+    /// neighbour clamping (the minimum or harmonic-mean hit distance, after the gradient limit).
+    pub normal: [f32; 4],
+    /// rgb: irradiance `E_i` (indirect only). w: `R⁻`, the lower radius bound (world units).
+    pub irradiance: [f32; 4],
+    /// Rotational gradient `∇_r E`, one row per channel (xyz). w of row 0: `R⁺` (world units);
+    /// row 1: the pixel footprint; row 2: the smallest hit distance of the rays at least 10°
+    /// above the horizon (`+inf` if they all missed).
+    pub rot_grad: [[f32; 4]; 3],
+    /// Translational gradient `∇_t E`, one row per channel (xyz, in the tangent plane). w: 0,
+    /// reserved.
+    pub trans_grad: [[f32; 4]; 3],
+}
+
+const _: () = assert!(core::mem::size_of::<CacheRecord>() == 144);
+
+impl CacheRecord {
+    /// Position `p_i`.
+    #[inline]
+    pub fn p(&self) -> Vec3 {
+        Vec3::new(self.position[0], self.position[1], self.position[2])
+    }
+    /// Normal `n_i`.
+    #[inline]
+    pub fn n(&self) -> Vec3 {
+        Vec3::new(self.normal[0], self.normal[1], self.normal[2])
+    }
+    /// Validity radius `R_i`.
+    #[inline]
+    pub fn radius(&self) -> f32 {
+        self.position[3]
+    }
+    /// Irradiance `E_i`.
+    #[inline]
+    pub fn e(&self) -> Vec3 {
+        Vec3::new(self.irradiance[0], self.irradiance[1], self.irradiance[2])
+    }
+    /// Row `c` of the rotational gradient.
+    #[inline]
+    pub fn rot(&self, c: usize) -> Vec3 {
+        let r = self.rot_grad[c];
+        Vec3::new(r[0], r[1], r[2])
+    }
+    /// Row `c` of the translational gradient.
+    #[inline]
+    pub fn trans(&self, c: usize) -> Vec3 {
+        let r = self.trans_grad[c];
+        Vec3::new(r[0], r[1], r[2])
+    }
+    /// Lower radius bound `R⁻`.
+    #[inline]
+    pub fn r_lo(&self) -> f32 {
+        self.irradiance[3]
+    }
+    /// Upper radius bound `R⁺`.
+    #[inline]
+    pub fn r_hi(&self) -> f32 {
+        self.rot_grad[0][3]
+    }
+    /// A record without gradients (tests, and constant fills).
+    pub fn constant(p: Vec3, n: Vec3, e: Vec3, radius: f32) -> CacheRecord {
+        CacheRecord {
+            position: [p.x, p.y, p.z, radius],
+            normal: [n.x, n.y, n.z, radius],
+            irradiance: [e.x, e.y, e.z, radius],
+            rot_grad: [
+                [0.0, 0.0, 0.0, radius],
+                [0.0; 4],
+                [0.0, 0.0, 0.0, f32::INFINITY],
+            ],
+            trans_grad: [[0.0; 4]; 3],
+        }
+    }
+    /// Sets row `c` of both gradients.
+    pub fn set_gradients(&mut self, c: usize, rot: Vec3, trans: Vec3) {
+        self.rot_grad[c][..3].copy_from_slice(&rot.to_array());
+        self.trans_grad[c][..3].copy_from_slice(&trans.to_array());
+    }
+}
+
+/// Which hit-distance statistic gives the radius estimate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RadiusEstimate {
+    /// The smallest hit distance among rays at least `min_elevation_deg` above the horizon
+    /// (Mitsuba 0.5; ALGORITHMS §9's recommendation, more conservative).
+    MinDistance,
+    /// Ward's harmonic mean `M·N / Σ 1/r_jk`; misses add 0.
+    HarmonicMean,
+}
+
+/// How [`build_record_with`] turns a gather into a record.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RecordParams {
+    /// `R⁻` in pixel footprints. See [`super::InterpParams::radius_bounds`].
+    pub r_min: f32,
+    /// `R⁺` in pixel footprints.
+    pub r_max: f32,
+    /// The radius estimate. Default [`RadiusEstimate::MinDistance`].
+    pub estimate: RadiusEstimate,
+    /// Rays whose stratum centre is lower than this above the horizon are ignored by
+    /// [`RadiusEstimate::MinDistance`]. Default 10°.
+    pub min_elevation_deg: f32,
+    /// `R ≤ E_c / |∇_t E_c|` for every channel. Default on.
+    pub gradient_limit: bool,
+    /// Scale `∇_t` by `min(1, r_min_hit / R⁻)`. Default on.
+    pub damp_translation: bool,
+}
+
+impl Default for RecordParams {
+    fn default() -> Self {
+        RecordParams {
+            r_min: 6.0,
+            r_max: 40.0,
+            estimate: RadiusEstimate::MinDistance,
+            min_elevation_deg: 10.0,
+            gradient_limit: true,
+            damp_translation: true,
+        }
+    }
+}
+
+/// Builds the record of `point` from its gather, `samples[i]` being ray index `i` of `strat`
+/// (directions in the frame `Frame::new(n)`), with the radius clamped to
+/// `[r_min, r_max] × footprint`. The other options are [`RecordParams`]'s defaults.
+pub fn build_record(
+    point: &CachePoint,
+    strat: &Stratification,
+    samples: &[GatherSample],
+    r_min: f32,
+    r_max: f32,
+) -> CacheRecord {
+    build_record_with(
+        point,
+        strat,
+        samples,
+        &RecordParams {
+            r_min,
+            r_max,
+            ..RecordParams::default()
+        },
+    )
+}
+
+/// [`build_record`] with every option.
+///
+/// * `E = π/(M·N) · Σ L_jk`.
+/// * `∇_r E = π/(M·N) · Σ_k t_k Σ_j ⟨tan θ⟩_j · L_jk`, `t_k = n × u_k`, with `⟨tan θ⟩_j` the
+///   stratum mean of `tan θ` (exact for jittered rays) instead of its value at the ring centre.
+/// * `∇_t E = Σ_k [ u_k Σ_{j≥1} (2π/N) sin θ_j⁻ cos² θ_j⁻ / min(r_jk, r_{j−1,k}) · (L_jk − L_{j−1,k})
+///   + v_k⁻ Σ_j cos θ_j (cos θ_j⁻ − cos θ_j⁺) / (sin θ_j · min(r_jk, r_{j,k−1})) · (L_jk − L_{j,k−1}) ]`
+///
+/// with `θ_j⁻ = asin sqrt(j/M)`, `θ_j⁺ = asin sqrt((j+1)/M)`, `θ_j = asin sqrt((j+½)/M)`,
+/// `u_k` at azimuth `φ_k = 2π(k+½)/N`, `v_k⁻` at `2πk/N + 90°` (ALGORITHMS §9). A sector
+/// boundary between two misses does not move (`1/∞ = 0`).
+pub fn build_record_with(
+    point: &CachePoint,
+    strat: &Stratification,
+    samples: &[GatherSample],
+    rp: &RecordParams,
+) -> CacheRecord {
+    let (m, n) = (strat.m as usize, strat.n as usize);
+    assert_eq!(
+        samples.len(),
+        m * n,
+        "one gather sample per ray of the stratification"
+    );
+    let normal = point.n().normalize();
+    let frame = Frame::new(normal);
+    let fp = point.footprint();
+
+    // Strata in (j, k) order.
+    let mut l = vec![Vec3::ZERO; m * n];
+    let mut r = vec![f32::INFINITY; m * n];
+    for (i, s) in samples.iter().enumerate() {
+        let (j, k) = strat.stratum(i as u32);
+        let at = j as usize * n + k as usize;
+        l[at] = s.l();
+        // A zero distance would divide by zero below; a NaN one is treated as a miss.
+        r[at] = if s.r() >= 0.0 {
+            s.r().max(1e-12)
+        } else {
+            f32::INFINITY
+        };
+    }
+
+    let inv_mn = 1.0 / (m * n) as f32;
+    let pi = core::f32::consts::PI;
+    let mut sum = Vec3::ZERO;
+    for v in &l {
+        sum += *v;
+    }
+    let e = sum * (pi * inv_mn);
+
+    // Per-ring constants.
+    let sin2 = |x: f32| x / m as f32; // sin² of the polar angle at ring coordinate x
+                                      // Mean of tan θ over ring j under the cosine density (s = sin²θ is uniform there):
+                                      // `M·(G((j+1)/M) − G(j/M))`, `G(s) = ∫ sqrt(s/(1−s)) ds = asin √s − sqrt(s(1−s))`. The
+                                      // centre value `tan θ_j` of ALGORITHMS §9 underestimates the grazing ring (79.8° vs a mean
+                                      // of ~82.8° for M = 16), which the wall test below shows as a 14 % low ∇_r.
+    let g_int = |s: f32| math::asin(math::sqrt(s)) - math::sqrt((s * (1.0 - s)).max(0.0));
+    let tan_mean: alloc::vec::Vec<f32> = (0..m)
+        .map(|j| m as f32 * (g_int(sin2(j as f32 + 1.0)) - g_int(sin2(j as f32))))
+        .collect();
+    let mut rot = [Vec3::ZERO; 3];
+    let mut trans = [Vec3::ZERO; 3];
+    let tau_n = core::f32::consts::TAU / n as f32;
+    for k in 0..n {
+        let phi = tau_n * (k as f32 + 0.5);
+        let (sp, cp) = (math::sin(phi), math::cos(phi));
+        let u_k = Vec3::new(cp, sp, 0.0);
+        let t_k = Vec3::new(-sp, cp, 0.0); // z × u_k
+        let phi_b = tau_n * k as f32;
+        let v_k = Vec3::new(-math::sin(phi_b), math::cos(phi_b), 0.0);
+        let km1 = (k + n - 1) % n;
+        let mut rot_sum = Vec3::ZERO;
+        let mut polar = Vec3::ZERO;
+        let mut azim = Vec3::ZERO;
+        for j in 0..m {
+            let s2c = sin2(j as f32 + 0.5);
+            let sin_c = math::sqrt(s2c);
+            let cos_c = math::sqrt(1.0 - s2c);
+            rot_sum += l[j * n + k] * tan_mean[j];
+            if j >= 1 {
+                let s2m = sin2(j as f32);
+                let coef = tau_n * math::sqrt(s2m) * (1.0 - s2m);
+                let d = r[j * n + k].min(r[(j - 1) * n + k]);
+                polar += (l[j * n + k] - l[(j - 1) * n + k]) * (coef / d);
+            }
+            let cos_lo = math::sqrt(1.0 - sin2(j as f32));
+            let cos_hi = math::sqrt((1.0 - sin2(j as f32 + 1.0)).max(0.0));
+            let d = r[j * n + k].min(r[j * n + km1]);
+            azim += (l[j * n + k] - l[j * n + km1]) * (cos_c * (cos_lo - cos_hi) / (sin_c * d));
+        }
+        for c in 0..3 {
+            rot[c] += t_k * rot_sum[c];
+            trans[c] += u_k * polar[c] + v_k * azim[c];
+        }
+    }
+    for g in &mut rot {
+        *g = frame.to_world(*g * (pi * inv_mn));
+    }
+    for g in &mut trans {
+        *g = frame.to_world(*g);
+    }
+
+    // Radius estimate.
+    let sin_elev = math::sin(rp.min_elevation_deg.to_radians());
+    let mut r_min_hit = f32::INFINITY;
+    let mut inv_sum = 0.0f32;
+    for j in 0..m {
+        let cos_c = math::sqrt(1.0 - sin2(j as f32 + 0.5));
+        for k in 0..n {
+            let d = r[j * n + k];
+            inv_sum += 1.0 / d;
+            if cos_c >= sin_elev {
+                r_min_hit = r_min_hit.min(d);
+            }
+        }
+    }
+    let r_lo = rp.r_min * fp;
+    let r_hi = rp.r_max * fp;
+    let mut r_est = match rp.estimate {
+        RadiusEstimate::MinDistance => r_min_hit,
+        RadiusEstimate::HarmonicMean => (m * n) as f32 / inv_sum,
+    };
+    if !(r_est < f32::INFINITY) {
+        r_est = r_hi; // every ray missed
+    }
+    if rp.damp_translation && r_lo > 0.0 {
+        let s = (r_min_hit / r_lo).min(1.0);
+        for g in &mut trans {
+            *g *= s;
+        }
+    }
+    if rp.gradient_limit {
+        for c in 0..3 {
+            let g = trans[c].length();
+            if g > 0.0 {
+                r_est = r_est.min(e[c].max(0.0) / g);
+            }
+        }
+    }
+    let radius = r_est.clamp(r_lo, r_hi.max(r_lo));
+
+    let mut rec = CacheRecord {
+        position: [
+            point.position[0],
+            point.position[1],
+            point.position[2],
+            radius,
+        ],
+        normal: [normal.x, normal.y, normal.z, r_est],
+        irradiance: [e.x, e.y, e.z, r_lo],
+        rot_grad: [[0.0; 4]; 3],
+        trans_grad: [[0.0; 4]; 3],
+    };
+    for c in 0..3 {
+        rec.set_gradients(c, rot[c], trans[c]);
+    }
+    rec.rot_grad[0][3] = r_hi;
+    rec.rot_grad[1][3] = fp;
+    rec.rot_grad[2][3] = r_min_hit;
+    rec
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::placement::POINT_QUADTREE;
+    use super::super::stratify::jitter;
+    use super::*;
+    use alloc::vec::Vec;
+
+    const PI: f32 = core::f32::consts::PI;
+
+    /// The floor `z = 0` lit by a wall `x = d` (infinite in y, height `h`, radiance `lw`) under an
+    /// environment of radiance `l0` at infinity.
+    struct Wall {
+        d: f32,
+        h: f32,
+        lw: Vec3,
+        l0: Vec3,
+    }
+
+    impl Wall {
+        fn trace(&self, o: Vec3, dir: Vec3) -> (Vec3, f32) {
+            if dir.x > 0.0 {
+                let t = (self.d - o.x) / dir.x;
+                let z = o.z + t * dir.z;
+                if (0.0..=self.h).contains(&z) {
+                    return (self.lw, t);
+                }
+            }
+            (self.l0, f32::INFINITY)
+        }
+        fn gather(&self, pt: &CachePoint, s: &Stratification, seed: u32) -> Vec<GatherSample> {
+            (0..s.rays())
+                .map(|ray| {
+                    let (u1, u2) = jitter(seed, 0, ray);
+                    let d = s.world_direction(pt.n(), ray, u1, u2);
+                    let (l, t) = self.trace(pt.p(), d);
+                    GatherSample::new(l, t)
+                })
+                .collect()
+        }
+        /// Irradiance at height 0, distance `dist` from the wall, normal +z (view factor of an
+        /// infinite strip: `F = (1 − d/√(d²+h²))/2`).
+        fn e_floor(&self, dist: f32) -> Vec3 {
+            let f = 0.5 * (1.0 - dist / math::sqrt(dist * dist + self.h * self.h));
+            (self.lw * f + self.l0 * (1.0 - f)) * PI
+        }
+        /// `dE/dx` moving toward the wall.
+        fn de_dx(&self, dist: f32) -> Vec3 {
+            let h2 = self.h * self.h;
+            (self.lw - self.l0) * (PI * 0.5 * h2 / math::powf(dist * dist + h2, 1.5))
+        }
+        /// `dE/dδ` tilting the normal toward the wall by δ: `∫ L (ω·x̂) dω`.
+        fn de_dtilt(&self, dist: f32) -> Vec3 {
+            (self.lw - self.l0) * (PI * 0.5 * self.h / math::sqrt(dist * dist + self.h * self.h))
+        }
+    }
+
+    fn point(p: Vec3, n: Vec3, fp: f32) -> CachePoint {
+        CachePoint {
+            position: [p.x, p.y, p.z, fp],
+            normal: [n.x, n.y, n.z, 0.0],
+            pixel: [0, 0, 0, POINT_QUADTREE],
+        }
+    }
+
+    #[test]
+    fn irradiance_record_constant_environment() {
+        let s = Stratification::default();
+        let pt = point(Vec3::new(1.0, 2.0, 3.0), Vec3::Y, 0.01);
+        let l = Vec3::new(0.5, 1.0, 2.0);
+        let samples = alloc::vec![GatherSample::new(l, f32::INFINITY); s.rays() as usize];
+        let r = build_record(&pt, &s, &samples, 6.0, 40.0);
+        assert!((r.e() - l * PI).length() < 1e-4);
+        for c in 0..3 {
+            assert!(r.rot(c).length() < 1e-4 && r.trans(c).length() < 1e-6);
+        }
+        // All misses: R = R⁺.
+        assert!((r.radius() - 0.4).abs() < 1e-6);
+        assert!((r.r_lo() - 0.06).abs() < 1e-7);
+        assert!(bytemuck::bytes_of(&r).len() == 144);
+    }
+
+    #[test]
+    fn irradiance_record_radius_estimates() {
+        let s = Stratification::default();
+        let pt = point(Vec3::ZERO, Vec3::Z, 0.01);
+        // Every ray hits at distance 0.2 except ring 7 (15° from the horizon at most), at 0.1.
+        let samples: Vec<_> = (0..s.rays())
+            .map(|i| {
+                let (j, _) = s.stratum(i);
+                GatherSample::new(Vec3::ONE, if j == 7 { 0.1 } else { 0.2 })
+            })
+            .collect();
+        let p = RecordParams {
+            r_min: 1.0,
+            r_max: 100.0,
+            ..RecordParams::default()
+        };
+        let r = build_record_with(&pt, &s, &samples, &p);
+        assert!((r.radius() - 0.1).abs() < 1e-6, "{}", r.radius());
+        let r = build_record_with(
+            &pt,
+            &s,
+            &samples,
+            &RecordParams {
+                min_elevation_deg: 20.0,
+                ..p
+            },
+        );
+        assert!((r.radius() - 0.2).abs() < 1e-6, "{}", r.radius());
+        let r = build_record_with(
+            &pt,
+            &s,
+            &samples,
+            &RecordParams {
+                estimate: RadiusEstimate::HarmonicMean,
+                ..p
+            },
+        );
+        let hm = 256.0 / (32.0 / 0.1 + 224.0 / 0.2);
+        assert!((r.radius() - hm).abs() < 1e-5);
+        // Clamped to [R⁻, R⁺].
+        let r = build_record(&pt, &s, &samples, 50.0, 60.0);
+        assert!((r.radius() - 0.5).abs() < 1e-6);
+        assert!((r.normal[3] - 0.1).abs() < 1e-6);
+    }
+
+    /// ALGORITHMS §9's gradient test: tilt the record's normal toward a bright wall and move it
+    /// toward the wall; the extrapolated E increases and matches the analytic E (and a fresh
+    /// fine gather) to first order.
+    #[test]
+    fn irradiance_gradients_match_a_bright_wall() {
+        let wall = Wall {
+            d: 1.0,
+            h: 1.0,
+            lw: Vec3::new(4.0, 2.0, 1.0),
+            l0: Vec3::splat(0.1),
+        };
+        let s = Stratification::new(16, 64).unwrap();
+        let pt = point(Vec3::ZERO, Vec3::Z, 1e-3);
+        let mut e_sum = Vec3::ZERO;
+        let mut gt_sum = Vec3::ZERO;
+        let mut gr_sum = Vec3::ZERO;
+        let mut off_axis = Vec3::ZERO;
+        let seeds = 16;
+        for seed in 0..seeds {
+            let rec = build_record_with(
+                &pt,
+                &s,
+                &wall.gather(&pt, &s, seed),
+                &RecordParams {
+                    damp_translation: false,
+                    ..RecordParams::default()
+                },
+            );
+            e_sum += rec.e();
+            gt_sum += Vec3::new(rec.trans(0).x, rec.trans(1).x, rec.trans(2).x);
+            // Tilting n = z toward +x by δ: n_i × n = δ ŷ.
+            gr_sum += Vec3::new(rec.rot(0).y, rec.rot(1).y, rec.rot(2).y);
+            off_axis += Vec3::new(rec.trans(0).y, rec.rot(0).x, 0.0);
+        }
+        let (e, gt, gr) = (
+            e_sum / seeds as f32,
+            gt_sum / seeds as f32,
+            gr_sum / seeds as f32,
+        );
+        let (e_ref, gt_ref, gr_ref) = (wall.e_floor(1.0), wall.de_dx(1.0), wall.de_dtilt(1.0));
+        for c in 0..3 {
+            assert!(
+                (e[c] - e_ref[c]).abs() < 0.01 * e_ref[c],
+                "E {e} vs {e_ref}"
+            );
+            assert!(
+                gt[c] > 0.0 && gr[c] > 0.0,
+                "gradients must point at the wall"
+            );
+            assert!(
+                (gt[c] - gt_ref[c]).abs() < 0.1 * gt_ref[c],
+                "∇t {gt} vs {gt_ref}"
+            );
+            assert!(
+                (gr[c] - gr_ref[c]).abs() < 0.05 * gr_ref[c],
+                "∇r {gr} vs {gr_ref}"
+            );
+        }
+        // On average nothing along the wall (y), and nothing for a tilt along the wall.
+        let off_axis = off_axis / seeds as f32;
+        assert!(
+            off_axis.abs().max_element() < 0.05 * gt_ref[0],
+            "{off_axis}"
+        );
+
+        // Extrapolate one record by a small move + tilt and compare with a fresh fine gather.
+        let rec = build_record(&pt, &s, &wall.gather(&pt, &s, 99), 6.0, 400.0);
+        let (dx, tilt) = (0.05f32, 0.05f32);
+        let n1 = Vec3::new(tilt, 0.0, 1.0).normalize();
+        let x1 = Vec3::new(dx, 0.0, 0.0);
+        let pred = super::super::contribution(&rec, x1, n1);
+        let fine = Stratification::new(256, 1024).unwrap();
+        let mut fresh = Vec3::ZERO;
+        for ray in 0..fine.rays() {
+            let d = fine.world_direction(n1, ray, 0.5, 0.5);
+            fresh += wall.trace(x1, d).0;
+        }
+        fresh *= PI / fine.rays() as f32;
+        for c in 0..3 {
+            let dp = pred[c] - rec.e()[c];
+            let df = fresh[c] - rec.e()[c];
+            assert!(dp > 0.0 && df > 0.0, "E must increase: {dp} {df}");
+            assert!(
+                (dp - df).abs() < 0.15 * df,
+                "predicted {dp} vs fresh {df} (c = {c})"
+            );
+        }
+    }
+
+    #[test]
+    fn irradiance_gradient_limit_and_damping() {
+        let wall = Wall {
+            d: 0.05,
+            h: 0.02,
+            lw: Vec3::splat(10.0),
+            l0: Vec3::ZERO,
+        };
+        let s = Stratification::default();
+        let pt = point(Vec3::ZERO, Vec3::Z, 0.01);
+        let g = wall.gather(&pt, &s, 1);
+        let off = RecordParams {
+            r_min: 0.0,
+            r_max: 1e6,
+            gradient_limit: false,
+            damp_translation: false,
+            ..RecordParams::default()
+        };
+        let a = build_record_with(&pt, &s, &g, &off);
+        let b = build_record_with(
+            &pt,
+            &s,
+            &g,
+            &RecordParams {
+                gradient_limit: true,
+                ..off
+            },
+        );
+        let lim = a.e()[0] / a.trans(0).length();
+        assert!(lim < a.radius());
+        assert!((b.radius() - lim).abs() < 1e-5 * lim);
+        // Geometry closer than R⁻ (= 20 footprints = 0.2 > 0.05): ∇t shrinks by r_min/R⁻.
+        let c = build_record_with(
+            &pt,
+            &s,
+            &g,
+            &RecordParams {
+                r_min: 20.0,
+                damp_translation: true,
+                ..off
+            },
+        );
+        let ratio = c.trans(0).length() / a.trans(0).length();
+        let expect = c.rot_grad[2][3] / 0.2;
+        assert!((ratio - expect).abs() < 1e-4, "{ratio} vs {expect}");
+        assert!(c.radius() >= 0.2 - 1e-6);
+    }
+}
