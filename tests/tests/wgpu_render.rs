@@ -1,0 +1,125 @@
+//! Full renders on the GPU: against the CPU render of the same seed, and against the Mitsuba
+//! reference.
+//!
+//! Why not bit-identical: both backends draw the same random numbers for the same path vertex,
+//! and traversal is bit-identical, but `sin`, `cos` and possibly fused multiply-adds round
+//! differently on the GPU. A difference of one ulp in a direction can flip a Russian-roulette
+//! decision, a dielectric lobe choice or an edge-grazing hit, and then that path (and so its
+//! pixel's sample) differs completely. So the test allows a small fraction of pixels to differ
+//! by a lot, and requires every other pixel to agree to float rounding.
+
+mod wgpu_common;
+
+use candela_core::device::{Device, TraversalMode};
+use candela_core::driver::{self, RenderSettings, SilentHost};
+use candela_cpu::CpuDevice;
+use candela_tests::{data, mean_rgb, relmse};
+use candela_wgpu::MergedKernel;
+use wgpu_common::{builtin, device};
+
+/// Per-pixel tolerance: |gpu − cpu| <= REL·max(|cpu|, 0.05) per channel.
+const REL: f32 = 1e-3;
+/// Fraction of pixels allowed beyond it (whole paths that diverged, see the module docs).
+const MAX_DIFFERING: f64 = 0.02;
+
+fn settings(spp: u32, seed: u32, traversal: TraversalMode) -> RenderSettings {
+    RenderSettings {
+        width: 64,
+        height: 48,
+        seed,
+        min_spp: spp,
+        max_spp: spp,
+        error: 0.0,
+        traversal,
+        ..RenderSettings::default()
+    }
+}
+
+#[test]
+fn gpu_render_matches_cpu_render_of_the_same_seed() {
+    let Some(mut gpu) = device() else { return };
+    let scene = builtin();
+    let mut cpu = CpuDevice::new(0);
+    cpu.load_scene(&scene).unwrap();
+    gpu.load_scene(&scene).unwrap();
+    let s = settings(8, 3, TraversalMode::Merged);
+    let (ci, cs) = driver::render(&mut cpu, &scene, &s, &mut SilentHost).unwrap();
+    for (label, mode, kernel) in [
+        ("merged", TraversalMode::Merged, MergedKernel::PerRay),
+        (
+            "persistent",
+            TraversalMode::Merged,
+            MergedKernel::Persistent,
+        ),
+        ("split", TraversalMode::Split, MergedKernel::PerRay),
+    ] {
+        gpu.set_merged_kernel(kernel);
+        let s = settings(8, 3, mode);
+        let (gi, gs) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
+        assert_eq!(gs.passes, cs.passes, "{label}: passes");
+        assert_eq!(gs.spp_max, cs.spp_max, "{label}: spp");
+        assert_eq!(gs.invalid_samples, 0, "{label}: non-finite samples");
+        let mut differing = 0usize;
+        let mut exact = 0usize;
+        for (c, g) in ci.pixels.iter().zip(&gi.pixels) {
+            if c == g {
+                exact += 1;
+            }
+            let bad = (0..3).any(|k| (g[k] - c[k]).abs() > REL * c[k].abs().max(0.05));
+            differing += bad as usize;
+        }
+        let n = ci.pixels.len();
+        let frac = differing as f64 / n as f64;
+        let rays_rel = (gs.rays as f64 - cs.rays as f64).abs() / cs.rays as f64;
+        eprintln!(
+            "{label}: {exact}/{n} pixels bit-identical, {differing} beyond tolerance ({:.2} %), rays gpu {} cpu {}, relMSE vs cpu {:.2e}",
+            100.0 * frac,
+            gs.rays,
+            cs.rays,
+            relmse(&gi.pixels, &ci.pixels)
+        );
+        assert!(
+            frac <= MAX_DIFFERING,
+            "{label}: {differing} of {n} pixels differ"
+        );
+        assert!(rays_rel < 0.01, "{label}: ray counts differ by {rays_rel}");
+    }
+}
+
+#[test]
+fn gpu_render_matches_mitsuba_reference() {
+    let Some(mut gpu) = device() else { return };
+    let (w, h, reference) =
+        candela_io::read_exr(&data("cornell-teapot/reference-128x96.exr")).unwrap();
+    assert_eq!((w, h), (128, 96));
+    let scene = builtin();
+    gpu.load_scene(&scene).unwrap();
+    // Adaptive, as the CPU test, but with a lower sample cap to stay short on lavapipe.
+    let s = RenderSettings {
+        width: 128,
+        height: 96,
+        seed: 1,
+        min_spp: 32,
+        max_spp: 256,
+        error: 0.1,
+        ..RenderSettings::default()
+    };
+    let (img, stats) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
+    assert_eq!(stats.invalid_samples, 0);
+    let e = relmse(&img.pixels, &reference);
+    let (m, r) = (mean_rgb(&img.pixels), mean_rgb(&reference));
+    eprintln!(
+        "{:.1} spp mean, relMSE {e:.3e} (estimated {:.2e}), mean {m:?} vs reference {r:?}",
+        stats.spp_mean, stats.error_estimate
+    );
+    // 256 spp cap: the noise floor is ~3e-4; bias of a few % would show far above 2e-3.
+    assert!(e <= 2e-3, "relMSE {e:.3e} > 2e-3");
+    for c in 0..3 {
+        assert!(
+            (m[c] - r[c]).abs() <= 0.02 * r[c],
+            "channel {c}: mean {} vs {}",
+            m[c],
+            r[c]
+        );
+    }
+}
