@@ -18,10 +18,10 @@
 //!    leaf before any recorded one ends the walk if the best hit of earlier rounds lies before
 //!    its exit. `exhausted = 1` says nothing lies beyond the recorded leaves.
 //! 3. [`intersect_leaves`] tests the leaves in order with the ray's own `[t_min, t_best]`,
-//!    keeping `best` in the state, and resolves the ray at the first leaf whose exit lies beyond
-//!    the best hit (`t_best < t_exit`, strict so that ties on the exit plane still reach the
-//!    next leaf's lower-indexed triangles), at the first hit for occlusion rays, or when the list
-//!    was exhausted. Otherwise it advances `t_cur = max(t_exit_last, next_up(t_cur))` (the
+//!    keeping `best` in the state, and resolves the ray at the first leaf whose exit lies safely
+//!    beyond the best hit ([`hit_is_final`](super::traverse::hit_is_final), so that ties and
+//!    rounding-level neighbours on the exit plane still reach the next leaf), at the first hit
+//!    for occlusion rays, or when the list was exhausted. Otherwise it advances `t_cur = max(t_exit_last, next_up(t_cur))` (the
 //!    guard: a re-traversal can recompute an exit a ULP smaller and would otherwise loop) and
 //!    returns `false`: the ray goes back to step 2.
 //! 4. A ray lying exactly in split planes walks one *pass* per side choice (rule 5 of
@@ -40,7 +40,9 @@
 
 use bytemuck::{Pod, Zeroable};
 
-use super::traverse::{inner_step, next_side_mask, test_leaf, Step, TravRay, STACK_SIZE};
+use super::traverse::{
+    hit_is_final, inner_step, next_side_mask, test_leaf, Step, TravRay, STACK_SIZE,
+};
 use super::KdTree;
 use crate::geometry::{Hit, Ray, TriVerts};
 use crate::math::next_up;
@@ -209,7 +211,7 @@ fn traverse_pass(
                 break;
             }
         } else if count == 0 {
-            if t_best < t1 {
+            if hit_is_final(t_best, t1) {
                 break;
             }
         } else {
@@ -300,7 +302,7 @@ fn resolve_round(
             continue;
         }
         let found = test_leaf(tree, tris, r, node, &mut best, &mut t_best, any_hit);
-        if (found && any_hit) || t_best < list.t_exit[i] {
+        if (found && any_hit) || hit_is_final(t_best, list.t_exit[i]) {
             state.best = best;
             return true;
         }

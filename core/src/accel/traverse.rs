@@ -8,9 +8,11 @@
 //! 2. A hit is never rejected for lying beyond the current leaf; `t_best` only stops the walk
 //!    early. (Perfect splits store a triangle only in the leaves it overlaps, so its hit can lie
 //!    a rounding error past the leaf's exit.)
-//! 3. Equal `t` goes to the lower triangle index, so the walk stops only when the best hit lies
-//!    *strictly* inside the current leaf's interval (`t_best < t_exit`): a hit exactly on the
-//!    exit plane may tie with a lower-indexed triangle of the next leaf.
+//! 3. Equal `t` goes to the lower triangle index, and the walk stops only when the best hit lies
+//!    inside the current leaf's interval by more than the rounding of the exit distance
+//!    ([`hit_is_final`]): a hit on or next to the exit plane may tie with, or be a rounding
+//!    error behind, a triangle of the next leaf (rays aimed at vertices and edges on split
+//!    planes), so the next leaf is tested too.
 //! 4. The near/far decisions at a plane are conservative: the computed crossing `t` carries a
 //!    relative error of up to `γ(3)`, so a side is skipped only when `t` is beyond the interval
 //!    by more than [`PLANE_MARGIN`]; in between, both sides are visited (the split point clamped
@@ -100,6 +102,13 @@ pub enum Step {
         /// Where the ray crosses the plane, clamped into `[t0, t1]`.
         t_split: f32,
     },
+}
+
+/// True when a hit at `t_best` cannot be beaten by anything beyond a leaf that ends at `t_exit`
+/// (rule 3): `t_best` lies before the exit by more than the exit's rounding error.
+#[inline(always)]
+pub fn hit_is_final(t_best: f32, t_exit: f32) -> bool {
+    t_best * PLANE_MARGIN < t_exit
 }
 
 /// The decision at inner node `node` (index `index`) for the interval `[t0, t1]`.
@@ -296,7 +305,7 @@ fn walk(
         }
         // Every pending entry starts at or after this leaf's exit (no in-plane double visits,
         // rule 5), so a hit strictly inside the interval is final.
-        if *t_best < t1 {
+        if hit_is_final(*t_best, t1) {
             return;
         }
         if overflow {

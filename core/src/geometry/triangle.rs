@@ -183,6 +183,11 @@ pub fn intersect_triangle_canonical(
     intersect_with(pre, tri, t_min, t_best, edge_canonical)
 }
 
+/// Slack of the division-free range pre-test (4 ULPs each way; the rounding of `T/det` and of
+/// `t·|det|` is at most 1.5 ULPs).
+const RANGE_HI: f32 = 1.0 + 4.0 * f32::EPSILON;
+const RANGE_LO: f32 = 1.0 - 4.0 * f32::EPSILON;
+
 #[inline(always)]
 fn intersect_with(
     pre: &RayPrecomp,
@@ -206,16 +211,19 @@ fn intersect_with(
         return None;
     }
     let t_scaled = u * a.z + v * b.z + w * c.z;
-    // Range test without the division: t_min·|det| < T·sign(det) <= t_best·|det|.
+    // Range test without the division, t_min·|det| < T·sign(det) <= t_best·|det|, widened by a
+    // few ULPs: it only culls. The decision is taken on the returned t below, so a triangle hit
+    // at exactly t_best is never lost to the rounding of t_best·|det| (ties must reach the
+    // caller's lower-index rule whatever order the triangles are tested in).
     let sign = det.to_bits() & 0x8000_0000;
     let abs_det = f32::from_bits(det.to_bits() ^ sign);
     let t_signed = f32::from_bits(t_scaled.to_bits() ^ sign);
-    if !(t_signed > t_min * abs_det && t_signed <= t_best * abs_det) {
+    if !(t_signed > t_min * abs_det * RANGE_LO && t_signed <= t_best * abs_det * RANGE_HI) {
         return None;
     }
     let inv = 1.0 / det;
     let t = t_scaled * inv;
-    // The division rounds: re-check so the returned t itself lies in (t_min, t_best].
+    // The exact test on the value returned: t_min < t <= t_best.
     if !(t > t_min && t <= t_best && t < f32::INFINITY) {
         return None;
     }
@@ -274,6 +282,31 @@ mod tests {
         // Outside.
         let r = ray(Vec3::new(0.75, 0.5, 2.0), Vec3::new(0.0, 0.0, -1.0));
         assert!(intersect_triangle(&RayPrecomp::new(&r), &tri, 0.0, f32::INFINITY).is_none());
+    }
+
+    /// A triangle hit at exactly `t_best` is reported whatever the rounding of `t_best·|det|`
+    /// (the tie rule depends on it).
+    #[test]
+    fn hits_at_exactly_t_best_are_kept() {
+        let mut r = test_meshes::Rng(3);
+        let mut checked = 0;
+        for _ in 0..20_000 {
+            let tri = TriVerts::new(r.vec(-1.0, 1.0), r.vec(-1.0, 1.0), r.vec(-1.0, 1.0));
+            let o = r.vec(-3.0, 3.0);
+            let [a, b, c] = tri.points();
+            let ray = Ray::new(o, (a + b + c) / 3.0 - o, 0.0, f32::INFINITY);
+            let pre = RayPrecomp::new(&ray);
+            if let Some((t, _, _)) = intersect_triangle(&pre, &tri, 0.0, f32::INFINITY) {
+                assert_eq!(intersect_triangle(&pre, &tri, 0.0, t).map(|h| h.0), Some(t));
+                assert_eq!(intersect_triangle(&pre, &tri, t, f32::INFINITY), None);
+                assert_eq!(
+                    intersect_triangle(&pre, &tri, 0.0, crate::math::next_down(t)),
+                    None
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 10_000);
     }
 
     #[test]
