@@ -24,9 +24,12 @@ mod wavefront;
 use std::sync::Arc;
 
 use candela_core::convergence::{FilmPixel, TileRecord};
-use candela_core::device::{Device, DeviceInfo, TraversalMode};
+use candela_core::device::{Device, DeviceCounters, DeviceInfo, TraversalMode};
 use candela_core::geometry::{Hit, Ray};
 use candela_core::integrator::FrameParams;
+use candela_core::irradiance::{
+    CachePoint, GBufferTexel, GatherSample, IrradianceCache, Stratification,
+};
 use candela_core::scene::{CameraFrame, PreparedScene};
 
 use wavefront::Wavefront;
@@ -64,8 +67,8 @@ pub struct CpuDevice {
     film: Vec<FilmPixel>,
     tiles: Vec<TileRecord>,
     wave: Wavefront,
-    rays: u64,
-    invalid: u64,
+    cache: Option<Arc<IrradianceCache>>,
+    counters: DeviceCounters,
 }
 
 impl CpuDevice {
@@ -85,8 +88,8 @@ impl CpuDevice {
             film: Vec::new(),
             tiles: Vec::new(),
             wave: Wavefront::default(),
-            rays: 0,
-            invalid: 0,
+            cache: None,
+            counters: DeviceCounters::default(),
         }
     }
 
@@ -148,8 +151,8 @@ impl Device for CpuDevice {
         self.camera = Some(*camera);
         self.film.clear();
         self.film.resize(slots, FilmPixel::default());
-        self.rays = 0;
-        self.invalid = 0;
+        self.counters = DeviceCounters::default();
+        self.cache = None;
         Ok(())
     }
 
@@ -166,7 +169,8 @@ impl Device for CpuDevice {
     fn generate_rays(&mut self) -> Result<(), CpuError> {
         let (_, frame) = self.ready("generate_rays")?;
         let camera = self.camera.ok_or(CpuError::NotReady("generate_rays"))?;
-        self.rays += stages::generate(self.threads, &frame, &camera, &self.tiles, &mut self.wave);
+        self.counters.rays +=
+            stages::generate(self.threads, &frame, &camera, &self.tiles, &mut self.wave);
         Ok(())
     }
 
@@ -189,19 +193,27 @@ impl Device for CpuDevice {
 
     fn shadow(&mut self) -> Result<(), CpuError> {
         let (scene, frame) = self.ready("shadow")?;
-        self.rays += stages::shadow(self.threads, &scene, &frame, &mut self.wave);
+        self.counters.rays += stages::shadow(self.threads, &scene, &frame, &mut self.wave);
         Ok(())
     }
 
     fn shade(&mut self) -> Result<(), CpuError> {
         let (scene, frame) = self.ready("shade")?;
-        stages::shade(self.threads, &scene, &frame, &mut self.wave);
+        let (hits, misses) = stages::shade(
+            self.threads,
+            &scene,
+            &frame,
+            self.cache.as_deref(),
+            &mut self.wave,
+        );
+        self.counters.cache_hits += hits;
+        self.counters.cache_misses += misses;
         Ok(())
     }
 
     fn materials(&mut self) -> Result<(), CpuError> {
         let (scene, frame) = self.ready("materials")?;
-        self.rays += stages::materials(self.threads, &scene, &frame, &mut self.wave);
+        self.counters.rays += stages::materials(self.threads, &scene, &frame, &mut self.wave);
         Ok(())
     }
 
@@ -211,7 +223,7 @@ impl Device for CpuDevice {
 
     fn save(&mut self) -> Result<(), CpuError> {
         let (_, frame) = self.ready("save")?;
-        self.invalid += stages::save(
+        self.counters.invalid_samples += stages::save(
             self.threads,
             &frame,
             &mut self.tiles,
@@ -237,8 +249,38 @@ impl Device for CpuDevice {
         Ok(())
     }
 
-    fn counters(&mut self) -> Result<(u64, u64), CpuError> {
-        Ok((self.rays, self.invalid))
+    fn counters(&mut self) -> Result<DeviceCounters, CpuError> {
+        Ok(self.counters)
+    }
+
+    fn gbuffer(&mut self, out: &mut [GBufferTexel]) -> Result<(), CpuError> {
+        let (scene, frame) = self.ready("gbuffer")?;
+        let camera = self.camera.ok_or(CpuError::NotReady("gbuffer"))?;
+        if out.len() != (frame.width * frame.height) as usize {
+            return Err(CpuError::SizeMismatch("gbuffer output"));
+        }
+        self.counters.rays += out.len() as u64;
+        stages::gbuffer(self.threads, &scene, &frame, &camera, out);
+        Ok(())
+    }
+
+    fn gather(
+        &mut self,
+        points: &[CachePoint],
+        strat: &Stratification,
+        out: &mut [GatherSample],
+    ) -> Result<(), CpuError> {
+        let (scene, frame) = self.ready("gather")?;
+        if out.len() != points.len() * strat.rays() as usize {
+            return Err(CpuError::SizeMismatch("gather output"));
+        }
+        self.counters.rays += stages::gather(self.threads, &scene, &frame, points, strat, out);
+        Ok(())
+    }
+
+    fn upload_cache(&mut self, cache: &IrradianceCache) -> Result<(), CpuError> {
+        self.cache = Some(Arc::new(cache.clone()));
+        Ok(())
     }
 
     fn trace(

@@ -4,7 +4,10 @@ use candela_core::accel::{intersect_leaves, traverse_leaves};
 use candela_core::convergence::{FilmPixel, TileRecord};
 use candela_core::device::TraversalMode;
 use candela_core::geometry::{Hit, Ray};
-use candela_core::integrator::{self, FrameParams};
+use candela_core::integrator::{self, CacheUse, FrameParams, MODE_PT};
+use candela_core::irradiance::{
+    CachePoint, GBufferTexel, GatherSample, IrradianceCache, Stratification,
+};
 use candela_core::scene::{CameraFrame, PreparedScene};
 use candela_core::Vec3;
 
@@ -109,14 +112,36 @@ pub fn shadow(
     })
 }
 
-/// Stage 5: emission and direct light.
-pub fn shade(threads: usize, scene: &PreparedScene, frame: &FrameParams, wave: &mut Wavefront) {
-    for_chunks(threads, &mut wave.lanes, |_, chunk| {
+/// Stage 5: emission, direct light and (hybrid mode) cache lookups. Returns the lookups that
+/// hit and missed.
+pub fn shade(
+    threads: usize,
+    scene: &PreparedScene,
+    frame: &FrameParams,
+    cache: Option<&IrradianceCache>,
+    wave: &mut Wavefront,
+) -> (u64, u64) {
+    // Hits in the low 32 bits, misses in the high ones.
+    let packed = for_chunks(threads, &mut wave.lanes, |_, chunk| {
+        let mut counts = 0u64;
         for l in chunk {
-            integrator::shade(scene, frame, &mut l.path, &l.ray, &l.hit, l.shadow_mask);
+            match integrator::shade(
+                scene,
+                frame,
+                &mut l.path,
+                &l.ray,
+                &l.hit,
+                l.shadow_mask,
+                cache,
+            ) {
+                CacheUse::Hit => counts += 1,
+                CacheUse::Miss => counts += 1 << 32,
+                CacheUse::None => {}
+            }
         }
-        0
+        counts
     });
+    (packed & 0xFFFF_FFFF, packed >> 32)
 }
 
 /// Stage 6: continuation rays, roulette, compaction. Returns the continuation rays made.
@@ -223,4 +248,92 @@ pub fn trace(
             }
         }
     }
+}
+
+/// Hybrid mode: the G-buffer, one pixel-centre ray per pixel.
+pub fn gbuffer(
+    threads: usize,
+    scene: &PreparedScene,
+    frame: &FrameParams,
+    cam: &CameraFrame,
+    out: &mut [GBufferTexel],
+) {
+    let w = frame.width as usize;
+    for_chunks(threads, out, |off, chunk| {
+        for (i, t) in chunk.iter_mut().enumerate() {
+            let p = off + i;
+            *t = integrator::gbuffer_texel(scene, cam, (p % w) as u32, (p / w) as u32);
+        }
+        0
+    });
+}
+
+/// Hybrid mode: gather paths for every (point, ray), traced with the pt stages in batches of
+/// at most `BATCH` paths. Returns the rays traced.
+pub fn gather(
+    threads: usize,
+    scene: &PreparedScene,
+    frame: &FrameParams,
+    points: &[CachePoint],
+    strat: &Stratification,
+    out: &mut [GatherSample],
+) -> u64 {
+    const BATCH: usize = 1 << 18;
+    let pt = FrameParams {
+        mode: MODE_PT,
+        ..*frame
+    };
+    let per_point = strat.rays() as usize;
+    let mut rays = 0u64;
+    let mut wave = Wavefront::default();
+    let mut first_t: Vec<f32> = Vec::new();
+    for (b, batch) in out.chunks_mut(BATCH).enumerate() {
+        let base = b * BATCH;
+        wave.results.clear();
+        wave.results.resize(batch.len(), [0.0; 3]);
+        wave.lanes.clear();
+        wave.lanes.extend((0..batch.len()).map(|i| {
+            let g = base + i;
+            let (pi, ri) = (g / per_point, g % per_point);
+            let (path, ray) = integrator::generate_gather(
+                frame.seed,
+                &points[pi],
+                pi as u32,
+                strat,
+                ri as u32,
+                i as u32,
+            );
+            Lane::new(path, ray)
+        }));
+        rays += wave.lanes.len() as u64;
+        first_t.clear();
+        first_t.resize(batch.len(), f32::INFINITY);
+        for bounce in 0..pt.max_depth {
+            if wave.lanes.is_empty() {
+                break;
+            }
+            traverse_intersect(threads, scene, &mut wave);
+            if bounce == 0 {
+                for l in &wave.lanes {
+                    first_t[l.path.id as usize] = if l.hit.is_hit() {
+                        l.hit.t
+                    } else {
+                        f32::INFINITY
+                    };
+                }
+            }
+            rays += shadow(threads, scene, &pt, &mut wave);
+            shade(threads, scene, &pt, None, &mut wave);
+            rays += materials(threads, scene, &pt, &mut wave);
+        }
+        for l in wave.lanes.iter_mut() {
+            l.path.flags = 0;
+        }
+        wave.compact();
+        for (i, s) in batch.iter_mut().enumerate() {
+            let l = wave.results[i];
+            *s = GatherSample::new(Vec3::from_array(l), first_t[i]);
+        }
+    }
+    rays
 }

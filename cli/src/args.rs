@@ -123,9 +123,9 @@ pub struct RenderArgs {
     /// Maximum path depth (32 matches the references).
     #[arg(long = "max-depth", default_value = "32", value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub max_depth: u32,
-    /// Shadow rays per path vertex.
-    #[arg(long = "shadow-rays", default_value = "1", value_parser = clap::value_parser!(u32).range(1..=32))]
-    pub shadow_rays: u32,
+    /// Shadow rays per path vertex [default: 1 in pt mode, 4 in hybrid mode (the paper's)].
+    #[arg(long = "shadow-rays", value_parser = clap::value_parser!(u32).range(1..=32))]
+    pub shadow_rays: Option<u32>,
     /// Tile edge in pixels.
     #[arg(long = "tile-size", default_value = "16", value_parser = parse_tile)]
     pub tile_size: u32,
@@ -292,9 +292,9 @@ pub struct BenchArgs {
     /// Samples per pixel after which a tile stops.
     #[arg(long = "max-spp", default_value = "4096", value_parser = parse_spp)]
     pub max_spp: u32,
-    /// Shadow rays per path vertex.
-    #[arg(long = "shadow-rays", default_value = "1", value_parser = clap::value_parser!(u32).range(1..=32))]
-    pub shadow_rays: u32,
+    /// Shadow rays per path vertex [default: 1 in pt mode, 4 in hybrid mode (the paper's)].
+    #[arg(long = "shadow-rays", value_parser = clap::value_parser!(u32).range(1..=32))]
+    pub shadow_rays: Option<u32>,
     /// Time limit per point, seconds.
     #[arg(long = "time-limit", value_parser = parse_pos)]
     pub time_limit: Option<f32>,

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use candela_core::device::Device;
-use candela_core::driver::{self, ClockHost, RenderSettings, StopReason};
+use candela_core::driver::{self, ClockHost, RenderMode, RenderSettings, StopReason};
 use candela_core::metrics;
 use candela_cpu::CpuDevice;
 
@@ -61,11 +61,6 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
             "--backend wgpu: this build has no wgpu backend yet (use --backend cpu)".into(),
         );
     }
-    if a.mode == Mode::Hybrid {
-        return Err(
-            "--mode hybrid: the irradiance cache is not implemented yet (use --mode pt)".into(),
-        );
-    }
     let (rw, rh, reference) = candela_io::read_exr(&a.reference)
         .map_err(|e| format!("--reference {}: {e}", a.reference.display()))?;
     let setup = scene_setup::load(a.scene.as_deref(), &a.camera)?;
@@ -93,7 +88,13 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
                 width: w,
                 height: h,
                 seed: seed + 1,
-                shadow_rays: a.shadow_rays,
+                shadow_rays: a
+                    .shadow_rays
+                    .unwrap_or(if a.mode == Mode::Hybrid { 4 } else { 1 }),
+                mode: match a.mode {
+                    Mode::Pt => RenderMode::Pt,
+                    Mode::Hybrid => RenderMode::Hybrid,
+                },
                 min_spp: a.min_spp,
                 max_spp: a.max_spp,
                 time_limit: a.time_limit.map(|t| t as f64),
@@ -136,7 +137,12 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
     for p in &points {
         let _ = writeln!(
             csv,
-            "cpu,pt,{},{},{},{:.4},{:.2},{},{:.6e},{:.6e},{:.6e},{:.6e},\"{}\",{:.4}",
+            "cpu,{},{},{},{},{:.4},{:.2},{},{:.6e},{:.6e},{:.6e},{:.6e},\"{}\",{:.4}",
+            if a.mode == Mode::Hybrid {
+                "hybrid"
+            } else {
+                "pt"
+            },
             p.kind,
             p.value,
             p.seed,

@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use candela_core::device::{Device, TraversalMode};
-use candela_core::driver::{self, RenderSettings, StopReason};
+use candela_core::driver::{self, RenderMode, RenderSettings, StopReason};
 use candela_core::tiles::TileSize;
 use candela_cpu::CpuDevice;
 
@@ -34,11 +34,6 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
             "--backend wgpu: this build has no wgpu backend yet (use --backend cpu)".into(),
         );
     }
-    if a.mode == Mode::Hybrid {
-        return Err(
-            "--mode hybrid: the irradiance cache is not implemented yet (use --mode pt)".into(),
-        );
-    }
     if a.min_spp > a.max_spp {
         return Err(format!(
             "--min-spp {} is larger than --max-spp {}",
@@ -63,7 +58,13 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
         },
         seed: a.seed,
         max_depth: a.max_depth,
-        shadow_rays: a.shadow_rays,
+        shadow_rays: a
+            .shadow_rays
+            .unwrap_or(if a.mode == Mode::Hybrid { 4 } else { 1 }),
+        mode: match a.mode {
+            Mode::Pt => RenderMode::Pt,
+            Mode::Hybrid => RenderMode::Hybrid,
+        },
         error: a.error,
         min_spp: a.min_spp,
         max_spp: a.max_spp,
@@ -102,13 +103,23 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
         let json = to_json(&[
             ("backend", Value::Str(info.backend.into())),
             ("device", Value::Str(info.name)),
-            ("mode", Value::Str("pt".into())),
+            (
+                "mode",
+                Value::Str(
+                    if a.mode == Mode::Hybrid {
+                        "hybrid"
+                    } else {
+                        "pt"
+                    }
+                    .into(),
+                ),
+            ),
             ("width", Value::Num(image.width as f64)),
             ("height", Value::Num(image.height as f64)),
             ("triangles", Value::Num(setup.scene.triangle_count() as f64)),
             ("time_s", Value::Num(total.elapsed().as_secs_f64())),
             ("build_s", Value::Num(setup.build_s)),
-            ("cache_s", Value::Num(0.0)),
+            ("cache_s", Value::Num(stats.cache_s)),
             ("render_s", Value::Num(stats.render_s)),
             ("rays", Value::Num(stats.rays as f64)),
             (
@@ -121,8 +132,9 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
             ("tiles", Value::Num(stats.tiles as f64)),
             ("error_estimate", Value::Num(stats.error_estimate)),
             ("max_tile_error", Value::Num(stats.max_tile_error as f64)),
-            ("cache_points", Value::Num(0.0)),
-            ("cache_misses", Value::Num(0.0)),
+            ("cache_points", Value::Num(stats.cache_points as f64)),
+            ("cache_misses", Value::Num(stats.cache_misses as f64)),
+            ("cache_hits", Value::Num(stats.cache_hits as f64)),
             ("invalid_samples", Value::Num(stats.invalid_samples as f64)),
             ("stop", Value::Str(how.into())),
             ("seed", Value::Num(a.seed as f64)),

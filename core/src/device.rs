@@ -21,6 +21,7 @@ use alloc::string::String;
 use crate::convergence::{FilmPixel, TileRecord};
 use crate::geometry::{Hit, Ray};
 use crate::integrator::FrameParams;
+use crate::irradiance::{CachePoint, GBufferTexel, GatherSample, IrradianceCache, Stratification};
 use crate::scene::{CameraFrame, PreparedScene};
 
 /// What a device is and how much it holds.
@@ -43,6 +44,19 @@ pub enum TraversalMode {
     /// The paper's split kernels: traversal collects a leaf list, intersection tests it,
     /// unresolved rays go back to traversal (kd-restart).
     Split,
+}
+
+/// Running totals a device keeps since `begin_frame`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DeviceCounters {
+    /// Rays traced: camera, continuation, shadow and gather rays.
+    pub rays: u64,
+    /// Non-finite samples replaced by zero in the save stage.
+    pub invalid_samples: u64,
+    /// Irradiance-cache lookups that found valid records.
+    pub cache_hits: u64,
+    /// Lookups that found none (the vertex fell back to path tracing).
+    pub cache_misses: u64,
 }
 
 /// A rendering device: the seven stages plus uploads and read-backs.
@@ -89,9 +103,23 @@ pub trait Device {
     fn read_tiles(&mut self, out: &mut [TileRecord]) -> Result<(), Self::Error>;
     /// The whole film (slot order).
     fn read_film(&mut self, out: &mut [FilmPixel]) -> Result<(), Self::Error>;
-    /// Rays traced since `begin_frame` (camera, continuation and shadow rays), and non-finite
-    /// samples that were replaced by zero.
-    fn counters(&mut self) -> Result<(u64, u64), Self::Error>;
+    /// Totals since `begin_frame`.
+    fn counters(&mut self) -> Result<DeviceCounters, Self::Error>;
+
+    /// Hybrid mode, G-buffer pass: `out[y·W + x]` is the first hit through the centre of pixel
+    /// `(x, y)` ([`crate::integrator::gbuffer_texel`]). Needs `begin_frame` first.
+    fn gbuffer(&mut self, out: &mut [GBufferTexel]) -> Result<(), Self::Error>;
+    /// Hybrid mode, gather: traces `strat.rays()` gather paths per point
+    /// ([`crate::integrator::generate_gather`]) through the path-tracing stages (pt mode) and
+    /// writes one sample per ray, point-major: radiance and first-hit distance.
+    fn gather(
+        &mut self,
+        points: &[CachePoint],
+        strat: &Stratification,
+        out: &mut [GatherSample],
+    ) -> Result<(), Self::Error>;
+    /// Hybrid mode: the cache the shading stage looks up from now on.
+    fn upload_cache(&mut self, cache: &IrradianceCache) -> Result<(), Self::Error>;
 
     /// Closest hits of arbitrary rays through the device's traversal and intersection (for
     /// `candela trace` and cross-backend tests).

@@ -5,15 +5,29 @@
 //! pass through [`Host::on_pass`] — progress, estimated error, an on-demand snapshot of the image —
 //! and may stop the render there; the image it has is returned either way.
 
+pub mod cache_phase;
+
 use alloc::vec;
 use alloc::vec::Vec;
+
+pub use cache_phase::{build_cache, CacheReport, CacheSettings};
 
 use crate::convergence::error::pixel_relmse_estimate;
 use crate::convergence::{FilmPixel, Schedule, ScheduleSettings, TileRecord};
 use crate::device::{Device, TraversalMode};
-use crate::integrator::FrameParams;
+use crate::integrator::{FrameParams, MODE_HYBRID, MODE_PT};
 use crate::scene::PreparedScene;
 use crate::tiles::{TileGrid, TileSize};
+
+/// The integrator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum RenderMode {
+    /// Unidirectional path tracing with NEE and MIS (unbiased).
+    #[default]
+    Pt,
+    /// Irradiance cache for the secondary diffuse light, path tracing for everything else.
+    Hybrid,
+}
 
 /// Everything a render needs besides the scene and the device.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -44,6 +58,10 @@ pub struct RenderSettings {
     pub time_limit: Option<f64>,
     /// Traversal scheduling.
     pub traversal: TraversalMode,
+    /// The integrator.
+    pub mode: RenderMode,
+    /// Irradiance-cache parameters (hybrid mode).
+    pub cache: CacheSettings,
 }
 
 impl Default for RenderSettings {
@@ -62,6 +80,8 @@ impl Default for RenderSettings {
             max_rays_per_pixel: 256,
             time_limit: None,
             traversal: TraversalMode::Merged,
+            mode: RenderMode::Pt,
+            cache: CacheSettings::default(),
         }
     }
 }
@@ -164,6 +184,14 @@ pub struct RenderStats {
     pub invalid_samples: u64,
     /// Why it stopped.
     pub stop: StopReason,
+    /// Seconds spent building the irradiance cache (0 in pt mode), included in `render_s`.
+    pub cache_s: f64,
+    /// Records in the irradiance cache.
+    pub cache_points: usize,
+    /// Cache lookups that found records.
+    pub cache_hits: u64,
+    /// Cache lookups that found none and fell back to path tracing.
+    pub cache_misses: u64,
 }
 
 /// Frame constants for these settings.
@@ -179,7 +207,11 @@ pub fn frame_params(scene: &PreparedScene, s: &RenderSettings, grid: &TileGrid) 
         shadow_rays: s.shadow_rays.clamp(1, 32),
         rays_per_pixel: 1,
         features: scene.features.bits(),
-        _pad: [0; 2],
+        mode: match s.mode {
+            RenderMode::Pt => MODE_PT,
+            RenderMode::Hybrid => MODE_HYBRID,
+        },
+        _pad: 0,
     }
 }
 
@@ -220,6 +252,19 @@ pub fn render<D: Device, H: Host>(
     let mut frame = frame_params(scene, settings, &grid);
     let camera = scene.camera.frame(grid.width, grid.height);
     device.begin_frame(&frame, &camera, grid.slot_count())?;
+    let (mut cache_s, mut cache_points) = (0.0, 0);
+    if settings.mode == RenderMode::Hybrid {
+        let t0 = host.now();
+        let (_, report) = build_cache(
+            device,
+            grid.width,
+            grid.height,
+            settings.seed,
+            &settings.cache,
+        )?;
+        cache_s = host.now() - t0;
+        cache_points = report.points;
+    }
     let tmax = (device.info().max_paths / t2).max(1);
     let mut schedule = Schedule::new(
         grid.tile_count(),
@@ -272,7 +317,7 @@ pub fn render<D: Device, H: Host>(
         passes += 1;
 
         let elapsed = host.now() - start;
-        let (rays, _) = device.counters()?;
+        let rays = device.counters()?.rays;
         let report = PassReport {
             pass: passes,
             active_tiles: schedule.active_len() as u32,
@@ -300,7 +345,8 @@ pub fn render<D: Device, H: Host>(
     }
     device.read_film(&mut film)?;
     let image = resolve(&grid, &film, &counters);
-    let (rays, invalid) = device.counters()?;
+    let totals = device.counters()?;
+    let (rays, invalid) = (totals.rays, totals.invalid_samples);
     let stats = RenderStats {
         passes,
         tiles: grid.tile_count(),
@@ -315,6 +361,10 @@ pub fn render<D: Device, H: Host>(
         error_estimate: relmse_estimate(&grid, &film, &counters),
         invalid_samples: invalid,
         stop,
+        cache_s,
+        cache_points,
+        cache_hits: totals.cache_hits,
+        cache_misses: totals.cache_misses,
     };
     Ok((image, stats))
 }

@@ -12,8 +12,10 @@
 //! 6. [`materials`] — BSDF sampling of the continuation ray, Russian roulette, termination;
 //! 7. [`save`] — each pixel adds its paths into its odd/even sums; the tile's `max_diff`.
 
+pub mod cache_stages;
 pub mod path;
 pub mod stages;
 
-pub use path::{FrameParams, PathState};
-pub use stages::{generate, materials, save_tile, shade, shadow};
+pub use cache_stages::{gbuffer_texel, generate_gather, texel_from_hit};
+pub use path::{FrameParams, PathState, MODE_HYBRID, MODE_PT};
+pub use stages::{generate, materials, save_tile, shade, shadow, CacheUse};

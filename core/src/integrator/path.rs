@@ -8,6 +8,17 @@ pub const PATH_ALIVE: u32 = 1;
 /// Path flag: the last scattering was a delta lobe (or the ray is a camera ray), so an emitter hit
 /// counts with full weight.
 pub const PATH_SPECULAR: u32 = 2;
+/// Path flag: an irradiance-cache gather ray before its first hit — the emission seen there is
+/// direct light, which NEE handles, so it is not counted.
+pub const PATH_GATHER_FIRST: u32 = 4;
+/// Path flag (hybrid mode): the cache answered at this Lambertian vertex; the path ends after
+/// shading.
+pub const PATH_CACHED: u32 = 8;
+
+/// [`FrameParams::mode`]: unidirectional path tracing with NEE and MIS.
+pub const MODE_PT: u32 = 0;
+/// [`FrameParams::mode`]: hybrid — secondary diffuse light from the irradiance cache.
+pub const MODE_HYBRID: u32 = 1;
 
 /// One path's state (64 bytes, mirrors `PathState` in WGSL).
 #[repr(C)]
@@ -81,6 +92,8 @@ pub struct FrameParams {
     pub rays_per_pixel: u32,
     /// [`crate::scene::Features::bits`].
     pub features: u32,
+    /// [`MODE_PT`] or [`MODE_HYBRID`].
+    pub mode: u32,
     /// Reserved.
-    pub _pad: [u32; 2],
+    pub _pad: u32,
 }

@@ -3,12 +3,16 @@
 
 use glam::Vec3;
 
-use super::path::{FrameParams, PathState, PATH_ALIVE, PATH_SPECULAR};
+use super::path::{
+    FrameParams, PathState, MODE_HYBRID, PATH_ALIVE, PATH_CACHED, PATH_GATHER_FIRST, PATH_SPECULAR,
+};
 use crate::bsdf;
 use crate::convergence::{pixel_error, FilmPixel, TileRecord};
 use crate::geometry::{offset_ray_origin, Hit, Ray};
+use crate::irradiance::IrradianceCache;
 use crate::math;
 use crate::sampling::{Dim, Frame, PathRng};
+use crate::scene::MaterialKind;
 use crate::scene::{CameraFrame, Material, PreparedScene, SurfacePoint};
 
 /// Stage 1, ray generation: the path and camera ray of slot `id` of a pass over `tiles` at
@@ -186,8 +190,21 @@ fn power_heuristic(a: f32, b: f32) -> f32 {
     }
 }
 
+/// [`shade`]'s report on the irradiance cache.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CacheUse {
+    /// No lookup (pt mode, a non-Lambertian vertex, or a miss of the scene).
+    None,
+    /// The cache answered; the path ends here.
+    Hit,
+    /// The cache had no valid record: the vertex falls back to path tracing.
+    Miss,
+}
+
 /// Stage 5, shading: adds the emission seen at the hit (MIS-weighted against light sampling) and
-/// the direct light of the unoccluded shadow samples in `mask`.
+/// the direct light of the unoccluded shadow samples in `mask`. In hybrid mode a Lambertian vertex
+/// also adds `(ρ/π)·E_cache` and ends the path (its diffuse lobe is never BSDF-sampled, so its
+/// light samples take full weight); a cache miss falls back to path tracing at that vertex.
 pub fn shade(
     scene: &PreparedScene,
     frame: &FrameParams,
@@ -195,15 +212,17 @@ pub fn shade(
     ray: &Ray,
     hit: &Hit,
     mask: u32,
-) {
+    cache: Option<&IrradianceCache>,
+) -> CacheUse {
     if !path.alive() || !hit.is_hit() {
-        return;
+        return CacheUse::None;
     }
     let v = vertex(scene, ray, hit);
     let beta = path.beta();
     let mut l = path.l();
-    // Emission: one-sided, from the front (counter-clockwise) face.
-    if v.material.is_emissive() {
+    // Emission: one-sided, from the front (counter-clockwise) face; a gather ray's first hit
+    // skips it (direct light is NEE's).
+    if v.material.is_emissive() && path.flags & PATH_GATHER_FIRST == 0 {
         let d = ray.d();
         let cos_y = -v.sp.ng.dot(d) / d.length();
         if cos_y > 0.0 {
@@ -218,9 +237,25 @@ pub fn shade(
             l += beta * le * w;
         }
     }
+    // Hybrid mode: the secondary diffuse light of a Lambertian vertex comes from the cache.
+    let mut used = CacheUse::None;
+    if frame.mode == MODE_HYBRID && v.material.kind() == MaterialKind::Lambert {
+        if let Some(cache) = cache {
+            let n = if v.wo.z < 0.0 { -v.sp.ns } else { v.sp.ns };
+            match cache.lookup(v.sp.p, n) {
+                Some(e) => {
+                    l += beta * v.material.albedo() * core::f32::consts::FRAC_1_PI * e;
+                    path.flags |= PATH_CACHED;
+                    used = CacheUse::Hit;
+                }
+                None => used = CacheUse::Miss,
+            }
+        }
+    }
     if mask != 0 && does_nee(frame, scene, path, v.material) {
         let rng = PathRng::from_key(path.rng_key);
         let n = frame.shadow_rays as f32;
+        let full_weight = path.flags & PATH_CACHED != 0;
         for k in 0..frame.shadow_rays.min(32) {
             if mask & (1 << k) == 0 {
                 continue;
@@ -232,11 +267,16 @@ pub fn shade(
             if e.value == Vec3::ZERO {
                 continue;
             }
-            let w = power_heuristic(n * s.pdf, e.pdf);
+            let w = if full_weight {
+                1.0
+            } else {
+                power_heuristic(n * s.pdf, e.pdf)
+            };
             l += beta * e.value * s.le_over_p * (w / n);
         }
     }
     path.radiance = l.to_array();
+    used
 }
 
 /// Stage 6, materials: samples the continuation ray, applies Russian roulette (Mitsuba's rule:
@@ -256,7 +296,7 @@ pub fn materials(
         path.flags &= !PATH_ALIVE;
         false
     };
-    if !hit.is_hit() || path.bounce + 1 >= frame.max_depth {
+    if !hit.is_hit() || path.bounce + 1 >= frame.max_depth || path.flags & PATH_CACHED != 0 {
         return kill(path);
     }
     let v = vertex(scene, ray, hit);

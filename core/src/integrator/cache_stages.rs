@@ -1,0 +1,82 @@
+//! The two extra per-ray stages of the hybrid mode: the G-buffer ray and the gather-path start.
+
+use glam::Vec3;
+
+use super::path::{PathState, PATH_ALIVE, PATH_GATHER_FIRST};
+use crate::geometry::{offset_ray_origin, Ray};
+use crate::irradiance::{footprint, CachePoint, GBufferTexel, Stratification};
+use crate::sampling::PathRng;
+use crate::scene::{CameraFrame, MaterialKind, PreparedScene};
+
+/// Salt that keeps gather-ray random streams apart from camera paths.
+pub const GATHER_SEED_SALT: u32 = 0x5BD1_E995;
+
+/// The pinhole ray through the centre of pixel `(x, y)` at shutter open (lens centre).
+pub fn gbuffer_ray(cam: &CameraFrame, x: u32, y: u32) -> Ray {
+    let (o, d, _) = cam.generate(x as f32 + 0.5, y as f32 + 0.5, [0.5, 0.5], 0.0);
+    Ray::new(o, d, 0.0, f32::INFINITY)
+}
+
+/// G-buffer texel of pixel `(x, y)`: its first hit if that is a Lambertian surface (a place for
+/// a cache record), else a miss texel.
+pub fn gbuffer_texel(scene: &PreparedScene, cam: &CameraFrame, x: u32, y: u32) -> GBufferTexel {
+    let ray = gbuffer_ray(cam, x, y);
+    let hit = scene.tree.intersect(&scene.tris, &ray);
+    texel_from_hit(scene, cam, &ray, &hit)
+}
+
+/// The texel of a camera ray's closest hit (split out so GPU read-backs can reuse it).
+pub fn texel_from_hit(
+    scene: &PreparedScene,
+    cam: &CameraFrame,
+    ray: &Ray,
+    hit: &crate::geometry::Hit,
+) -> GBufferTexel {
+    if !hit.is_hit() {
+        return GBufferTexel::MISS;
+    }
+    let sp = scene.surface(hit.triangle, hit.u, hit.v);
+    if scene.materials[sp.material as usize].kind() != MaterialKind::Lambert {
+        return GBufferTexel::MISS;
+    }
+    let d = ray.d();
+    let n = if sp.ns.dot(d) > 0.0 { -sp.ns } else { sp.ns };
+    // Depth along the view axis: the camera looks down -w.
+    let w_axis = Vec3::new(cam.w0[0], cam.w0[1], cam.w0[2]);
+    let depth = (hit.t * d).dot(-w_axis).max(0.0);
+    let fov_y = 2.0 * crate::math::atan2(cam.eye0[3], 1.0);
+    GBufferTexel::hit(sp.p, n, footprint(depth, fov_y, cam.size[1]))
+}
+
+/// The path of gather ray `ray_index` of cache point `point_index`: a cosine-weighted ray in
+/// stratum `ray_index` of `strat` (throughput 1: the cosine/π pdf cancels, so
+/// `E = π · mean L`). Its bounce counter starts at 1 (the point itself is a depth-0 vertex) and
+/// its first hit does not count emission ([`PATH_GATHER_FIRST`]). `id` is the result slot.
+pub fn generate_gather(
+    seed: u32,
+    point: &CachePoint,
+    point_index: u32,
+    strat: &Stratification,
+    ray_index: u32,
+    id: u32,
+) -> (PathState, Ray) {
+    let rng = PathRng::new(seed ^ GATHER_SEED_SALT, point_index, ray_index);
+    let n = point.n().normalize_or(Vec3::Z);
+    let dir = strat.world_direction(n, ray_index, rng.get(0, 0), rng.get(0, 1));
+    let origin = offset_ray_origin(point.p(), n);
+    let path = PathState {
+        throughput: [1.0; 3],
+        rng_key: rng.key(),
+        radiance: [0.0; 3],
+        slot: point_index,
+        bounce: 1,
+        flags: PATH_ALIVE | PATH_GATHER_FIRST,
+        bsdf_pdf: dir.dot(n).max(0.0) * core::f32::consts::FRAC_1_PI,
+        eta: 1.0,
+        time: 0.0,
+        id,
+        sample: ray_index,
+        pixel: point_index,
+    };
+    (path, Ray::new(origin, dir, 0.0, f32::INFINITY))
+}
