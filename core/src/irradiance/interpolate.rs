@@ -83,6 +83,13 @@ pub fn weight(rec: &CacheRecord, x: Vec3, n: Vec3, p: &InterpParams) -> f32 {
     }
     let d = x - rec.p();
     let ni = rec.n();
+    // Cheap conservative pre-tests (no square roots), with a margin so that they only reject
+    // records the exact formula below would give w = 0 anyway: results stay bit-identical.
+    let reach = 0.5 * r / p.kappa;
+    let cos_lim = 1.0 - 1.0 / (p.kappa * p.normal_scale * p.kappa * p.normal_scale);
+    if d.length_squared() > reach * reach * 1.0001 || n.dot(ni) < cos_lim - 1e-4 {
+        return 0.0;
+    }
     if 0.5 * d.dot(n + ni) < -p.front_delta * r {
         return 0.0;
     }
@@ -147,30 +154,58 @@ impl Selection {
         }
     }
 
-    /// Offers record `i` with weight `w > 0`.
+    /// Offers record `i` with weight `w > 0`. Until `cap` records are kept this appends; after,
+    /// the kept set is a binary min-heap on `(w, −index)` (root = worst kept record), so an offer
+    /// costs O(1) when rejected and O(log cap) when it replaces the root.
     pub fn offer(&mut self, i: u32, w: f32) {
         if self.len < self.cap {
             self.w[self.len] = w;
             self.idx[self.len] = i;
             self.len += 1;
+            if self.len == self.cap {
+                // Heapify once when the selection fills up.
+                for s in (0..self.len / 2).rev() {
+                    self.sift_down(s);
+                }
+            }
             return;
         }
-        // Replace the worst kept record if `(w, i)` beats it.
-        let mut worst = 0;
-        for s in 1..self.len {
-            if self.w[s] < self.w[worst]
-                || (self.w[s] == self.w[worst] && self.idx[s] > self.idx[worst])
-            {
-                worst = s;
-            }
-        }
-        if w > self.w[worst] || (w == self.w[worst] && i < self.idx[worst]) {
-            self.w[worst] = w;
-            self.idx[worst] = i;
+        if Self::better(w, i, self.w[0], self.idx[0]) {
+            self.w[0] = w;
+            self.idx[0] = i;
+            self.sift_down(0);
         }
     }
 
-    /// The kept record indices, ascending.
+    /// `(wa, ia)` ranks above `(wb, ib)`: larger weight, ties to the lower index.
+    #[inline]
+    fn better(wa: f32, ia: u32, wb: f32, ib: u32) -> bool {
+        wa > wb || (wa == wb && ia < ib)
+    }
+
+    fn sift_down(&mut self, mut s: usize) {
+        loop {
+            let (l, r) = (2 * s + 1, 2 * s + 2);
+            let mut worst = s;
+            // The heap's root is its worst entry: move the worse child up.
+            if l < self.len && Self::better(self.w[worst], self.idx[worst], self.w[l], self.idx[l])
+            {
+                worst = l;
+            }
+            if r < self.len && Self::better(self.w[worst], self.idx[worst], self.w[r], self.idx[r])
+            {
+                worst = r;
+            }
+            if worst == s {
+                return;
+            }
+            self.w.swap(s, worst);
+            self.idx.swap(s, worst);
+            s = worst;
+        }
+    }
+
+    /// The kept record indices, ascending. Ends the selection (no more offers).
     pub fn indices(&mut self) -> &[u32] {
         self.sort();
         &self.idx[..self.len]
@@ -191,7 +226,8 @@ impl Selection {
         }
     }
 
-    /// `(Σ w_i, Σ w_i·E_i(x, n))` over the kept records, summed in index order.
+    /// `(Σ w_i, Σ w_i·E_i(x, n))` over the kept records, summed in index order. Ends the
+    /// selection.
     pub fn finish(
         &mut self,
         records: &[CacheRecord],
@@ -372,6 +408,22 @@ mod tests {
             sel.offer(i, w);
         }
         assert_eq!(sel.indices(), &[2, 4, 7]);
+        // Against a sort-based reference, with many ties.
+        let mut s = 3u32;
+        for cap in [1u32, 5, 32, 64] {
+            let offers: Vec<(u32, f32)> = (0..300u32)
+                .map(|i| (i * 7 % 300, (rnd(&mut s) * 10.0) as u32 as f32 + 1.0))
+                .collect();
+            let mut sel = Selection::new(cap);
+            for &(i, w) in &offers {
+                sel.offer(i, w);
+            }
+            let mut reference = offers.clone();
+            reference.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+            let mut want: Vec<u32> = reference.iter().take(cap as usize).map(|o| o.0).collect();
+            want.sort_unstable();
+            assert_eq!(sel.indices(), &want[..], "cap {cap}");
+        }
         let recs = [CacheRecord::constant(Vec3::ZERO, Vec3::Z, Vec3::ONE, 1.0)];
         let p = InterpParams::default();
         assert!(BruteForce

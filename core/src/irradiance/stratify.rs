@@ -36,7 +36,7 @@ impl Default for Stratification {
 impl Stratification {
     /// `M × N` strata; `None` unless both are > 0 and `M·N` is a multiple of 32.
     pub fn new(m: u32, n: u32) -> Option<Stratification> {
-        (m > 0 && n > 0 && (m * n) % WARP == 0).then_some(Stratification { m, n })
+        (m > 0 && n > 0 && (m * n) & (WARP - 1) == 0).then_some(Stratification { m, n })
     }
 
     /// Rays per point, `M·N`.
@@ -54,11 +54,13 @@ impl Stratification {
         let mut best_cost = f32::INFINITY;
         for a in 0..=5u32 {
             let (bj, bk) = (1u32 << a, 1u32 << (5 - a));
-            if self.m % bj != 0 || self.n % bk != 0 {
+            if self.m & (bj - 1) != 0 || self.n & (bk - 1) != 0 {
                 continue;
             }
             let polar = bj as f32 / self.m as f32 * core::f32::consts::FRAC_PI_2;
-            let azim = bk as f32 / self.n as f32 * core::f32::consts::TAU * core::f32::consts::FRAC_1_SQRT_2;
+            let azim = bk as f32 / self.n as f32
+                * core::f32::consts::TAU
+                * core::f32::consts::FRAC_1_SQRT_2;
             let cost = (polar / azim).max(azim / polar);
             if cost < best_cost {
                 best_cost = cost;
