@@ -56,10 +56,10 @@ pub enum Traversal {
 #[derive(Args, Debug, Clone, Default)]
 pub struct CameraArgs {
     /// Image width in pixels [default: the scene's camera.json, else 1024].
-    #[arg(long, value_parser = parse_dim)]
+    #[arg(long, value_parser = parse_dim, allow_negative_numbers = true)]
     pub width: Option<u32>,
     /// Image height in pixels [default: the scene's camera.json, else 768].
-    #[arg(long, value_parser = parse_dim)]
+    #[arg(long, value_parser = parse_dim, allow_negative_numbers = true)]
     pub height: Option<u32>,
     /// Eye position X,Y,Z.
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
@@ -71,13 +71,13 @@ pub struct CameraArgs {
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     pub up: Option<[f32; 3]>,
     /// Vertical field of view in degrees, strictly between 0 and 180.
-    #[arg(long, value_parser = parse_fov)]
+    #[arg(long, value_parser = parse_fov, allow_negative_numbers = true)]
     pub fov: Option<f32>,
     /// Lens radius (depth of field); 0 = pinhole.
-    #[arg(long, value_parser = parse_nonneg)]
+    #[arg(long, value_parser = parse_nonneg, allow_negative_numbers = true)]
     pub aperture: Option<f32>,
     /// Distance to the plane in focus.
-    #[arg(long = "focus-distance", value_parser = parse_pos)]
+    #[arg(long = "focus-distance", value_parser = parse_pos, allow_negative_numbers = true)]
     pub focus_distance: Option<f32>,
     /// Shutter interval OPEN,CLOSE.
     #[arg(long, value_parser = parse_vec2, allow_hyphen_values = true)]
@@ -103,31 +103,31 @@ pub struct RenderArgs {
     pub mode: Mode,
     /// Error threshold of the adaptive sampler (a tile stops when its largest per-pixel error
     /// estimate falls below it).
-    #[arg(long, default_value = "0.02", value_parser = parse_pos)]
+    #[arg(long, default_value = "0.02", value_parser = parse_pos, allow_negative_numbers = true)]
     pub error: f32,
     /// Samples per pixel before a tile may stop.
-    #[arg(long = "min-spp", default_value = "16", value_parser = parse_spp)]
+    #[arg(long = "min-spp", default_value = "16", value_parser = parse_spp, allow_negative_numbers = true)]
     pub min_spp: u32,
     /// Samples per pixel after which a tile stops.
-    #[arg(long = "max-spp", default_value = "4096", value_parser = parse_spp)]
+    #[arg(long = "max-spp", default_value = "4096", value_parser = parse_spp, allow_negative_numbers = true)]
     pub max_spp: u32,
     /// Stop after this many seconds and write the image so far.
-    #[arg(long = "time-limit", value_parser = parse_pos)]
+    #[arg(long = "time-limit", value_parser = parse_pos, allow_negative_numbers = true)]
     pub time_limit: Option<f32>,
-    /// CPU threads (0 = all cores).
-    #[arg(long, default_value = "0")]
+    /// CPU threads (0 = all cores, at most 1024).
+    #[arg(long, default_value = "0", value_parser = parse_threads, allow_negative_numbers = true)]
     pub threads: usize,
     /// Random seed.
-    #[arg(long, default_value = "0")]
+    #[arg(long, default_value = "0", allow_negative_numbers = true)]
     pub seed: u32,
     /// Maximum path depth (32 matches the references).
-    #[arg(long = "max-depth", default_value = "32", value_parser = clap::value_parser!(u32).range(1..=1024))]
+    #[arg(long = "max-depth", default_value = "32", value_parser = clap::value_parser!(u32).range(1..=1024), allow_negative_numbers = true)]
     pub max_depth: u32,
     /// Shadow rays per path vertex [default: 1 in pt mode, 4 in hybrid mode (the paper's)].
-    #[arg(long = "shadow-rays", value_parser = clap::value_parser!(u32).range(1..=32))]
+    #[arg(long = "shadow-rays", value_parser = clap::value_parser!(u32).range(1..=32), allow_negative_numbers = true)]
     pub shadow_rays: Option<u32>,
     /// Tile edge in pixels.
-    #[arg(long = "tile-size", default_value = "16", value_parser = parse_tile)]
+    #[arg(long = "tile-size", default_value = "16", value_parser = parse_tile, allow_negative_numbers = true)]
     pub tile_size: u32,
     /// Traversal kernels.
     #[arg(long, value_enum, default_value = "merged")]
@@ -157,8 +157,8 @@ pub struct TraceArgs {
     /// Traversal kernels.
     #[arg(long, value_enum, default_value = "merged")]
     pub traversal: Traversal,
-    /// CPU threads (0 = all cores).
-    #[arg(long, default_value = "0")]
+    /// CPU threads (0 = all cores, at most 1024).
+    #[arg(long, default_value = "0", value_parser = parse_threads, allow_negative_numbers = true)]
     pub threads: usize,
 }
 
@@ -248,6 +248,22 @@ fn parse_spp(s: &str) -> Result<u32, String> {
     Ok(v as u32)
 }
 
+/// Most CPU threads accepted (each stage spawns this many).
+pub const MAX_THREADS: usize = 1024;
+
+fn parse_threads(s: &str) -> Result<usize, String> {
+    let v: usize = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a whole number"))?;
+    if v > MAX_THREADS {
+        return Err(format!(
+            "'{s}' must be at most {MAX_THREADS} (0 = all cores)"
+        ));
+    }
+    Ok(v)
+}
+
 fn parse_tile(s: &str) -> Result<u32, String> {
     match s.trim() {
         "8" => Ok(8),
@@ -277,29 +293,31 @@ pub struct BenchArgs {
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "0.4,0.2,0.1,0.05,0.025,0.0125"
+        default_value = "0.4,0.2,0.1,0.05,0.025,0.0125",
+        value_parser = parse_pos,
+        allow_negative_numbers = true
     )]
     pub thresholds: Vec<f32>,
     /// Fixed sample counts to render at (non-adaptive), e.g. 1,2,4,8.
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', value_parser = parse_spp, allow_negative_numbers = true)]
     pub spp: Vec<u32>,
     /// Seeds per point.
-    #[arg(long, default_value = "1")]
+    #[arg(long, default_value = "1", value_parser = clap::value_parser!(u32).range(1..=1000), allow_negative_numbers = true)]
     pub seeds: u32,
     /// Samples per pixel before a tile may stop.
-    #[arg(long = "min-spp", default_value = "16", value_parser = parse_spp)]
+    #[arg(long = "min-spp", default_value = "16", value_parser = parse_spp, allow_negative_numbers = true)]
     pub min_spp: u32,
     /// Samples per pixel after which a tile stops.
-    #[arg(long = "max-spp", default_value = "4096", value_parser = parse_spp)]
+    #[arg(long = "max-spp", default_value = "4096", value_parser = parse_spp, allow_negative_numbers = true)]
     pub max_spp: u32,
     /// Shadow rays per path vertex [default: 1 in pt mode, 4 in hybrid mode (the paper's)].
-    #[arg(long = "shadow-rays", value_parser = clap::value_parser!(u32).range(1..=32))]
+    #[arg(long = "shadow-rays", value_parser = clap::value_parser!(u32).range(1..=32), allow_negative_numbers = true)]
     pub shadow_rays: Option<u32>,
     /// Time limit per point, seconds.
-    #[arg(long = "time-limit", value_parser = parse_pos)]
+    #[arg(long = "time-limit", value_parser = parse_pos, allow_negative_numbers = true)]
     pub time_limit: Option<f32>,
-    /// CPU threads (0 = all cores).
-    #[arg(long, default_value = "0")]
+    /// CPU threads (0 = all cores, at most 1024).
+    #[arg(long, default_value = "0", value_parser = parse_threads, allow_negative_numbers = true)]
     pub threads: usize,
     /// Output prefix: writes PREFIX.csv.
     #[arg(short = 'o', long = "output", default_value = "bench")]

@@ -67,7 +67,11 @@ pub fn run(a: TraceArgs) -> Result<(), String> {
     let tmp = a.hits.with_extension("tmp");
     std::fs::write(&tmp, encode_hits(&hits))
         .and_then(|_| std::fs::rename(&tmp, &a.hits))
-        .map_err(|e| format!("--hits {}: {e}", a.hits.display()))?;
+        .map_err(|e| {
+            // Leave nothing behind: the temporary file may exist when the rename failed.
+            let _ = std::fs::remove_file(&tmp);
+            format!("--hits {}: {e}", a.hits.display())
+        })?;
     let n_hit = hits.iter().filter(|h| h.is_hit()).count();
     eprintln!(
         "candela: traced {} rays ({} hits) in {:.3} s, {:.2} Mrays/s; wrote {}",
