@@ -29,6 +29,8 @@ pub enum WgpuError {
     NotReady(&'static str),
     /// A buffer passed in has the wrong length.
     SizeMismatch(&'static str),
+    /// A feature this backend does not implement yet.
+    Unsupported(&'static str),
 }
 
 impl std::fmt::Display for WgpuError {
@@ -53,6 +55,9 @@ impl std::fmt::Display for WgpuError {
                 write!(f, "wgpu device: {what} called before it was set up")
             }
             WgpuError::SizeMismatch(what) => write!(f, "wgpu device: {what} has the wrong length"),
+            WgpuError::Unsupported(what) => {
+                write!(f, "wgpu device: {what} is not implemented on this backend yet (use --backend cpu)")
+            }
         }
     }
 }

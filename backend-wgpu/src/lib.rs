@@ -37,9 +37,12 @@ pub mod programs;
 pub mod scene;
 
 use candela_core::convergence::{FilmPixel, TileRecord};
-use candela_core::device::{Device, DeviceInfo, TraversalMode};
+use candela_core::device::{Device, DeviceCounters, DeviceInfo, TraversalMode};
 use candela_core::geometry::{Hit, Ray};
 use candela_core::integrator::{FrameParams, PathState};
+use candela_core::irradiance::{
+    CachePoint, GBufferTexel, GatherSample, IrradianceCache, Stratification,
+};
 use candela_core::scene::{CameraFrame, PreparedScene};
 use candela_shaders::records::ctrl;
 use candela_shaders::Kernel;
@@ -271,6 +274,26 @@ impl WgpuDevice {
             if let (Some(p), Some(s)) = (&self.programs, &self.scene) {
                 f.bind(&self.gpu, p, s)?;
             }
+            if let (Some(old), false) = (&self.frame, fresh) {
+                // Growing mid-frame: keep the film and the camera.
+                let mut enc =
+                    self.gpu
+                        .device
+                        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                            label: Some("grow"),
+                        });
+                if old.slots == f.slots {
+                    enc.copy_buffer_to_buffer(
+                        &old.film,
+                        0,
+                        &f.film,
+                        0,
+                        old.film.size().min(f.film.size()),
+                    );
+                }
+                enc.copy_buffer_to_buffer(&old.camera, 0, &f.camera, 0, old.camera.size());
+                self.gpu.queue.submit([enc.finish()]);
+            }
             // A grown frame keeps the frame constants (the camera is rewritten by begin_frame;
             // growing mid-frame keeps the film as well, see ensure_frame's callers).
             if let Some(params) = self.params {
@@ -387,6 +410,51 @@ impl WgpuDevice {
         self.invalid += c[ctrl::INVALID] as u64;
         self.pass_open = false;
         Ok(())
+    }
+
+    /// Benchmark hook: uploads `rays` once (at most `max_paths` of them), then traces them
+    /// `repeats` times with `mode` and returns the mean seconds per repetition of GPU work
+    /// (the split kernels' per-round pending-count read-backs included, uploads excluded).
+    pub fn bench_trace(
+        &mut self,
+        rays: &[Ray],
+        mode: TraversalMode,
+        repeats: u32,
+    ) -> Result<f64, WgpuError> {
+        if self.scene.is_none() {
+            return Err(WgpuError::NotReady("bench_trace"));
+        }
+        self.ensure_programs(0)?;
+        let n = rays.len().min(self.max_paths as usize);
+        let slots = self.frame.as_ref().map_or(1, |f| f.slots);
+        self.ensure_frame(slots, n as u32, false)?;
+        let f = self.frame_ref("bench_trace")?;
+        self.gpu
+            .queue
+            .write_buffer(&f.rays[self.parity], 0, bytemuck::cast_slice(&rays[..n]));
+        self.write_ctrl(&[(ctrl::ALIVE, n as u32)])?;
+        self.alive = n as u32;
+        self.gpu.wait()?;
+        let start = std::time::Instant::now();
+        for _ in 0..repeats.max(1) {
+            match mode {
+                TraversalMode::Merged => {
+                    let ops = self.merged_ops(n as u32);
+                    self.submit("bench", &ops)?;
+                }
+                TraversalMode::Split => {
+                    self.split_fresh = true;
+                    for _ in 0..candela_core::accel::MAX_RESTARTS + 1 {
+                        self.traverse()?;
+                        if self.intersect()? == 0 {
+                            break;
+                        }
+                    }
+                }
+            }
+        }
+        self.gpu.wait()?;
+        Ok(start.elapsed().as_secs_f64() / repeats.max(1) as f64)
     }
 
     // ---- host hooks (tests, debugging) ----
@@ -614,9 +682,31 @@ impl Device for WgpuDevice {
         Ok(())
     }
 
-    fn counters(&mut self) -> Result<(u64, u64), WgpuError> {
+    fn counters(&mut self) -> Result<DeviceCounters, WgpuError> {
         self.account_pass()?;
-        Ok((self.rays, self.invalid))
+        Ok(DeviceCounters {
+            rays: self.rays,
+            invalid_samples: self.invalid,
+            cache_hits: 0,
+            cache_misses: 0,
+        })
+    }
+
+    fn gbuffer(&mut self, _out: &mut [GBufferTexel]) -> Result<(), WgpuError> {
+        Err(WgpuError::Unsupported("hybrid mode (G-buffer pass)"))
+    }
+
+    fn gather(
+        &mut self,
+        _points: &[CachePoint],
+        _strat: &Stratification,
+        _out: &mut [GatherSample],
+    ) -> Result<(), WgpuError> {
+        Err(WgpuError::Unsupported("hybrid mode (irradiance gather)"))
+    }
+
+    fn upload_cache(&mut self, _cache: &IrradianceCache) -> Result<(), WgpuError> {
+        Err(WgpuError::Unsupported("hybrid mode (irradiance cache)"))
     }
 
     fn trace(

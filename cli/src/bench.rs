@@ -7,9 +7,8 @@ use std::path::PathBuf;
 use candela_core::device::Device;
 use candela_core::driver::{self, ClockHost, RenderMode, RenderSettings, StopReason};
 use candela_core::metrics;
-use candela_cpu::CpuDevice;
 
-use crate::args::{Backend, BenchArgs, Mode};
+use crate::args::{BenchArgs, Mode};
 use crate::scene_setup;
 
 /// One measured point.
@@ -56,13 +55,15 @@ pub fn time_to(points: &[(f64, f64)], target: f64) -> Option<f64> {
 
 /// Runs `candela bench`.
 pub fn run(a: BenchArgs) -> Result<(), String> {
-    if a.backend == Backend::Wgpu {
-        return Err(
-            "--backend wgpu: this build has no wgpu backend yet (use --backend cpu)".into(),
-        );
+    if a.min_spp > a.max_spp {
+        return Err(format!(
+            "--min-spp {} is larger than --max-spp {}",
+            a.min_spp, a.max_spp
+        ));
     }
-    let (rw, rh, reference) = candela_io::read_exr(&a.reference)
-        .map_err(|e| format!("--reference {}: {e}", a.reference.display()))?;
+    // The image error already names the file.
+    let (rw, rh, reference) =
+        candela_io::read_exr(&a.reference).map_err(|e| format!("--reference: {e}"))?;
     let setup = scene_setup::load(a.scene.as_deref(), &a.camera)?;
     let (w, h) = (setup.width, setup.height);
     let reference = if (rw, rh) == (w, h) {
@@ -75,7 +76,7 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
             a.reference.display()
         ));
     };
-    let mut device = CpuDevice::new(a.threads);
+    let mut device = crate::device_choice::open(a.backend, a.threads)?;
     device.load_scene(&setup.scene).map_err(|e| e.to_string())?;
     let info = device.info();
     let mut ladder: Vec<(&'static str, f64)> = Vec::new();
@@ -137,7 +138,8 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
     for p in &points {
         let _ = writeln!(
             csv,
-            "cpu,{},{},{},{},{:.4},{:.2},{},{:.6e},{:.6e},{:.6e},{:.6e},\"{}\",{:.4}",
+            "{},{},{},{},{},{:.4},{:.2},{},{:.6e},{:.6e},{:.6e},{:.6e},\"{}\",{:.4}",
+            info.backend,
             if a.mode == Mode::Hybrid {
                 "hybrid"
             } else {

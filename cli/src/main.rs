@@ -2,6 +2,7 @@
 
 mod args;
 mod bench;
+mod device_choice;
 mod progress;
 mod render;
 mod scene_setup;

@@ -5,9 +5,8 @@ use std::path::Path;
 use candela_core::device::{Device, TraversalMode};
 use candela_core::driver::{self, RenderMode, RenderSettings, StopReason};
 use candela_core::tiles::TileSize;
-use candela_cpu::CpuDevice;
 
-use crate::args::{Backend, Mode, RenderArgs, Traversal};
+use crate::args::{Mode, RenderArgs, Traversal};
 use crate::progress::CliHost;
 use crate::scene_setup;
 use crate::stats::{to_json, Value};
@@ -29,11 +28,6 @@ pub fn check_output(path: &Path) -> Result<(), String> {
 
 /// Runs `candela render`.
 pub fn run(a: RenderArgs) -> Result<(), String> {
-    if a.backend == Backend::Wgpu {
-        return Err(
-            "--backend wgpu: this build has no wgpu backend yet (use --backend cpu)".into(),
-        );
-    }
     if a.min_spp > a.max_spp {
         return Err(format!(
             "--min-spp {} is larger than --max-spp {}",
@@ -46,7 +40,7 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
     for w in &setup.warnings {
         eprintln!("candela: warning: {w}");
     }
-    let mut device = CpuDevice::new(a.threads);
+    let mut device = crate::device_choice::open(a.backend, a.threads)?;
     device.load_scene(&setup.scene).map_err(|e| e.to_string())?;
     let settings = RenderSettings {
         width: setup.width,

@@ -4,9 +4,8 @@ use std::path::Path;
 
 use candela_core::device::{Device, TraversalMode};
 use candela_core::geometry::{Hit, Ray};
-use candela_cpu::CpuDevice;
 
-use crate::args::{Backend, TraceArgs, Traversal};
+use crate::args::{TraceArgs, Traversal};
 use crate::scene_setup;
 
 /// Reads a ray file (32-byte records).
@@ -45,14 +44,9 @@ pub fn encode_hits(hits: &[Hit]) -> Vec<u8> {
 
 /// Runs `candela trace`.
 pub fn run(a: TraceArgs) -> Result<(), String> {
-    if a.backend == Backend::Wgpu {
-        return Err(
-            "--backend wgpu: this build has no wgpu backend yet (use --backend cpu)".into(),
-        );
-    }
     let rays = read_rays(&a.rays)?;
     let setup = scene_setup::load(Some(&a.scene), &Default::default())?;
-    let mut device = CpuDevice::new(a.threads);
+    let mut device = crate::device_choice::open(a.backend, a.threads)?;
     device.load_scene(&setup.scene).map_err(|e| e.to_string())?;
     let mut hits = vec![Hit::MISS; rays.len()];
     let mode = match a.traversal {

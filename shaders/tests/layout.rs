@@ -94,6 +94,7 @@ fn wgsl_records_match_rust() {
             shadow_rays,
             rays_per_pixel,
             features,
+            mode,
             _pad
         ]
     );
@@ -152,10 +153,14 @@ fn wgsl_constants_match_rust() {
         let v = line.split('=').nth(1).unwrap().trim().trim_end_matches(';');
         v.trim_end_matches('u').parse().unwrap()
     };
-    use candela_core::integrator::path::{PATH_ALIVE, PATH_SPECULAR};
+    use candela_core::integrator::path::{
+        PATH_ALIVE, PATH_CACHED, PATH_GATHER_FIRST, PATH_SPECULAR,
+    };
     use candela_shaders::records::ctrl;
     assert_eq!(konst("PATH_ALIVE"), PATH_ALIVE);
     assert_eq!(konst("PATH_SPECULAR"), PATH_SPECULAR);
+    assert_eq!(konst("PATH_GATHER_FIRST"), PATH_GATHER_FIRST);
+    assert_eq!(konst("PATH_CACHED"), PATH_CACHED);
     assert_eq!(konst("CTRL_ALIVE") as usize, ctrl::ALIVE);
     assert_eq!(konst("CTRL_NEXT") as usize, ctrl::NEXT);
     assert_eq!(konst("CTRL_PENDING") as usize, ctrl::PENDING);

@@ -9,6 +9,8 @@ const NO_HIT: u32 = 0xffffffffu;
 // PathState flags (candela_core::integrator::path).
 const PATH_ALIVE: u32 = 1u;
 const PATH_SPECULAR: u32 = 2u;
+const PATH_GATHER_FIRST: u32 = 4u;
+const PATH_CACHED: u32 = 8u;
 
 // ctrl words (candela_shaders::ctrl).
 const CTRL_ALIVE: u32 = 0u;

@@ -88,7 +88,7 @@ fn intersect_triangle(pre: RayPrecomp, tri: TriVerts, t_min: f32, t_best: f32) -
     let sign = bitcast<u32>(det) & SIGN_BIT;
     let abs_det = bitcast<f32>(bitcast<u32>(det) ^ sign);
     let t_signed = bitcast<f32>(bitcast<u32>(t_scaled) ^ sign);
-    if !(t_signed > t_min * abs_det && t_signed <= t_best * abs_det) {
+    if !(t_signed > t_min * abs_det * RANGE_LO && t_signed <= t_best * abs_det * RANGE_HI) {
         return out;
     }
     let inv = 1.0 / det;
@@ -134,6 +134,10 @@ fn slab(lo: vec3<f32>, hi: vec3<f32>, o: vec3<f32>, inv: vec3<f32>, t_min: f32, 
     }
     return Interval(true, t0, t1);
 }
+
+// geometry::triangle's range-test slack: 1 ± 4ε (ε = 2^-23).
+const RANGE_HI: f32 = 1.0000004768371582;
+const RANGE_LO: f32 = 0.9999995231628418;
 
 const OFFSET_ORIGIN: f32 = 0.03125;
 const OFFSET_FLOAT_SCALE: f32 = 1.52587890625e-5;

@@ -82,6 +82,12 @@ fn inner_step(node: KdNode, index: u32, r: TravRay, t0: f32, t1: f32, side_mask:
     return Step(true, near, far, t_split);
 }
 
+// traverse::hit_is_final: the best hit lies inside the leaf by more than the plane margin, so
+// no later leaf can hold a closer (or tying lower-indexed) hit.
+fn hit_is_final(t_best: f32, t_exit: f32) -> bool {
+    return t_best * PLANE_MARGIN < t_exit;
+}
+
 // traverse::next_side_mask; 8 means none.
 fn next_side_mask(mask: u32, seen: u32) -> u32 {
     for (var m = mask + 1u; m < 8u; m++) {
@@ -185,7 +191,7 @@ fn kd_walk(r: TravRay, mask: u32, seen: ptr<function, u32>, best: ptr<function, 
         if test_leaf(r, node, best, t_best, any_hit, &mb) && any_hit {
             return;
         }
-        if *t_best < t1 {
+        if hit_is_final(*t_best, t1) {
             return;
         }
         if overflow {
@@ -287,7 +293,7 @@ fn traverse_pass(r: TravRay, t0_in: f32, t1_in: f32, t_best: f32, mask: u32, see
                 break;
             }
         } else if count == 0u {
-            if t_best < t1 {
+            if hit_is_final(t_best, t1) {
                 break;
             }
         } else {
@@ -350,7 +356,7 @@ fn resolve_round(r: TravRay, state: ptr<function, TraceState>, list: LeafList, a
             continue;
         }
         let found = test_leaf(r, node, &best, &t_best, any_hit, &mb);
-        if (found && any_hit) || t_best < list.t_exit[i] {
+        if (found && any_hit) || hit_is_final(t_best, list.t_exit[i]) {
             (*state).best = best;
             return true;
         }

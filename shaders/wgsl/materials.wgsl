@@ -18,7 +18,7 @@ fn materials(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
         return;
     }
     let hit = hits[i];
-    if hit.triangle == NO_HIT || path.bounce + 1u >= frame.max_depth {
+    if hit.triangle == NO_HIT || path.bounce + 1u >= frame.max_depth || (path.flags & PATH_CACHED) != 0u {
         kill(i, path);
         return;
     }

@@ -17,7 +17,7 @@ fn shade(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups)
     let v = make_vertex(ray, hit);
     let beta = path.throughput;
     var l = path.radiance;
-    if is_emissive(v.material) {
+    if is_emissive(v.material) && (path.flags & PATH_GATHER_FIRST) == 0u {
         let d = ray.dir;
         let cos_y = -dot3(v.sp.ng, d) / length3(d);
         if cos_y > 0.0 {

@@ -67,7 +67,8 @@ struct FrameParams {
     shadow_rays: u32,
     rays_per_pixel: u32,
     features: u32,
-    _pad: vec2<u32>,
+    mode: u32,
+    _pad: u32,
 }
 
 // candela_core::integrator::PathState (64 bytes).

@@ -128,6 +128,7 @@ fn every_stage_matches_the_cpu_stage() {
             &before.rays[i],
             &before.hits[i],
             before.masks[i],
+            None,
         );
         let ok = (0..3).all(|k| close(p.radiance[k], g.paths[i].radiance[k], 1e-4, 1e-6));
         shade_diff += !ok as usize;

@@ -1,0 +1,122 @@
+//! `--backend`: the device a command runs on, chosen at run time. An enum over the concrete
+//! backends (no `dyn`: the `Device` trait has associated types), delegating every stage.
+
+use candela_core::convergence::{FilmPixel, TileRecord};
+use candela_core::device::{Device, DeviceCounters, DeviceInfo, TraversalMode};
+use candela_core::geometry::{Hit, Ray};
+use candela_core::integrator::FrameParams;
+use candela_core::irradiance::{
+    CachePoint, GBufferTexel, GatherSample, IrradianceCache, Stratification,
+};
+use candela_core::scene::{CameraFrame, PreparedScene};
+use candela_cpu::CpuDevice;
+use candela_wgpu::WgpuDevice;
+
+use crate::args::Backend;
+
+/// The device of `--backend` (`threads` applies to the CPU backend).
+pub fn open(backend: Backend, threads: usize) -> Result<AnyDevice, String> {
+    Ok(match backend {
+        Backend::Cpu => AnyDevice::Cpu(CpuDevice::new(threads)),
+        Backend::Wgpu => {
+            AnyDevice::Wgpu(WgpuDevice::new().map_err(|e| format!("--backend wgpu: {e}"))?)
+        }
+    })
+}
+
+/// One of the backends.
+// One device per process: the size difference of the variants costs nothing.
+#[allow(clippy::large_enum_variant)]
+pub enum AnyDevice {
+    /// The CPU backend.
+    Cpu(CpuDevice),
+    /// The wgpu backend.
+    Wgpu(WgpuDevice),
+}
+
+macro_rules! both {
+    ($self:ident, $d:ident => $e:expr) => {
+        match $self {
+            AnyDevice::Cpu($d) => $e.map_err(|e| e.to_string()),
+            AnyDevice::Wgpu($d) => $e.map_err(|e| e.to_string()),
+        }
+    };
+}
+
+impl Device for AnyDevice {
+    type Error = String;
+
+    fn info(&self) -> DeviceInfo {
+        match self {
+            AnyDevice::Cpu(d) => d.info(),
+            AnyDevice::Wgpu(d) => d.info(),
+        }
+    }
+    fn load_scene(&mut self, scene: &PreparedScene) -> Result<(), String> {
+        both!(self, d => d.load_scene(scene))
+    }
+    fn begin_frame(
+        &mut self,
+        f: &FrameParams,
+        c: &CameraFrame,
+        slots: usize,
+    ) -> Result<(), String> {
+        both!(self, d => d.begin_frame(f, c, slots))
+    }
+    fn begin_pass(&mut self, f: &FrameParams, tiles: &[TileRecord]) -> Result<(), String> {
+        both!(self, d => d.begin_pass(f, tiles))
+    }
+    fn generate_rays(&mut self) -> Result<(), String> {
+        both!(self, d => d.generate_rays())
+    }
+    fn traverse(&mut self) -> Result<(), String> {
+        both!(self, d => d.traverse())
+    }
+    fn intersect(&mut self) -> Result<u32, String> {
+        both!(self, d => d.intersect())
+    }
+    fn traverse_intersect(&mut self) -> Result<(), String> {
+        both!(self, d => d.traverse_intersect())
+    }
+    fn shadow(&mut self) -> Result<(), String> {
+        both!(self, d => d.shadow())
+    }
+    fn shade(&mut self) -> Result<(), String> {
+        both!(self, d => d.shade())
+    }
+    fn materials(&mut self) -> Result<(), String> {
+        both!(self, d => d.materials())
+    }
+    fn alive_paths(&mut self) -> Result<u32, String> {
+        both!(self, d => d.alive_paths())
+    }
+    fn save(&mut self) -> Result<(), String> {
+        both!(self, d => d.save())
+    }
+    fn read_tiles(&mut self, out: &mut [TileRecord]) -> Result<(), String> {
+        both!(self, d => d.read_tiles(out))
+    }
+    fn read_film(&mut self, out: &mut [FilmPixel]) -> Result<(), String> {
+        both!(self, d => d.read_film(out))
+    }
+    fn counters(&mut self) -> Result<DeviceCounters, String> {
+        both!(self, d => d.counters())
+    }
+    fn gbuffer(&mut self, out: &mut [GBufferTexel]) -> Result<(), String> {
+        both!(self, d => d.gbuffer(out))
+    }
+    fn gather(
+        &mut self,
+        points: &[CachePoint],
+        strat: &Stratification,
+        out: &mut [GatherSample],
+    ) -> Result<(), String> {
+        both!(self, d => d.gather(points, strat, out))
+    }
+    fn upload_cache(&mut self, cache: &IrradianceCache) -> Result<(), String> {
+        both!(self, d => d.upload_cache(cache))
+    }
+    fn trace(&mut self, rays: &[Ray], hits: &mut [Hit], mode: TraversalMode) -> Result<(), String> {
+        both!(self, d => d.trace(rays, hits, mode))
+    }
+}

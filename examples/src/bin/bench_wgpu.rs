@@ -1,0 +1,298 @@
+//! GPU benchmark: Mrays/s of the traversal kernels (split, merged, persistent threads) on
+//! primary, diffuse-bounce and shadow rays, and path-tracing samples/s plus time to relMSE
+//! 1e-3 / 1e-4 against the references, on cornell-teapot and conference. Prints a table last
+//! and writes CSV files to `--out`.
+//!
+//! ```text
+//! bench_wgpu [--scenes DIR] [--references DIR] [--out DIR] [--width W --height H]
+//!            [--time-budget S] [--repeats N] [--scene NAME]...
+//! ```
+//! Defaults: `/work/shared/scenes`, `/work/shared/references`, `bench-wgpu-out`, 1024×768,
+//! 120 s of rendering per scene, 5 repetitions per ray kernel. Headless; needs no Rust
+//! toolchain at run time.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use candela_core::accel::KdParams;
+use candela_core::device::{Device, TraversalMode};
+use candela_core::driver::{self, RenderSettings, SilentHost};
+use candela_core::geometry::{offset_ray_origin, Hit, Ray};
+use candela_core::metrics;
+use candela_core::sampling::{cosine_hemisphere, Frame, PathRng};
+use candela_core::scene::PreparedScene;
+use candela_core::tiles::morton_decode;
+use candela_wgpu::{MergedKernel, WgpuDevice};
+
+struct Args {
+    scenes: PathBuf,
+    references: PathBuf,
+    out: PathBuf,
+    width: u32,
+    height: u32,
+    budget: f64,
+    repeats: u32,
+    names: Vec<String>,
+}
+
+fn parse() -> Result<Args, String> {
+    let mut a = Args {
+        scenes: "/work/shared/scenes".into(),
+        references: "/work/shared/references".into(),
+        out: "bench-wgpu-out".into(),
+        width: 1024,
+        height: 768,
+        budget: 120.0,
+        repeats: 5,
+        names: Vec::new(),
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(flag) = it.next() {
+        let mut val = || it.next().ok_or(format!("{flag} needs a value"));
+        let num = |s: String| s.parse::<f64>().map_err(|e| format!("{flag} {s}: {e}"));
+        match flag.as_str() {
+            "--scenes" => a.scenes = val()?.into(),
+            "--references" => a.references = val()?.into(),
+            "--out" => a.out = val()?.into(),
+            "--width" => a.width = num(val()?)? as u32,
+            "--height" => a.height = num(val()?)? as u32,
+            "--time-budget" => a.budget = num(val()?)?,
+            "--repeats" => a.repeats = num(val()?)?.max(1.0) as u32,
+            "--scene" => a.names.push(val()?),
+            "-h" | "--help" => {
+                println!("bench_wgpu [--scenes DIR] [--references DIR] [--out DIR] [--width W --height H] [--time-budget S] [--repeats N] [--scene NAME]...");
+                std::process::exit(0);
+            }
+            _ => return Err(format!("unknown flag {flag}")),
+        }
+    }
+    if a.names.is_empty() {
+        a.names = vec!["cornell-teapot".into(), "conference".into()];
+    }
+    Ok(a)
+}
+
+/// Camera rays through every pixel, tile by tile in Morton order (the renderer's order).
+fn primary_rays(scene: &PreparedScene, w: u32, h: u32) -> Vec<Ray> {
+    let cam = scene.camera.frame(w, h);
+    let mut rays = Vec::with_capacity((w * h) as usize);
+    for ty in 0..h.div_ceil(16) {
+        for tx in 0..w.div_ceil(16) {
+            for m in 0..256 {
+                let (lx, ly) = morton_decode(m);
+                let (x, y) = (tx * 16 + lx, ty * 16 + ly);
+                if x >= w || y >= h {
+                    continue;
+                }
+                let r = PathRng::new(1, y * w + x, 0);
+                let (o, d, _) = cam.generate(
+                    x as f32 + r.get(0, 0),
+                    y as f32 + r.get(0, 1),
+                    [0.5, 0.5],
+                    0.0,
+                );
+                rays.push(Ray::new(o, d, 0.0, f32::INFINITY));
+            }
+        }
+    }
+    rays
+}
+
+/// Cosine-distributed diffuse bounces and shadow rays toward the lights from the primary hits.
+fn secondary_rays(scene: &PreparedScene, primary: &[Ray], hits: &[Hit]) -> (Vec<Ray>, Vec<Ray>) {
+    let mut bounce = Vec::new();
+    let mut shadow = Vec::new();
+    for (i, (r, h)) in primary.iter().zip(hits).enumerate() {
+        if !h.is_hit() {
+            continue;
+        }
+        let sp = scene.surface(h.triangle, h.u, h.v);
+        let ng = if sp.ng.dot(r.d()) < 0.0 {
+            sp.ng
+        } else {
+            -sp.ng
+        };
+        let rng = PathRng::new(2, i as u32, 0);
+        let local = cosine_hemisphere(rng.get(1, 5), rng.get(1, 6));
+        let d = Frame::new(ng).to_world(local);
+        let o = offset_ray_origin(sp.p, ng);
+        bounce.push(Ray::new(o, d, 0.0, f32::INFINITY));
+        let u = [rng.get(1, 16), rng.get(1, 17), rng.get(1, 18)];
+        if let Some(ls) = scene
+            .lights
+            .sample(&scene.tris, &scene.tri_material, &scene.materials, u)
+        {
+            let target = offset_ray_origin(ls.point, ls.normal);
+            shadow.push(Ray::new(
+                o,
+                target - o,
+                0.0,
+                candela_core::math::next_down(1.0),
+            ));
+        }
+    }
+    (bounce, shadow)
+}
+
+fn time_to(points: &[(f64, f64)], target: f64) -> Option<f64> {
+    for w in points.windows(2) {
+        let ((t0, e0), (t1, e1)) = (w[0], w[1]);
+        if e0 >= target && e1 <= target && e0 > 0.0 && e1 > 0.0 {
+            if e0 == e1 {
+                return Some(t0);
+            }
+            let f = (target.ln() - e0.ln()) / (e1.ln() - e0.ln());
+            return Some((t0.ln() + f * (t1.ln() - t0.ln())).exp());
+        }
+    }
+    points
+        .first()
+        .filter(|(_, e)| *e <= target)
+        .map(|(t, _)| *t)
+}
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("bench_wgpu: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run() -> Result<(), String> {
+    let a = parse()?;
+    std::fs::create_dir_all(&a.out).map_err(|e| format!("--out {}: {e}", a.out.display()))?;
+    let mut dev = WgpuDevice::new().map_err(|e| e.to_string())?;
+    let adapter = dev.info().name;
+    eprintln!("adapter: {adapter}");
+    let mut rays_csv = String::from("adapter,scene,rays,kernel,count,seconds,mrays_per_s\n");
+    let mut pt_csv = String::from("adapter,scene,width,height,spp,seconds,samples_per_s,relmse\n");
+    let mut table = Vec::new();
+    for name in &a.names {
+        let obj = a.scenes.join(name).join(format!("{name}.obj"));
+        let loaded = candela_io::load_obj(&obj).map_err(|e| format!("{}: {e}", obj.display()))?;
+        let t = Instant::now();
+        let scene =
+            PreparedScene::new(&loaded.scene, &KdParams::default()).map_err(|e| e.to_string())?;
+        eprintln!(
+            "{name}: {} triangles, kd-tree {:.2} s",
+            scene.triangle_count(),
+            t.elapsed().as_secs_f64()
+        );
+        dev.load_scene(&scene).map_err(|e| e.to_string())?;
+        // Ray sets.
+        let primary = primary_rays(&scene, a.width, a.height);
+        let mut hits = vec![Hit::MISS; primary.len()];
+        dev.trace(&primary, &mut hits, TraversalMode::Merged)
+            .map_err(|e| e.to_string())?;
+        let (bounce, shadow) = secondary_rays(&scene, &primary, &hits);
+        let mut row = vec![name.clone()];
+        for (set, rays) in [
+            ("primary", &primary),
+            ("diffuse", &bounce),
+            ("shadow", &shadow),
+        ] {
+            for (kernel, mode, mk) in [
+                ("split", TraversalMode::Split, MergedKernel::PerRay),
+                ("merged", TraversalMode::Merged, MergedKernel::PerRay),
+                (
+                    "persistent",
+                    TraversalMode::Merged,
+                    MergedKernel::Persistent,
+                ),
+            ] {
+                dev.set_merged_kernel(mk);
+                // One warm-up, then the timed repetitions.
+                dev.bench_trace(rays, mode, 1).map_err(|e| e.to_string())?;
+                let s = dev
+                    .bench_trace(rays, mode, a.repeats)
+                    .map_err(|e| e.to_string())?;
+                let n = rays.len().min(dev.info().max_paths as usize);
+                let mr = n as f64 / s / 1e6;
+                eprintln!(
+                    "{name} {set:8} {kernel:10} {n} rays {:.4} s {mr:.2} Mrays/s",
+                    s
+                );
+                let _ = writeln!(
+                    rays_csv,
+                    "\"{adapter}\",{name},{set},{kernel},{n},{s:.6},{mr:.3}"
+                );
+                row.push(format!("{mr:.1}"));
+            }
+        }
+        dev.set_merged_kernel(MergedKernel::PerRay);
+        // Path tracing: doubling fixed-spp renders until the time budget is spent.
+        let reference_path = a.references.join(name).join("512x384/reference.exr");
+        let reference = candela_io::read_exr(&reference_path).ok();
+        let mut points = Vec::new();
+        let mut spent = 0.0;
+        let mut spp = 1;
+        let mut sps = 0.0;
+        while spent < a.budget && spp <= 65536 {
+            let s = RenderSettings {
+                width: a.width,
+                height: a.height,
+                seed: 1,
+                min_spp: spp,
+                max_spp: spp,
+                error: 0.0,
+                ..RenderSettings::default()
+            };
+            let t = Instant::now();
+            let (img, _) =
+                driver::render(&mut dev, &scene, &s, &mut SilentHost).map_err(|e| e.to_string())?;
+            let secs = t.elapsed().as_secs_f64();
+            spent += secs;
+            sps = spp as f64 * (a.width * a.height) as f64 / secs;
+            let rel = match &reference {
+                Some((rw, rh, r)) if *rw * 2 == a.width && *rh * 2 == a.height => {
+                    let (_, _, small) = metrics::downsample_box(a.width, a.height, &img.pixels, 2);
+                    metrics::compare(&small, r).relmse
+                }
+                Some((rw, rh, r)) if *rw == a.width && *rh == a.height => {
+                    metrics::compare(&img.pixels, r).relmse
+                }
+                _ => f64::NAN,
+            };
+            eprintln!(
+                "{name} pt {spp:6} spp {secs:8.2} s {:.3e} samples/s relMSE {rel:.3e}",
+                sps
+            );
+            let _ = writeln!(
+                pt_csv,
+                "\"{adapter}\",{name},{},{},{spp},{secs:.4},{sps:.1},{rel:.6e}",
+                a.width, a.height
+            );
+            points.push((secs, rel));
+            spp *= 2;
+        }
+        let fmt = |t: Option<f64>| t.map_or("n/r".to_string(), |t| format!("{t:.1}"));
+        row.push(format!("{:.2}", sps / 1e6));
+        row.push(fmt(time_to(&points, 1e-3)));
+        row.push(fmt(time_to(&points, 1e-4)));
+        table.push(row);
+    }
+    for (file, body) in [("rays.csv", &rays_csv), ("pt.csv", &pt_csv)] {
+        let p = a.out.join(file);
+        std::fs::write(&p, body).map_err(|e| format!("{}: {e}", p.display()))?;
+    }
+    println!("adapter: {adapter}; Mrays/s (split/merged/persistent); pt at {}x{}; times in s (n/r = not reached in the budget)", a.width, a.height);
+    println!(
+        "{:<15} {:>17} {:>17} {:>17} {:>9} {:>8} {:>8}",
+        "scene", "primary", "diffuse", "shadow", "Msamp/s", "t(1e-3)", "t(1e-4)"
+    );
+    for r in &table {
+        println!(
+            "{:<15} {:>17} {:>17} {:>17} {:>9} {:>8} {:>8}",
+            r[0],
+            format!("{}/{}/{}", r[1], r[2], r[3]),
+            format!("{}/{}/{}", r[4], r[5], r[6]),
+            format!("{}/{}/{}", r[7], r[8], r[9]),
+            r[10],
+            r[11],
+            r[12]
+        );
+    }
+    println!("csv: {}", a.out.display());
+    Ok(())
+}
