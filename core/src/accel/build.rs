@@ -23,7 +23,7 @@ use alloc::vec::Vec;
 
 use super::clip::{split_bounds, tri_bounds, Bounds};
 use super::node::{KdNode, MAX_NODE_FIELD};
-use super::{KdParams, KdStats, KdTree, MAX_DEPTH};
+use super::{Join, KdParams, KdStats, KdTree, MAX_DEPTH};
 use crate::geometry::TriVerts;
 use crate::math::{floor, log2, Aabb};
 use glam::Vec3;
@@ -182,10 +182,21 @@ struct Builder<'a> {
     new_right: [Vec<u64>; 3],
     /// Event buffers of finished nodes, recycled for new children.
     pool: Vec<Vec<u64>>,
+    /// Runs subtrees in parallel (see [`KdTree::build_with`]); `None` for a serial build.
+    join: Option<&'a dyn Join>,
 }
 
-/// Builds the tree (see the module docs).
-pub(super) fn build(tris: &[TriVerts], params: &KdParams) -> KdTree {
+/// Subtrees smaller than this are never handed to [`Join`]: not worth a thread.
+const PARALLEL_MIN_TRIS: u32 = 4096;
+
+/// Builds the tree (see the module docs), splitting the top `par_levels` levels of real splits
+/// into parallel subtrees through `join` when given.
+pub(super) fn build(
+    tris: &[TriVerts],
+    params: &KdParams,
+    join: Option<&dyn Join>,
+    par_levels: u32,
+) -> KdTree {
     let mut stats = KdStats::default();
     let mut bounds = Aabb::EMPTY;
     let mut lists: [Vec<u64>; 3] = [Vec::new(), Vec::new(), Vec::new()];
@@ -233,6 +244,7 @@ pub(super) fn build(tris: &[TriVerts], params: &KdParams) -> KdTree {
         new_left: [Vec::new(), Vec::new(), Vec::new()],
         new_right: [Vec::new(), Vec::new(), Vec::new()],
         pool: Vec::new(),
+        join,
     };
     let root: Bounds = if n == 0 {
         [[0.0; 3]; 2]
@@ -247,7 +259,7 @@ pub(super) fn build(tris: &[TriVerts], params: &KdParams) -> KdTree {
         ev.extend_from_slice(l);
         *l = Vec::new();
     }
-    b.node(Events { ev, len }, n as u32, root, 0);
+    b.node(Events { ev, len }, n as u32, root, 0, par_levels);
 
     let root_sa = surface_area(&root) as f64;
     b.stats.sah_cost = if root_sa > 0.0 {
@@ -268,7 +280,50 @@ pub(super) fn build(tris: &[TriVerts], params: &KdParams) -> KdTree {
 
 impl Builder<'_> {
     /// Builds the subtree for `vox` holding `n` triangles described by `events`.
-    fn node(&mut self, events: Events, n: u32, vox: Bounds, depth: u32) {
+    /// A fresh builder for a subtree run on another thread (its own scratch, nodes and leaf
+    /// list, spliced in by [`Builder::splice`]).
+    fn fork(&self) -> Self {
+        Builder {
+            tris: self.tris,
+            kt: self.kt,
+            ki: self.ki,
+            bonus: self.bonus,
+            max_depth: self.max_depth,
+            side: alloc::vec![0; self.side.len()],
+            epoch: 0,
+            nodes: Vec::new(),
+            leaf_tris: Vec::new(),
+            stats: KdStats::default(),
+            sah: 0.0,
+            both: Vec::new(),
+            new_left: [Vec::new(), Vec::new(), Vec::new()],
+            new_right: [Vec::new(), Vec::new(), Vec::new()],
+            pool: Vec::new(),
+            join: self.join,
+        }
+    }
+
+    /// Appends a forked builder's subtree (built as if it started at node 0 with an empty leaf
+    /// list) after the current nodes, relocating child and leaf indices.
+    fn splice(&mut self, sub: Builder<'_>) {
+        let (node_base, leaf_base) = (self.nodes.len() as u32, self.leaf_tris.len() as u32);
+        self.nodes.extend(sub.nodes.iter().map(|n| {
+            if n.is_leaf() {
+                KdNode::leaf(n.first() + leaf_base, n.count())
+            } else {
+                KdNode::inner(n.axis(), n.split(), n.above_child() + node_base)
+            }
+        }));
+        self.leaf_tris.extend_from_slice(&sub.leaf_tris);
+        self.stats.leaves += sub.stats.leaves;
+        self.stats.empty_leaves += sub.stats.empty_leaves;
+        self.stats.depth = self.stats.depth.max(sub.stats.depth);
+        self.sah += sub.sah;
+    }
+
+    /// Builds the subtree for `vox` holding `n` triangles described by `events`; the next
+    /// `par` real splits of large nodes run their two children in parallel.
+    fn node(&mut self, events: Events, n: u32, vox: Bounds, depth: u32, par: u32) {
         let sa = surface_area(&vox) as f64;
         let split =
             if n == 0 || depth >= self.max_depth || self.nodes.len() >= MAX_NODE_FIELD as usize {
@@ -305,10 +360,37 @@ impl Builder<'_> {
         let index = self.nodes.len();
         self.nodes.push(KdNode::leaf(0, 0));
         self.sah += self.kt as f64 * sa;
-        self.node(left, split.n_left, lvox, depth + 1);
-        let above = self.nodes.len() as u32;
+        let parallel = par > 0 && split.n_left.min(split.n_right) >= PARALLEL_MIN_TRIS;
+        let above = match self.join {
+            Some(join) if parallel => {
+                let (mut lb, mut rb) = (self.fork(), self.fork());
+                let (mut left, mut right) = (Some(left), Some(right));
+                let (nl, nr, d) = (split.n_left, split.n_right, depth + 1);
+                join.join(
+                    &mut || {
+                        if let Some(ev) = left.take() {
+                            lb.node(ev, nl, lvox, d, par - 1);
+                        }
+                    },
+                    &mut || {
+                        if let Some(ev) = right.take() {
+                            rb.node(ev, nr, rvox, d, par - 1);
+                        }
+                    },
+                );
+                self.splice(lb);
+                let above = self.nodes.len() as u32;
+                self.splice(rb);
+                above
+            }
+            _ => {
+                self.node(left, split.n_left, lvox, depth + 1, par);
+                let above = self.nodes.len() as u32;
+                self.node(right, split.n_right, rvox, depth + 1, par);
+                above
+            }
+        };
         self.nodes[index] = KdNode::inner(split.axis as u32, split.pos, above);
-        self.node(right, split.n_right, rvox, depth + 1);
     }
 
     fn leaf(&mut self, events: &Events, depth: u32, sa: f64) {
@@ -358,8 +440,11 @@ impl Builder<'_> {
         for k in 0..3 {
             let ev = events.axis(k);
             let (e1, e2) = (ext[(k + 1) % 3], ext[(k + 2) % 3]);
-            let (cap, perim) = (e1 * e2, e1 + e2);
+            // SA(child)/SA(voxel) = cap_term + (distance to the plane)·perim_term.
+            let cap_term = 2.0 * e1 * e2 * inv_sa;
+            let perim_term = 2.0 * (e1 + e2) * inv_sa;
             let (lo, hi) = (vox[0][k], vox[1][k]);
+            let (lo_key, hi_key) = (key_of(lo + 0.0), key_of(hi + 0.0));
             let (mut nl, mut nr) = (0u32, n);
             let mut i = 0;
             while i < ev.len() {
@@ -374,11 +459,11 @@ impl Builder<'_> {
                     i += 1;
                 }
                 nr -= p_planar + p_end;
-                let pos = pos_of(key);
                 // Only planes strictly inside the voxel: boundary planes cut off nothing.
-                if pos > lo && pos < hi {
-                    let pl = 2.0 * (cap + (pos - lo) * perim) * inv_sa;
-                    let pr = 2.0 * (cap + (hi - pos) * perim) * inv_sa;
+                if key > lo_key && key < hi_key {
+                    let pos = pos_of(key);
+                    let pl = cap_term + (pos - lo) * perim_term;
+                    let pr = cap_term + (hi - pos) * perim_term;
                     let c_left = cost(pl, pr, nl + p_planar, nr);
                     let (c, planar_left) = if p_planar == 0 {
                         (c_left, true)
@@ -400,7 +485,7 @@ impl Builder<'_> {
                         best = Some(Split {
                             axis: k,
                             key,
-                            pos,
+                            pos: pos_of(key),
                             planar_left,
                             cost: c,
                             n_left,

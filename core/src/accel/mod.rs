@@ -107,13 +107,36 @@ impl Default for Aabb {
     }
 }
 
+/// Runs two closures, possibly at the same time, and returns when both have finished: the
+/// one thing a parallel build needs from its host. Core never spawns threads; a `std` caller
+/// implements this with `std::thread::scope` (or a thread pool). Each closure must be called
+/// exactly once.
+pub trait Join: Sync {
+    /// Runs `a` and `b` (in parallel or one after the other) and returns when both are done.
+    fn join(&self, a: &mut (dyn FnMut() + Send), b: &mut (dyn FnMut() + Send));
+    /// How many threads the host will use (sizes the number of parallel subtrees).
+    fn threads(&self) -> usize;
+}
+
 /// Buckets of [`KdTree::leaf_histogram`]: leaves with 0..=15 triangles, then 16 or more.
 pub const LEAF_HISTOGRAM_BUCKETS: usize = 17;
 
 impl KdTree {
     /// Builds the tree over `tris`.
     pub fn build(tris: &[TriVerts], params: &KdParams) -> KdTree {
-        build::build(tris, params)
+        build::build(tris, params, None, 0)
+    }
+    /// [`KdTree::build`] with the upper subtrees built in parallel through `join` (about four
+    /// subtrees per thread). The tree is the same as the serial build's, node for node (the
+    /// SAH statistic may differ in the last bits: it is summed in another order).
+    pub fn build_with(tris: &[TriVerts], params: &KdParams, join: &dyn Join) -> KdTree {
+        let threads = join.threads().max(1);
+        let levels = if threads <= 1 {
+            0
+        } else {
+            usize::BITS - (threads - 1).leading_zeros() + 2
+        };
+        build::build(tris, params, Some(join), levels)
     }
     /// Closest hit in `(ray.t_min, ray.t_max]`.
     pub fn intersect(&self, tris: &[TriVerts], ray: &Ray) -> Hit {

@@ -538,3 +538,42 @@ fn leaf_list_protocol() {
 }
 
 use bytemuck::Zeroable;
+
+/// A `Join` that runs both closures in order (core has no threads): the spliced tree must equal
+/// the serial build node for node.
+struct SerialJoin;
+
+impl Join for SerialJoin {
+    fn join(&self, a: &mut (dyn FnMut() + Send), b: &mut (dyn FnMut() + Send)) {
+        // Reverse order, to show the subtrees do not depend on each other.
+        b();
+        a();
+    }
+    fn threads(&self) -> usize {
+        8
+    }
+}
+
+#[test]
+fn parallel_build_equals_serial_build() {
+    let mut rng = Rng(21);
+    let tris = random_soup(&mut rng, 40_000, 0.03);
+    let a = KdTree::build(&tris, &KdParams::default());
+    let b = KdTree::build_with(&tris, &KdParams::default(), &SerialJoin);
+    assert_eq!(a.nodes, b.nodes);
+    assert_eq!(a.leaf_tris, b.leaf_tris);
+    assert_eq!(a.bounds, b.bounds);
+    let (sa, sb) = (a.stats, b.stats);
+    assert_eq!(
+        KdStats {
+            sah_cost: 0.0,
+            ..sa
+        },
+        KdStats {
+            sah_cost: 0.0,
+            ..sb
+        }
+    );
+    assert!(((sa.sah_cost - sb.sah_cost) / sa.sah_cost).abs() < 1e-5);
+    assert!(a.nodes.len() > 10_000);
+}

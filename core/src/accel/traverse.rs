@@ -170,6 +170,9 @@ pub fn inner_step(
 /// (rule 5): the next larger mask using only seen axes, or `None` when all are done.
 #[inline]
 pub fn next_side_mask(mask: u32, seen: u32) -> Option<u32> {
+    if seen == 0 {
+        return None;
+    }
     ((mask + 1)..8).find(|m| m & !seen == 0)
 }
 

@@ -8,7 +8,8 @@
 //! `SCENES_DIR` defaults to `/work/shared/scenes`; the fixed Embree ray sets are read from
 //! `SCENES_DIR/../references/cornell-teapot/rays/` when present. For every scene it prints (and
 //! writes to `bench_kdtree.csv`) the triangle and degenerate counts, the build time (best of a
-//! few builds; OBJ parsing excluded), the SAH cost, node count and depth, and Mrays/s for:
+//! few builds; OBJ parsing excluded) single-threaded ([`KdTree::build`]) and with 2 threads
+//! ([`KdTree::build_with`], the same tree), the SAH cost, node count and depth, and Mrays/s for:
 //!
 //! * `generated` rays, made the way the Embree reference sets were: primary rays through the
 //!   pixel centres of a 1024×768 image of the scene camera; bounce rays from the primary hits,
@@ -26,7 +27,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use candela_core::accel::{KdParams, KdTree};
+use candela_core::accel::{Join, KdParams, KdTree};
 use candela_core::geometry::{Hit, Ray, TriVerts};
 use candela_core::scene::Scene;
 
@@ -61,6 +62,38 @@ enum Kind {
 impl Kind {
     fn name(self) -> &'static str {
         ["primary", "bounce", "shadow"][self as usize]
+    }
+}
+
+/// [`Join`] through `std::thread::scope`: `a` on a new thread, `b` on this one.
+struct ScopeJoin(usize);
+
+impl Join for ScopeJoin {
+    fn join(&self, a: &mut (dyn FnMut() + Send), b: &mut (dyn FnMut() + Send)) {
+        std::thread::scope(|s| {
+            s.spawn(a);
+            b();
+        });
+    }
+    fn threads(&self) -> usize {
+        self.0
+    }
+}
+
+/// Best time of a few runs of `f` (at least two, and about a second in all); returns the
+/// last result.
+fn best_of<T>(mut f: impl FnMut() -> T) -> (f64, T) {
+    let mut best = f64::INFINITY;
+    let all = Instant::now();
+    let mut i = 0;
+    loop {
+        let t = Instant::now();
+        let out = f();
+        best = best.min(t.elapsed().as_secs_f64());
+        i += 1;
+        if i >= 5 || (i >= 2 && all.elapsed().as_secs_f64() > 1.0) {
+            return (best, out);
+        }
     }
 }
 
@@ -319,14 +352,15 @@ fn main() {
         }
     };
     let mut csv = String::from(
-        "scene,triangles,degenerate,build_s,sah_cost,nodes,leaves,depth,leaf_refs,ray_set,kind,rays,mrays_1t,mrays_2t,embree_2t\n",
+        "scene,triangles,degenerate,build_s,build_s_2t,sah_cost,nodes,leaves,depth,leaf_refs,ray_set,kind,rays,mrays_1t,mrays_2t,embree_2t\n",
     );
     println!(
-        "{:<18} {:>8} {:>6} {:>8} {:>7} {:>8} {:>5} | {:<9} {:<7} {:>7} {:>8} {:>8} {:>7}",
+        "{:<18} {:>8} {:>6} {:>8} {:>8} {:>7} {:>8} {:>5} | {:<9} {:<7} {:>7} {:>8} {:>8} {:>7}",
         "scene",
         "tris",
         "degen",
         "build_s",
+        "build_2t",
         "SAH",
         "nodes",
         "depth",
@@ -355,21 +389,15 @@ fn main() {
         };
         let scene = loaded.scene;
         let tris = triangles(&scene);
-        // Best of a few builds (at least one, and about a second of building in all).
-        let mut best = f64::INFINITY;
-        let mut tree = KdTree::default();
-        let t_all = Instant::now();
-        for i in 0..5 {
-            let t = Instant::now();
-            tree = KdTree::build(&tris, &args.params);
-            best = best.min(t.elapsed().as_secs_f64());
-            if i >= 1 && t_all.elapsed().as_secs_f64() > 1.0 {
-                break;
-            }
-        }
+        let (best, tree) = best_of(|| KdTree::build(&tris, &args.params));
+        let (best_2t, tree_2t) = best_of(|| KdTree::build_with(&tris, &args.params, &ScopeJoin(2)));
+        assert!(
+            tree.nodes == tree_2t.nodes && tree.leaf_tris == tree_2t.leaf_tris,
+            "{name}: the parallel build differs"
+        );
         let s = tree.stats;
         let head = format!(
-            "{name},{},{},{best:.4},{:.2},{},{},{},{}",
+            "{name},{},{},{best:.4},{best_2t:.4},{:.2},{},{},{},{}",
             tris.len(),
             s.degenerate,
             s.sah_cost,
@@ -380,7 +408,7 @@ fn main() {
         );
         if args.build_only {
             println!(
-                "{name:<18} {:>8} {:>6} {best:>8.4} {:>7.2} {:>8} {:>5}",
+                "{name:<18} {:>8} {:>6} {best:>8.4} {best_2t:>8.4} {:>7.2} {:>8} {:>5}",
                 tris.len(),
                 s.degenerate,
                 s.sah_cost,
@@ -422,7 +450,7 @@ fn main() {
                 let embree = embree_mrays(name, kind);
                 let e = embree.map_or(String::new(), |e| format!("{e:.1}"));
                 println!(
-                    "{name:<18} {:>8} {:>6} {best:>8.4} {:>7.2} {:>8} {:>5} | {set:<9} {:<7} {:>7} {m1:>8.2} {m2:>8.2} {e:>7}",
+                    "{name:<18} {:>8} {:>6} {best:>8.4} {best_2t:>8.4} {:>7.2} {:>8} {:>5} | {set:<9} {:<7} {:>7} {m1:>8.2} {m2:>8.2} {e:>7}",
                     tris.len(),
                     s.degenerate,
                     s.sah_cost,
