@@ -8,10 +8,12 @@
 //! | [`meshes`] | generated meshes: cube, icosphere, double cone |
 //! | [`brute`] | brute-force f32 and f64 reference intersectors |
 //! | [`rng`] | a deterministic random-number generator for rays |
+//! | [`fuzz_targets`] | the bodies of the two fuzz targets (`fuzz/`), for replaying their inputs |
 
 use std::path::PathBuf;
 
 pub mod brute;
+pub mod fuzz_targets;
 pub mod harness;
 pub mod meshes;
 pub mod rng;
