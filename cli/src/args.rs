@@ -319,7 +319,11 @@ pub struct BenchArgs {
     /// CPU threads (0 = all cores, at most 1024).
     #[arg(long, default_value = "0", value_parser = parse_threads, allow_negative_numbers = true)]
     pub threads: usize,
-    /// Output prefix: writes PREFIX.csv.
+    /// Output prefix: writes PREFIX.csv and PREFIX.png (relMSE against time, log-log).
     #[arg(short = 'o', long = "output", default_value = "bench")]
     pub output: PathBuf,
+    /// Reference timings to plot alongside (a Mitsuba baseline CSV with `variant`, `time_s`
+    /// and `relmse` columns; one curve per variant).
+    #[arg(long)]
+    pub compare: Option<PathBuf>,
 }

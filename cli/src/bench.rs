@@ -1,5 +1,11 @@
 //! `candela bench`: renders at a ladder of error thresholds (adaptive) or fixed sample counts,
-//! measures each image against a reference, and writes the speed-against-error table.
+//! measures each image against a reference, and writes the speed-against-error table
+//! (`PREFIX.csv`) and its plot (`PREFIX.png`, see [`crate::plot`]).
+//!
+//! Each point also says how honest the stopping rule is: the renderer's own relMSE estimate
+//! (from the odd/even halves, variance only) over the relMSE measured against the reference.
+//! A ratio near 1 means the threshold stops where it should; below 1 the estimate is optimistic
+//! (bias, or reference noise, that the halves cannot see).
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -7,8 +13,9 @@ use std::path::PathBuf;
 use candela_core::device::Device;
 use candela_core::driver::{self, ClockHost, RenderMode, RenderSettings, StopReason};
 use candela_core::metrics;
+use candela_cpu::CpuDevice;
 
-use crate::args::{BenchArgs, Mode};
+use crate::args::{Backend, BenchArgs, Mode};
 use crate::scene_setup;
 
 /// One measured point.
@@ -55,6 +62,11 @@ pub fn time_to(points: &[(f64, f64)], target: f64) -> Option<f64> {
 
 /// Runs `candela bench`.
 pub fn run(a: BenchArgs) -> Result<(), String> {
+    if a.backend == Backend::Wgpu {
+        return Err(
+            "--backend wgpu: this build has no wgpu backend yet (use --backend cpu)".into(),
+        );
+    }
     if a.min_spp > a.max_spp {
         return Err(format!(
             "--min-spp {} is larger than --max-spp {}",
@@ -76,7 +88,13 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
             a.reference.display()
         ));
     };
-    let mut device = crate::device_choice::open(a.backend, a.threads)?;
+    let compare = a
+        .compare
+        .as_deref()
+        .map(crate::plot::read_compare_csv)
+        .transpose()?
+        .unwrap_or_default();
+    let mut device = CpuDevice::new(a.threads);
     device.load_scene(&setup.scene).map_err(|e| e.to_string())?;
     let info = device.info();
     let mut ladder: Vec<(&'static str, f64)> = Vec::new();
@@ -113,11 +131,12 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
             let time_s = t.elapsed().as_secs_f64();
             let err = metrics::compare(&img.pixels, &reference);
             eprintln!(
-                "{kind} {value:<8} seed {} : {time_s:>8.3} s, {:>7.1} spp, relMSE {:.3e} (estimated {:.3e}){}",
+                "{kind} {value:<8} seed {} : {time_s:>8.3} s, {:>7.1} spp, relMSE {:.3e} (estimated {:.3e}, ×{:.2}){}",
                 seed + 1,
                 stats.spp_mean,
                 err.relmse,
                 stats.error_estimate,
+                stats.error_estimate / err.relmse,
                 if stats.stop == StopReason::TimeLimit { ", time limit" } else { "" }
             );
             points.push(Point {
@@ -133,12 +152,12 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
         }
     }
     let mut csv = String::from(
-        "backend,mode,kind,threshold,seed,time_s,spp_mean,rays,relmse,rmse,mae,estimated_error,device,build_s\n",
+        "backend,mode,kind,threshold,seed,time_s,spp_mean,rays,relmse,rmse,mae,estimated_error,estimate_ratio,device,build_s\n",
     );
     for p in &points {
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{:.4},{:.2},{},{:.6e},{:.6e},{:.6e},{:.6e},\"{}\",{:.4}",
+            "{},{},{},{},{},{:.4},{:.2},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.4},\"{}\",{:.4}",
             info.backend,
             if a.mode == Mode::Hybrid {
                 "hybrid"
@@ -155,12 +174,19 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
             p.err.rmse,
             p.err.mae,
             p.estimated,
+            p.estimated / p.err.relmse,
             info.name,
             setup.build_s
         );
     }
     let csv_path = PathBuf::from(format!("{}.csv", a.output.display()));
     std::fs::write(&csv_path, csv).map_err(|e| format!("-o {}: {e}", csv_path.display()))?;
+    let mode = if a.mode == Mode::Hybrid {
+        "hybrid"
+    } else {
+        "pt"
+    };
+    let mut curves = Vec::new();
     for kind in ["threshold", "spp"] {
         let pts: Vec<(f64, f64)> = points
             .iter()
@@ -170,6 +196,23 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
         if pts.is_empty() {
             continue;
         }
+        curves.push(crate::plot::Curve {
+            label: format!("{} {mode} {kind}", info.backend),
+            points: mean_per_value(&points, kind),
+        });
+        let mut ratios: Vec<f64> = points
+            .iter()
+            .filter(|p| p.kind == kind)
+            .map(|p| p.estimated / p.err.relmse)
+            .filter(|r| r.is_finite())
+            .collect();
+        ratios.sort_by(f64::total_cmp);
+        if let (Some(lo), Some(hi)) = (ratios.first(), ratios.last()) {
+            eprintln!(
+                "{kind} ladder: estimated/measured relMSE median {:.2} (range {lo:.2}–{hi:.2})",
+                ratios[ratios.len() / 2]
+            );
+        }
         let fmt = |t: Option<f64>| t.map_or("not reached".to_string(), |t| format!("{t:.2} s"));
         eprintln!(
             "{kind} ladder: time to relMSE 1e-2 {}, 1e-3 {}, 1e-4 {}",
@@ -178,8 +221,34 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
             fmt(time_to(&pts, 1e-4))
         );
     }
-    eprintln!("wrote {}", csv_path.display());
+    let png_path = PathBuf::from(format!("{}.png", a.output.display()));
+    let legend = crate::plot::write_png(&png_path, &curves, &compare)
+        .map_err(|e| format!("-o {}: {e}", png_path.display()))?;
+    eprintln!(
+        "wrote {} and {} ({})",
+        csv_path.display(),
+        png_path.display(),
+        legend.join("; ")
+    );
     Ok(())
+}
+
+/// The curve of one ladder kind: per ladder value, the mean time and mean relMSE over seeds.
+fn mean_per_value(points: &[Point], kind: &str) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64, f64, u32)> = Vec::new(); // value, Σtime, Σrelmse, n
+    for p in points.iter().filter(|p| p.kind == kind) {
+        match out.iter_mut().find(|o| o.0 == p.value) {
+            Some(o) => {
+                o.1 += p.time_s;
+                o.2 += p.err.relmse;
+                o.3 += 1;
+            }
+            None => out.push((p.value, p.time_s, p.err.relmse, 1)),
+        }
+    }
+    out.iter()
+        .map(|&(_, t, e, n)| (t / n as f64, e / n as f64))
+        .collect()
 }
 
 #[cfg(test)]

@@ -3,6 +3,7 @@
 mod args;
 mod bench;
 mod device_choice;
+mod plot;
 mod progress;
 mod render;
 mod scene_setup;

@@ -80,7 +80,7 @@ pub fn scene_from_bytes(data: &[u8]) -> Scene {
     let triangles = (0..nt)
         .map(|_| Triangle {
             vertices: [idx(&mut r, np), idx(&mut r, np), idx(&mut r, np)],
-            normals: if r.u8() % 2 == 0 {
+            normals: if r.u8().is_multiple_of(2) {
                 [NO_NORMAL; 3]
             } else {
                 [idx(&mut r, nn), idx(&mut r, nn), idx(&mut r, nn)]
@@ -98,7 +98,7 @@ pub fn scene_from_bytes(data: &[u8]) -> Scene {
             aperture_radius: r.f32(),
             focus_distance: r.f32(),
             shutter: [r.f32(), r.f32()],
-            motion: if r.u8() % 4 == 0 {
+            motion: if r.u8().is_multiple_of(4) {
                 Some((r.vec3(), r.vec3()))
             } else {
                 None
@@ -172,7 +172,7 @@ pub fn exercise_scene(data: &[u8]) {
         min_spp: 1,
         max_spp: 1,
         max_depth: 6,
-        traversal: if data.len() % 2 == 0 {
+        traversal: if data.len().is_multiple_of(2) {
             TraversalMode::Merged
         } else {
             TraversalMode::Split
