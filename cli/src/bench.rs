@@ -13,9 +13,8 @@ use std::path::PathBuf;
 use candela_core::device::Device;
 use candela_core::driver::{self, ClockHost, RenderMode, RenderSettings, StopReason};
 use candela_core::metrics;
-use candela_cpu::CpuDevice;
 
-use crate::args::{Backend, BenchArgs, Mode};
+use crate::args::{BenchArgs, Mode};
 use crate::scene_setup;
 
 /// One measured point.
@@ -62,11 +61,6 @@ pub fn time_to(points: &[(f64, f64)], target: f64) -> Option<f64> {
 
 /// Runs `candela bench`.
 pub fn run(a: BenchArgs) -> Result<(), String> {
-    if a.backend == Backend::Wgpu {
-        return Err(
-            "--backend wgpu: this build has no wgpu backend yet (use --backend cpu)".into(),
-        );
-    }
     if a.min_spp > a.max_spp {
         return Err(format!(
             "--min-spp {} is larger than --max-spp {}",
@@ -94,7 +88,7 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
         .map(crate::plot::read_compare_csv)
         .transpose()?
         .unwrap_or_default();
-    let mut device = CpuDevice::new(a.threads);
+    let mut device = crate::device_choice::open(a.backend, a.threads)?;
     device.load_scene(&setup.scene).map_err(|e| e.to_string())?;
     let info = device.info();
     let mut ladder: Vec<(&'static str, f64)> = Vec::new();
