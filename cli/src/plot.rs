@@ -1,6 +1,7 @@
 //! The `candela bench` plot: relMSE against time on log–log axes, one curve per measured
 //! series (backend/mode/ladder kind) plus optional reference curves (e.g. Mitsuba's, one per
-//! `variant` of a `--compare` CSV), written as a PNG with `plotters`' bitmap backend.
+//! `variant` of a `--compare` CSV), drawn by `plotters`' bitmap backend into an RGB buffer and
+//! encoded as PNG by the `image` crate the workspace already uses.
 //!
 //! Text needs a font: the plot registers the first system TrueType font it finds (DejaVu
 //! Sans, Liberation Sans, …) for its axis labels and legend; without one it draws the curves
@@ -111,6 +112,8 @@ const COLOURS: [RGBColor; 6] = [
     RGBColor(0, 160, 170),
 ];
 
+const SIZE: (u32, u32) = (800, 600);
+
 /// Writes `curves` (solid, with markers) and `references` (thin, grey shades) to `path` as an
 /// 800×600 PNG, relMSE against time, both axes logarithmic. Returns the legend as text lines
 /// (`colour: label`) so a caller can print it when the image has no text.
@@ -130,8 +133,9 @@ pub fn write_png(
     let text = font_available();
     let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
     let mut legend = Vec::new();
+    let mut rgb = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
     {
-        let root = BitMapBackend::new(path, (800, 600)).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(&e))?;
         let mut builder = ChartBuilder::on(&root);
         builder.margin(20);
@@ -208,6 +212,15 @@ pub fn write_png(
         }
         root.present().map_err(|e| err(&e))?;
     }
+    image::save_buffer_with_format(
+        path,
+        &rgb,
+        SIZE.0,
+        SIZE.1,
+        image::ExtendedColorType::Rgb8,
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| err(&e))?;
     Ok(legend)
 }
 
