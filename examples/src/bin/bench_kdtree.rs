@@ -65,18 +65,45 @@ impl Kind {
     }
 }
 
-/// [`Join`] through `std::thread::scope`: `a` on a new thread, `b` on this one.
-struct ScopeJoin(usize);
+/// [`Join`] through `std::thread::scope` with at most `threads` threads busy at once: `a` gets
+/// a new thread while one is free, otherwise both run here, one after the other.
+struct ScopeJoin {
+    threads: usize,
+    busy: AtomicUsize,
+}
+
+impl ScopeJoin {
+    fn new(threads: usize) -> ScopeJoin {
+        ScopeJoin {
+            threads,
+            busy: AtomicUsize::new(1),
+        }
+    }
+}
 
 impl Join for ScopeJoin {
     fn join(&self, a: &mut (dyn FnMut() + Send), b: &mut (dyn FnMut() + Send)) {
-        std::thread::scope(|s| {
-            s.spawn(a);
+        let claimed = self
+            .busy
+            .fetch_update(Ordering::AcqRel, Ordering::Acquire, |n| {
+                (n < self.threads).then_some(n + 1)
+            })
+            .is_ok();
+        if claimed {
+            std::thread::scope(|s| {
+                s.spawn(|| {
+                    a();
+                    self.busy.fetch_sub(1, Ordering::AcqRel);
+                });
+                b();
+            });
+        } else {
+            a();
             b();
-        });
+        }
     }
     fn threads(&self) -> usize {
-        self.0
+        self.threads
     }
 }
 
@@ -390,7 +417,8 @@ fn main() {
         let scene = loaded.scene;
         let tris = triangles(&scene);
         let (best, tree) = best_of(|| KdTree::build(&tris, &args.params));
-        let (best_2t, tree_2t) = best_of(|| KdTree::build_with(&tris, &args.params, &ScopeJoin(2)));
+        let (best_2t, tree_2t) =
+            best_of(|| KdTree::build_with(&tris, &args.params, &ScopeJoin::new(2)));
         assert!(
             tree.nodes == tree_2t.nodes && tree.leaf_tris == tree_2t.leaf_tris,
             "{name}: the parallel build differs"
