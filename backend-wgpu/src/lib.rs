@@ -57,6 +57,10 @@ use scene::SceneBuffers;
 /// adapter's limits allow.
 pub const DEFAULT_MAX_PATHS: u32 = 1 << 20;
 
+/// Paths per pass on discrete and integrated GPUs (about 1 GB of lane buffers): enough for
+/// `rays_per_pixel` to reach 4 at 1024×768, so each pass keeps the whole GPU busy.
+pub const LARGE_GPU_MAX_PATHS: u32 = 1 << 22;
+
 /// Workgroup width of the per-lane kernels (`WG` in `bindings.wgsl`).
 const WG: u32 = 64;
 /// Workgroup width of the compaction kernels (`SCAN_WG`).
@@ -168,7 +172,14 @@ impl WgpuDevice {
             .max_storage_buffer_binding_size
             .min(gpu.limits.max_buffer_size)
             / std::mem::size_of::<candela_core::accel::LeafList>() as u64;
-        let max_paths = (DEFAULT_MAX_PATHS as u64).min(by_limit).max(256) as u32;
+        // A big GPU needs millions of paths in flight (an H100 holds ~2.7e5 resident threads);
+        // a software rasteriser (lavapipe) gains nothing from them and would only pay the memory.
+        let wanted = if gpu.info.device_type == wgpu::DeviceType::Cpu {
+            DEFAULT_MAX_PATHS
+        } else {
+            LARGE_GPU_MAX_PATHS
+        };
+        let max_paths = (wanted as u64).min(by_limit).max(256) as u32;
         WgpuDevice {
             gpu,
             max_paths: max_paths / 256 * 256,

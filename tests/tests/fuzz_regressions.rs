@@ -46,10 +46,9 @@ fn scene_prepare_corpus_replays_cleanly() {
 
 /// Found by `scene_prepare` after ~29,000 runs: a material with emission (9, 0, 3.4e38) — finite,
 /// so validation accepts it — gives pixels of +inf: each sample is finite, but the film's
-/// per-pixel sums overflow. Open: validation (core) should bound emission, or the save stage
-/// clamp its sums.
+/// per-pixel sums overflow. Fixed: validation bounds emission at 1e18 (`MAX_EMISSION`), so the
+/// scene is rejected with an error naming the parameter.
 #[test]
-#[ignore = "open bug: finite emission near f32::MAX overflows the film sums to +inf"]
 fn huge_finite_emission_gives_finite_pixels() {
     exercise_scene(include_bytes!(
         "../data/fuzz/scene_prepare-huge-emission.bin"

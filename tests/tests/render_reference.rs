@@ -45,7 +45,7 @@ fn cpu_render_matches_mitsuba_reference() {
         candela_io::read_exr(&data("cornell-teapot/reference-128x96.exr")).unwrap();
     assert_eq!((w, h), (128, 96));
     // Adaptive: most pixels converge early, the anti-aliased edges of the light take the most.
-    let img = render((128, 16384, 0.03), 1, 0, TraversalMode::Merged);
+    let img = render((64, 16384, 0.05), 1, 0, TraversalMode::Merged);
     let e = relmse(&img, &reference);
     let (m, r) = (mean_rgb(&img), mean_rgb(&reference));
     eprintln!("relMSE {e:.3e}, mean {m:?} vs reference {r:?}");

@@ -100,6 +100,13 @@ pub struct SceneReport {
     pub emissive_triangles: usize,
 }
 
+/// Largest accepted emitted radiance component: sums of many such samples stay far from f32
+/// overflow.
+pub const MAX_EMISSION: f32 = 1e18;
+/// Largest accepted reflectance component (above 1 a surface creates energy; allowed for
+/// artistic use, bounded so throughput cannot overflow).
+pub const MAX_ALBEDO: f32 = 1000.0;
+
 fn finite3(v: glam::Vec3) -> bool {
     v.is_finite()
 }
@@ -122,11 +129,20 @@ pub fn validate(scene: &Scene) -> Result<SceneReport, SceneError> {
                 parameter,
             })
         };
-        if !m.albedo.iter().all(|c| c.is_finite() && *c >= 0.0) {
-            return bad("reflectance (Kd/Ks)");
+        if !m
+            .albedo
+            .iter()
+            .all(|c| c.is_finite() && (0.0..=MAX_ALBEDO).contains(c))
+        {
+            return bad("reflectance (Kd/Ks): must lie in [0, 1000]");
         }
-        if !m.emission.iter().all(|c| c.is_finite() && *c >= 0.0) {
-            return bad("emission (Ke)");
+        // Finite is not enough: radiance near f32::MAX overflows the film sums (found by fuzzing).
+        if !m
+            .emission
+            .iter()
+            .all(|c| c.is_finite() && (0.0..=MAX_EMISSION).contains(c))
+        {
+            return bad("emission (Ke): must lie in [0, 1e18]");
         }
         if !(m.alpha.is_finite() && m.alpha >= 0.0) {
             return bad("roughness (Pr)");
@@ -198,4 +214,55 @@ pub fn validate(scene: &Scene) -> Result<SceneReport, SceneError> {
         }
     }
     Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{Material, Triangle};
+    use glam::Vec3;
+
+    fn one_triangle(m: Material) -> Scene {
+        Scene {
+            positions: alloc::vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+            triangles: alloc::vec![Triangle::flat([0, 1, 2], 0)],
+            materials: alloc::vec![m],
+            ..Scene::default()
+        }
+    }
+
+    #[test]
+    fn rejects_bad_numbers_and_names_them() {
+        let huge =
+            one_triangle(Material::lambert(Vec3::ONE).with_emission(Vec3::new(9.0, 0.0, 3.4e38)));
+        assert!(matches!(
+            validate(&huge),
+            Err(SceneError::InvalidMaterial { material: 0, .. })
+        ));
+        let nan = one_triangle(Material::lambert(Vec3::new(f32::NAN, 0.0, 0.0)));
+        assert!(validate(&nan).is_err());
+        let mut bad_index = one_triangle(Material::default());
+        bad_index.triangles[0].vertices[2] = 7;
+        assert_eq!(
+            validate(&bad_index),
+            Err(SceneError::VertexOutOfRange {
+                triangle: 0,
+                vertex: 7
+            })
+        );
+        let mut fov = one_triangle(Material::default());
+        fov.camera.vfov_deg = 180.0;
+        assert!(matches!(
+            validate(&fov),
+            Err(SceneError::InvalidCamera { .. })
+        ));
+    }
+
+    #[test]
+    fn counts_degenerate_triangles_without_rejecting_them() {
+        let mut s = one_triangle(Material::default());
+        s.positions.push(Vec3::new(2.0, 0.0, 0.0));
+        s.triangles.push(Triangle::flat([0, 1, 3], 0)); // collinear
+        assert_eq!(validate(&s).unwrap().degenerate_triangles, 1);
+    }
 }
