@@ -5,6 +5,9 @@ use std::sync::{Arc, Mutex};
 
 use crate::error::WgpuError;
 
+/// Smallest storage buffer: larger than any record a shader reads as an array element.
+pub const MIN_STORAGE_BYTES: u64 = 256;
+
 /// A wgpu device with its queue, adapter info and limits.
 pub struct Gpu {
     /// The device.
@@ -85,9 +88,11 @@ impl Gpu {
         Ok(())
     }
 
-    /// A storage buffer of at least `bytes` (rounded up to 16, never empty), limit-checked.
+    /// A storage buffer of at least `bytes` (rounded up to 16), limit-checked. Never smaller than
+    /// [`MIN_STORAGE_BYTES`]: a shader's runtime array needs room for one element even when the
+    /// scene has none (an empty scene binds empty triangle and node arrays).
     pub fn storage(&self, what: &'static str, bytes: u64) -> Result<wgpu::Buffer, WgpuError> {
-        let size = bytes.max(16).div_ceil(16) * 16;
+        let size = bytes.max(MIN_STORAGE_BYTES).div_ceil(16) * 16;
         self.check_binding(what, size)?;
         Ok(self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(what),
@@ -99,7 +104,7 @@ impl Gpu {
         }))
     }
 
-    /// A storage buffer holding `data` (padded to 16 bytes, never empty).
+    /// A storage buffer holding `data` (padded, never smaller than [`MIN_STORAGE_BYTES`]).
     pub fn storage_init(&self, what: &'static str, data: &[u8]) -> Result<wgpu::Buffer, WgpuError> {
         let b = self.storage(what, data.len() as u64)?;
         if !data.is_empty() {

@@ -88,18 +88,32 @@ pub fn backends() -> Vec<Box<dyn TestBackend>> {
         )),
     ];
 
-    // ── wgpu backend: add it HERE ────────────────────────────────────────────────────────────
-    // 1. tests/Cargo.toml:  candela-wgpu = { workspace = true, optional = true }
-    //                       [features] wgpu = ["dep:candela-wgpu"]
-    // 2. uncomment and adapt (skip quietly when the machine has no adapter):
-    //
-    // #[cfg(feature = "wgpu")]
-    // if let Ok(device) = candela_wgpu::WgpuDevice::new_blocking() {
-    //     list.push(Box::new(DeviceBackend::new("wgpu", TraversalMode::Merged, device)));
-    //     // and the split kernels, once they exist:
-    //     // list.push(Box::new(DeviceBackend::new("wgpu-split", TraversalMode::Split, device2)));
-    // }
-    // ─────────────────────────────────────────────────────────────────────────────────────────
+    // The wgpu backend, on whatever adapter the machine has (lavapipe in CI). Without one the
+    // GPU cases are skipped — except in CI, where a missing adapter is a broken install.
+    match (
+        candela_wgpu::WgpuDevice::new_blocking(),
+        candela_wgpu::WgpuDevice::new_blocking(),
+    ) {
+        (Ok(merged), Ok(split)) => {
+            list.push(Box::new(DeviceBackend::new(
+                "wgpu",
+                TraversalMode::Merged,
+                merged,
+            )));
+            list.push(Box::new(DeviceBackend::new(
+                "wgpu-split",
+                TraversalMode::Split,
+                split,
+            )));
+        }
+        (Err(e), _) | (_, Err(e)) => {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI has no wgpu adapter: {e}"
+            );
+            eprintln!("SKIPPED wgpu backend: {e}");
+        }
+    }
 
     list
 }
