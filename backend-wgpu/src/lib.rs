@@ -423,6 +423,32 @@ impl WgpuDevice {
         Ok(())
     }
 
+    /// Traces the `n` rays already uploaded to the ray buffer with the merged kernel or the
+    /// split traverse ⇄ intersect rounds (kd-restart) — shared by `trace` and `bench_trace`.
+    fn trace_uploaded(
+        &mut self,
+        n: u32,
+        mode: TraversalMode,
+        label: &'static str,
+    ) -> Result<(), WgpuError> {
+        match mode {
+            TraversalMode::Merged => {
+                let ops = self.merged_ops(n);
+                self.submit(label, &ops)?;
+            }
+            TraversalMode::Split => {
+                self.split_fresh = true;
+                for _ in 0..candela_core::accel::MAX_RESTARTS + 1 {
+                    self.traverse()?;
+                    if self.intersect()? == 0 {
+                        break;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Benchmark hook: uploads `rays` once (at most `max_paths` of them), then traces them
     /// `repeats` times with `mode` and returns the mean seconds per repetition of GPU work
     /// (the split kernels' per-round pending-count read-backs included, uploads excluded).
@@ -448,21 +474,7 @@ impl WgpuDevice {
         self.gpu.wait()?;
         let start = std::time::Instant::now();
         for _ in 0..repeats.max(1) {
-            match mode {
-                TraversalMode::Merged => {
-                    let ops = self.merged_ops(n as u32);
-                    self.submit("bench", &ops)?;
-                }
-                TraversalMode::Split => {
-                    self.split_fresh = true;
-                    for _ in 0..candela_core::accel::MAX_RESTARTS + 1 {
-                        self.traverse()?;
-                        if self.intersect()? == 0 {
-                            break;
-                        }
-                    }
-                }
-            }
+            self.trace_uploaded(n as u32, mode, "bench")?;
         }
         self.gpu.wait()?;
         Ok(start.elapsed().as_secs_f64() / repeats.max(1) as f64)
@@ -746,21 +758,7 @@ impl Device for WgpuDevice {
                 .write_buffer(&f.rays[self.parity], 0, bytemuck::cast_slice(rs));
             self.write_ctrl(&[(ctrl::ALIVE, n)])?;
             self.alive = n;
-            match mode {
-                TraversalMode::Merged => {
-                    let ops = self.merged_ops(n);
-                    self.submit("trace", &ops)?;
-                }
-                TraversalMode::Split => {
-                    self.split_fresh = true;
-                    for _ in 0..candela_core::accel::MAX_RESTARTS + 1 {
-                        self.traverse()?;
-                        if self.intersect()? == 0 {
-                            break;
-                        }
-                    }
-                }
-            }
+            self.trace_uploaded(n, mode, "trace")?;
             let f = self.frame_ref("trace")?;
             let bytes = self.gpu.read(&f.hits, 0, n as u64 * 16)?;
             hs.copy_from_slice(bytemuck::cast_slice(&bytes));

@@ -159,44 +159,6 @@ pub fn read_exr(path: &Path) -> Result<(u32, u32, Vec<[f32; 3]>), ImageError> {
     Ok((w, h, pixels))
 }
 
-/// Averages `n × n` blocks: the `(w / n) × (h / n)` image whose pixel (x, y) is the plain mean of
-/// the source pixels `[n·x, n·x + n) × [n·y, n·y + n)`. With a box pixel filter this is exactly
-/// the image at the lower resolution (in expectation). Rows and columns past the last whole
-/// block are dropped; `n` = 0 or 1 returns a copy.
-///
-/// # Panics
-/// If `rgb` does not hold `w × h` pixels.
-pub fn downsample_box(w: u32, h: u32, rgb: &[[f32; 3]], n: u32) -> (u32, u32, Vec<[f32; 3]>) {
-    assert_eq!(
-        rgb.len() as u64,
-        u64::from(w) * u64::from(h),
-        "downsample_box: {w}x{h} image needs {} pixels, got {}",
-        u64::from(w) * u64::from(h),
-        rgb.len()
-    );
-    if n <= 1 {
-        return (w, h, rgb.to_vec());
-    }
-    let (ow, oh) = (w / n, h / n);
-    let (n_, w_) = (n as usize, w as usize);
-    let scale = 1.0 / f64::from(n * n);
-    let mut out = Vec::with_capacity(ow as usize * oh as usize);
-    for oy in 0..oh as usize {
-        for ox in 0..ow as usize {
-            let mut sum = [0f64; 3];
-            for y in oy * n_..(oy + 1) * n_ {
-                for p in &rgb[y * w_ + ox * n_..y * w_ + (ox + 1) * n_] {
-                    for c in 0..3 {
-                        sum[c] += f64::from(p[c]);
-                    }
-                }
-            }
-            out.push(sum.map(|s| (s * scale) as f32));
-        }
-    }
-    (ow, oh, out)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -213,19 +175,6 @@ mod tests {
         assert_eq!(srgb_u8(0.18), 118);
         assert_eq!(srgb_u8(0.001), 3);
         assert_eq!(srgb_u8(0.5), 188);
-    }
-
-    #[test]
-    fn downsample_averages_blocks() {
-        let img: Vec<[f32; 3]> = (0..5 * 4).map(|i| [i as f32, 1.0, -(i as f32)]).collect();
-        let (w, h, d) = downsample_box(5, 4, &img, 2);
-        assert_eq!((w, h), (2, 2));
-        // Block (0,0): pixels 0, 1, 5, 6.
-        assert_eq!(d[0], [3.0, 1.0, -3.0]);
-        // Block (1,1): pixels 12, 13, 17, 18.
-        assert_eq!(d[3], [15.0, 1.0, -15.0]);
-        assert_eq!(downsample_box(5, 4, &img, 1).2, img);
-        assert_eq!(downsample_box(5, 4, &img, 8).2.len(), 0);
     }
 
     #[test]

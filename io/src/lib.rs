@@ -7,7 +7,7 @@
 //! | [`load_obj`], [`load_obj_from_memory`] | Wavefront OBJ + MTL (through `tobj`) into a [`Scene`] | `obj.rs`, `obj_scan.rs`, `mtl.rs` |
 //! | [`load_camera_json`] | the `camera.json` beside every shared scene | `camera_json.rs`, `json.rs` |
 //! | [`builtin_scene`] | the embedded Cornell box + Utah teapot | `builtin.rs` |
-//! | [`write_image`], [`read_exr`], [`downsample_box`] | EXR (linear float) and PNG (sRGB) images | `image_io.rs` |
+//! | [`write_image`], [`read_exr`] | EXR (linear float) and PNG (sRGB) images (`downsample_box` is re-exported from `candela_core::metrics`) | `image_io.rs` |
 //!
 //! ## OBJ conventions
 //! - Triangles are numbered in file order after fan triangulation from each face's first vertex
@@ -43,8 +43,9 @@ use candela_core::scene::Scene;
 
 pub use builtin::{builtin_scene, BUILTIN_SIZE};
 pub use camera_json::load_camera_json;
+pub use candela_core::metrics::downsample_box;
 pub use error::{ImageError, LoadError};
-pub use image_io::{downsample_box, read_exr, write_image};
+pub use image_io::{read_exr, write_image};
 pub use obj::{load_obj, load_obj_from_memory};
 
 /// A loaded scene with what the loader noticed.
