@@ -10,7 +10,7 @@ use candela_core::convergence::{FilmPixel, TileRecord};
 use candela_core::geometry::{Hit, Ray};
 use candela_core::integrator::{FrameParams, PathState};
 use candela_core::scene::CameraFrame;
-use candela_shaders::records::ctrl;
+use candela_shaders::records::{ctrl, dispatch};
 use candela_shaders::Kernel;
 
 use crate::error::WgpuError;
@@ -62,6 +62,8 @@ pub struct FrameBuffers {
     pub scan: wgpu::Buffer,
     /// Compaction: block totals, then block offsets.
     pub block_sums: wgpu::Buffer,
+    /// Indirect dispatch arguments for the current lane count (`records::dispatch`).
+    pub dispatch: wgpu::Buffer,
     groups: HashMap<(Kernel, usize), wgpu::BindGroup>,
 }
 
@@ -106,6 +108,14 @@ impl FrameBuffers {
                 leaves: gpu.storage("leaf lists", sz(std::mem::size_of::<LeafList>()))?,
                 scan: gpu.storage("scan", sz(4))?,
                 block_sums: gpu.storage("block sums", blocks * 4)?,
+                dispatch: gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("dispatch args"),
+                    size: (dispatch::WORDS * 4) as u64,
+                    usage: wgpu::BufferUsages::STORAGE
+                        | wgpu::BufferUsages::INDIRECT
+                        | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                }),
                 groups: HashMap::new(),
             })
         })
@@ -165,6 +175,7 @@ impl FrameBuffers {
             16 => &self.rays[1 - p],
             17 => &self.paths[1 - p],
             18 => &self.scan,
+            40 => &self.dispatch,
             _ => &self.block_sums,
         }
     }

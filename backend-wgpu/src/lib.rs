@@ -33,6 +33,7 @@
 pub mod error;
 pub mod frame;
 pub mod gpu;
+pub mod profile;
 pub mod programs;
 pub mod scene;
 
@@ -44,12 +45,14 @@ use candela_core::irradiance::{
     CachePoint, GBufferTexel, GatherSample, IrradianceCache, Stratification,
 };
 use candela_core::scene::{CameraFrame, PreparedScene};
-use candela_shaders::records::ctrl;
+use candela_shaders::records::{ctrl, dispatch};
 use candela_shaders::Kernel;
 
 pub use error::WgpuError;
 use frame::FrameBuffers;
 use gpu::Gpu;
+pub use profile::KernelTime;
+use profile::Profiler;
 use programs::Programs;
 use scene::SceneBuffers;
 
@@ -98,6 +101,9 @@ pub struct LaneData {
 enum Op {
     /// Kernel over `items` items (threads, or workgroups for `Save`/single-group kernels).
     Run(Kernel, u32),
+    /// Kernel over the current lane count, with the workgroup counts `compact_finish` wrote at
+    /// word `at` of the dispatch-argument buffer (`records::dispatch`).
+    RunIndirect(Kernel, usize),
     /// Zero control word `w`.
     Clear(usize),
     /// Flip the ping-pong parity (after a compaction).
@@ -122,6 +128,11 @@ pub struct WgpuDevice {
     pass_open: bool,
     rays: u64,
     invalid: u64,
+    /// Bounces recorded per submission by `run_bounces`.
+    bounce_chunk: u32,
+    /// Shader runtime checks (bounds checks, loop bounding) on; see `set_runtime_checks`.
+    runtime_checks: bool,
+    profiler: Option<Profiler>,
 }
 
 impl WgpuDevice {
@@ -137,9 +148,11 @@ impl WgpuDevice {
         }))
         .map_err(|e| WgpuError::NoAdapter(e.to_string()))?;
         let info = adapter.get_info();
+        // Timestamps only feed the optional kernel profiler; ask for them where they exist.
+        let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("candela"),
-            required_features: wgpu::Features::empty(),
+            required_features: features,
             required_limits: adapter.limits(),
             experimental_features: wgpu::ExperimentalFeatures::default(),
             memory_hints: wgpu::MemoryHints::Performance,
@@ -196,6 +209,9 @@ impl WgpuDevice {
             pass_open: false,
             rays: 0,
             invalid: 0,
+            bounce_chunk: 4,
+            runtime_checks: true,
+            profiler: None,
         }
     }
 
@@ -219,6 +235,64 @@ impl WgpuDevice {
     /// Workgroups the persistent kernel launches (at most).
     pub fn set_persistent_groups(&mut self, groups: u32) {
         self.persistent_groups = groups.max(1);
+    }
+
+    /// Turns per-kernel GPU timing on or off (needs `TIMESTAMP_QUERY`, which
+    /// [`WgpuDevice::new`] requests where the adapter has it). Timing waits for the GPU after
+    /// every submission: use it to see where GPU time goes, not to time renders.
+    pub fn set_profiling(&mut self, on: bool) -> Result<(), WgpuError> {
+        self.profiler = if on {
+            Some(Profiler::new(&self.gpu)?)
+        } else {
+            None
+        };
+        Ok(())
+    }
+
+    /// GPU seconds and dispatch counts per kernel entry point since profiling was turned on
+    /// (or [`WgpuDevice::reset_kernel_times`]); empty when profiling is off.
+    pub fn kernel_times(&self) -> Vec<(&'static str, KernelTime)> {
+        self.profiler.as_ref().map_or(Vec::new(), |p| p.totals())
+    }
+
+    /// Clears the per-kernel totals.
+    pub fn reset_kernel_times(&mut self) {
+        if let Some(p) = self.profiler.as_mut() {
+            p.reset();
+        }
+    }
+
+    /// Bounces [`Device::run_bounces`] records per submission with indirect dispatch (default
+    /// 4); 0 selects the stage-by-stage loop that reads the lane count back before every
+    /// bounce ([`candela_core::device::step_bounces`], kept for comparison). Between
+    /// submissions it checks, without stalling the GPU, whether the paths have all ended.
+    pub fn set_bounce_chunk(&mut self, bounces: u32) {
+        self.bounce_chunk = bounces;
+    }
+
+    /// Compiles the kernels without wgpu's shader runtime checks (injected bounds checks and
+    /// loop bounding) from the next frame on; [`WgpuDevice::enable_runtime_checks`] undoes it.
+    /// For measuring what the checks cost (BENCHMARKS.md).
+    ///
+    /// # Safety
+    /// The scene must come from [`PreparedScene::new`] unmodified (its material, emitter and
+    /// normal indices in range): the kernels range-check node, leaf, triangle, lane and path
+    /// indices themselves but trust those tables. An out-of-range read without checks is
+    /// undefined behaviour on the GPU.
+    #[allow(unsafe_code)] // the one unsafe knob of the backend: see programs.rs
+    pub unsafe fn disable_runtime_checks(&mut self) {
+        if self.runtime_checks {
+            self.runtime_checks = false;
+            self.programs = None;
+        }
+    }
+
+    /// Restores the shader runtime checks (the default).
+    pub fn enable_runtime_checks(&mut self) {
+        if !self.runtime_checks {
+            self.runtime_checks = true;
+            self.programs = None;
+        }
     }
 
     /// The adapter's description.
@@ -254,7 +328,12 @@ impl WgpuDevice {
             .as_ref()
             .is_some_and(|p| p.stack == scene.stack && p.features & want == want);
         if !ok {
-            self.programs = Some(Programs::new(&self.gpu, scene.stack, want)?);
+            self.programs = Some(Programs::new(
+                &self.gpu,
+                scene.stack,
+                want,
+                self.runtime_checks,
+            )?);
             if let Some(f) = self.frame.as_mut() {
                 f.bind(
                     &self.gpu,
@@ -336,8 +415,17 @@ impl WgpuDevice {
         Ok(out)
     }
 
-    /// Encodes and submits `ops`; returns the parity after them.
+    /// Encodes and submits `ops` (one compute pass per kernel; timed when profiling is on).
     fn submit(&mut self, label: &str, ops: &[Op]) -> Result<(), WgpuError> {
+        self.submit_indexed(label, ops).map(|_| ())
+    }
+
+    /// [`WgpuDevice::submit`], returning the submission.
+    fn submit_indexed(
+        &mut self,
+        label: &str,
+        ops: &[Op],
+    ) -> Result<wgpu::SubmissionIndex, WgpuError> {
         let programs = self
             .programs
             .as_ref()
@@ -348,16 +436,26 @@ impl WgpuDevice {
         }
         let mut parity = self.parity;
         let gpu = &self.gpu;
-        gpu.scoped(|| {
+        let profiler = &mut self.profiler;
+        let index = gpu.scoped(|| {
             let mut enc = gpu
                 .device
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) });
             for op in ops {
-                match *op {
-                    Op::Clear(w) => enc.clear_buffer(&f.ctrl, (w * 4) as u64, Some(4)),
-                    Op::Flip => parity ^= 1,
+                let (k, size) = match *op {
+                    Op::Clear(w) => {
+                        enc.clear_buffer(&f.ctrl, (w * 4) as u64, Some(4));
+                        continue;
+                    }
+                    Op::Flip => {
+                        parity ^= 1;
+                        continue;
+                    }
                     Op::Run(k, items) => {
-                        let (x, y) = match k {
+                        if items == 0 && !matches!(k, Kernel::CompactSums | Kernel::CompactFinish) {
+                            continue;
+                        }
+                        let groups = match k {
                             Kernel::CompactSums | Kernel::CompactFinish => (1, 1),
                             Kernel::Save => (items.max(1), 1),
                             Kernel::CompactScan | Kernel::CompactScatter => {
@@ -365,27 +463,120 @@ impl WgpuDevice {
                             }
                             _ => gpu.groups(items, WG),
                         };
-                        if items == 0 && !matches!(k, Kernel::CompactSums | Kernel::CompactFinish) {
-                            continue;
-                        }
-                        let group = f
-                            .group(k, parity)
-                            .ok_or(WgpuError::NotReady("bind group"))?;
-                        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                            label: Some(k.entry_point()),
-                            timestamp_writes: None,
-                        });
-                        pass.set_pipeline(&programs.get(k).pipeline);
-                        pass.set_bind_group(0, group, &[]);
-                        pass.dispatch_workgroups(x, y, 1);
+                        (k, Ok(groups))
                     }
+                    Op::RunIndirect(k, at) => (k, Err((at * 4) as u64)),
+                };
+                let group = f
+                    .group(k, parity)
+                    .ok_or(WgpuError::NotReady("bind group"))?;
+                let timestamp_writes = profiler.as_mut().and_then(|p| p.pass_writes(k));
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some(k.entry_point()),
+                    timestamp_writes,
+                });
+                pass.set_pipeline(&programs.get(k).pipeline);
+                pass.set_bind_group(0, group, &[]);
+                match size {
+                    Ok((x, y)) => pass.dispatch_workgroups(x, y, 1),
+                    Err(offset) => pass.dispatch_workgroups_indirect(&f.dispatch, offset),
                 }
             }
-            gpu.queue.submit([enc.finish()]);
-            Ok(())
+            if let Some(p) = profiler.as_ref() {
+                p.resolve(&mut enc);
+            }
+            Ok(gpu.queue.submit([enc.finish()]))
         })?;
+        if let Some(p) = self.profiler.as_mut() {
+            p.collect(&self.gpu)?;
+        }
         self.parity = parity;
+        Ok(index)
+    }
+
+    /// One bounce of the merged path with indirect dispatch: every kernel covers the lane count
+    /// the previous compaction left, which the host never reads.
+    const BOUNCE_INDIRECT: [Op; 9] = [
+        Op::RunIndirect(Kernel::TraverseIntersect, dispatch::LANES),
+        Op::RunIndirect(Kernel::Shadow, dispatch::LANES),
+        Op::RunIndirect(Kernel::Shade, dispatch::LANES),
+        Op::RunIndirect(Kernel::Materials, dispatch::LANES),
+        Op::RunIndirect(Kernel::CompactScan, dispatch::SCAN),
+        Op::Run(Kernel::CompactSums, 1),
+        Op::RunIndirect(Kernel::CompactScatter, dispatch::SCAN),
+        Op::Run(Kernel::CompactFinish, 1),
+        Op::Flip,
+    ];
+
+    /// Writes indirect arguments covering `n` lanes (an upper bound of the live lanes: the
+    /// kernels check the exact count).
+    fn write_dispatch_args(&self, n: u32) -> Result<(), WgpuError> {
+        let f = self.frame_ref("dispatch args")?;
+        let mut words = [0u32; dispatch::WORDS];
+        for (at, wg) in [(dispatch::LANES, WG), (dispatch::SCAN, SCAN_WG)] {
+            let g = n.div_ceil(wg);
+            let (x, y) = if g <= dispatch::MAX_DIM {
+                (g, 1)
+            } else {
+                (dispatch::MAX_DIM, g.div_ceil(dispatch::MAX_DIM))
+            };
+            words[at..at + 3].copy_from_slice(&[x, y, 1]);
+        }
+        self.gpu
+            .queue
+            .write_buffer(&f.dispatch, 0, bytemuck::cast_slice(&words));
         Ok(())
+    }
+
+    /// Queues a copy of the lane count into a small map-readable buffer, behind everything
+    /// submitted so far.
+    fn probe_alive(&self) -> Result<(wgpu::Buffer, wgpu::SubmissionIndex), WgpuError> {
+        let f = self.frame_ref("probe")?;
+        let staging = self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("alive probe"),
+            size: 4,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = self
+            .gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("alive probe"),
+            });
+        enc.copy_buffer_to_buffer(&f.ctrl, (ctrl::ALIVE * 4) as u64, &staging, 0, 4);
+        let index = self.gpu.queue.submit([enc.finish()]);
+        Ok((staging, index))
+    }
+
+    /// Waits for a probe's submission (not for later ones) and returns the lane count it saw.
+    fn read_probe(&self, probe: (wgpu::Buffer, wgpu::SubmissionIndex)) -> Result<u32, WgpuError> {
+        let (staging, index) = probe;
+        let (tx, rx) = std::sync::mpsc::channel();
+        staging.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        self.gpu
+            .device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(index),
+                timeout: None,
+            })
+            .map_err(|e| WgpuError::Device(e.to_string()))?;
+        match rx.recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(WgpuError::Device(format!("map failed: {e}"))),
+            Err(_) => return Err(WgpuError::Device("map callback never ran".into())),
+        }
+        let n = {
+            let view = staging
+                .slice(..)
+                .get_mapped_range()
+                .map_err(|e| WgpuError::Device(e.to_string()))?;
+            u32::from_le_bytes([view[0], view[1], view[2], view[3]])
+        };
+        staging.unmap();
+        Ok(n)
     }
 
     fn compaction(n: u32) -> [Op; 5] {
@@ -450,13 +641,15 @@ impl WgpuDevice {
     }
 
     /// Benchmark hook: uploads `rays` once (at most `max_paths` of them), then traces them
-    /// `repeats` times with `mode` and returns the mean seconds per repetition of GPU work
-    /// (the split kernels' per-round pending-count read-backs included, uploads excluded).
+    /// `repeats` times with `mode` — for the closest hit, or with `any_hit` for occlusion (the
+    /// first hit found) — and returns the mean seconds per repetition of GPU work (the split
+    /// kernels' per-round pending-count read-backs included, uploads excluded).
     pub fn bench_trace(
         &mut self,
         rays: &[Ray],
         mode: TraversalMode,
         repeats: u32,
+        any_hit: bool,
     ) -> Result<f64, WgpuError> {
         if self.scene.is_none() {
             return Err(WgpuError::NotReady("bench_trace"));
@@ -469,7 +662,7 @@ impl WgpuDevice {
         self.gpu
             .queue
             .write_buffer(&f.rays[self.parity], 0, bytemuck::cast_slice(&rays[..n]));
-        self.write_ctrl(&[(ctrl::ALIVE, n as u32)])?;
+        self.write_ctrl(&[(ctrl::ALIVE, n as u32), (ctrl::ANY_HIT, any_hit as u32)])?;
         self.alive = n as u32;
         self.gpu.wait()?;
         let start = std::time::Instant::now();
@@ -477,7 +670,55 @@ impl WgpuDevice {
             self.trace_uploaded(n as u32, mode, "bench")?;
         }
         self.gpu.wait()?;
-        Ok(start.elapsed().as_secs_f64() / repeats.max(1) as f64)
+        let secs = start.elapsed().as_secs_f64() / repeats.max(1) as f64;
+        self.write_ctrl(&[(ctrl::ANY_HIT, 0)])?;
+        Ok(secs)
+    }
+
+    /// Occlusion queries: `hits[i]` is some hit of ray `i` (not necessarily the closest) or a
+    /// miss, through the same kernels as [`Device::trace`] with the any-hit exit.
+    pub fn occlusion(
+        &mut self,
+        rays: &[Ray],
+        hits: &mut [Hit],
+        mode: TraversalMode,
+    ) -> Result<(), WgpuError> {
+        self.trace_rays(rays, hits, mode, true)
+    }
+
+    fn trace_rays(
+        &mut self,
+        rays: &[Ray],
+        hits: &mut [Hit],
+        mode: TraversalMode,
+        any_hit: bool,
+    ) -> Result<(), WgpuError> {
+        if rays.len() != hits.len() {
+            return Err(WgpuError::SizeMismatch("trace hits"));
+        }
+        if self.scene.is_none() {
+            return Err(WgpuError::NotReady("trace"));
+        }
+        self.ensure_programs(0)?;
+        // The render's lanes are reused (a frame in progress loses its pass state).
+        let chunk = self.max_paths as usize;
+        let slots = self.frame.as_ref().map_or(1, |f| f.slots);
+        self.ensure_frame(slots, (rays.len().min(chunk)) as u32, false)?;
+        let cap = self.frame_ref("trace")?.capacity as usize;
+        for (rs, hs) in rays.chunks(cap).zip(hits.chunks_mut(cap)) {
+            let n = rs.len() as u32;
+            let f = self.frame_ref("trace")?;
+            self.gpu
+                .queue
+                .write_buffer(&f.rays[self.parity], 0, bytemuck::cast_slice(rs));
+            self.write_ctrl(&[(ctrl::ALIVE, n), (ctrl::ANY_HIT, any_hit as u32)])?;
+            self.alive = n;
+            self.trace_uploaded(n, mode, "trace")?;
+            let f = self.frame_ref("trace")?;
+            let bytes = self.gpu.read(&f.hits, 0, n as u64 * 16)?;
+            hs.copy_from_slice(bytemuck::cast_slice(&bytes));
+        }
+        self.write_ctrl(&[(ctrl::ANY_HIT, 0)])
     }
 
     // ---- host hooks (tests, debugging) ----
@@ -675,6 +916,40 @@ impl Device for WgpuDevice {
         Ok(n)
     }
 
+    /// Merged per-ray traversal: `bounce_chunk` bounces per submission, all kernels dispatched
+    /// indirectly from the lane count the last compaction wrote. While chunk `c` runs the host
+    /// reads the count chunk `c − 1` left (that wait never idles the GPU) and stops once it is
+    /// zero, so at most one chunk of empty dispatches is wasted. Split and persistent traversal
+    /// keep the stage-by-stage loop.
+    fn run_bounces(&mut self, bounces: u32, traversal: TraversalMode) -> Result<(), WgpuError> {
+        if traversal != TraversalMode::Merged
+            || self.merged != MergedKernel::PerRay
+            || self.bounce_chunk == 0
+        {
+            return candela_core::device::step_bounces(self, bounces, traversal);
+        }
+        if self.alive == 0 || bounces == 0 {
+            return Ok(());
+        }
+        self.write_dispatch_args(self.alive)?;
+        let mut done = 0;
+        let mut previous = None;
+        while done < bounces {
+            let k = self.bounce_chunk.min(bounces - done);
+            let ops: Vec<Op> = (0..k).flat_map(|_| WgpuDevice::BOUNCE_INDIRECT).collect();
+            self.submit("bounces", &ops)?;
+            done += k;
+            let probe = self.probe_alive()?;
+            if let Some(p) = previous.replace(probe) {
+                if self.read_probe(p)? == 0 {
+                    break;
+                }
+            }
+        }
+        self.split_fresh = true;
+        Ok(())
+    }
+
     fn save(&mut self) -> Result<(), WgpuError> {
         self.submit(
             "save",
@@ -738,31 +1013,6 @@ impl Device for WgpuDevice {
         hits: &mut [Hit],
         mode: TraversalMode,
     ) -> Result<(), WgpuError> {
-        if rays.len() != hits.len() {
-            return Err(WgpuError::SizeMismatch("trace hits"));
-        }
-        if self.scene.is_none() {
-            return Err(WgpuError::NotReady("trace"));
-        }
-        self.ensure_programs(0)?;
-        // The render's lanes are reused (a frame in progress loses its pass state).
-        let chunk = self.max_paths as usize;
-        let slots = self.frame.as_ref().map_or(1, |f| f.slots);
-        self.ensure_frame(slots, (rays.len().min(chunk)) as u32, false)?;
-        let cap = self.frame_ref("trace")?.capacity as usize;
-        for (rs, hs) in rays.chunks(cap).zip(hits.chunks_mut(cap)) {
-            let n = rs.len() as u32;
-            let f = self.frame_ref("trace")?;
-            self.gpu
-                .queue
-                .write_buffer(&f.rays[self.parity], 0, bytemuck::cast_slice(rs));
-            self.write_ctrl(&[(ctrl::ALIVE, n)])?;
-            self.alive = n;
-            self.trace_uploaded(n, mode, "trace")?;
-            let f = self.frame_ref("trace")?;
-            let bytes = self.gpu.read(&f.hits, 0, n as u64 * 16)?;
-            hs.copy_from_slice(bytemuck::cast_slice(&bytes));
-        }
-        Ok(())
+        self.trace_rays(rays, hits, mode, false)
     }
 }

@@ -27,8 +27,9 @@ pub struct Programs {
 }
 
 impl Programs {
-    /// Compiles every kernel.
-    pub fn new(gpu: &Gpu, stack: u32, features: u32) -> Result<Programs, WgpuError> {
+    /// Compiles every kernel; `checks` keeps wgpu's shader runtime checks (injected bounds
+    /// checks and loop bounding, see `WgpuDevice::set_runtime_checks`).
+    pub fn new(gpu: &Gpu, stack: u32, features: u32, checks: bool) -> Result<Programs, WgpuError> {
         gpu.scoped(|| {
             let constants = feature_constants(features);
             let mut modules = HashMap::new();
@@ -37,11 +38,23 @@ impl Programs {
                 let m = k.module();
                 let module = modules.entry(m.name).or_insert_with(|| {
                     let src = source(m, stack);
-                    gpu.device
-                        .create_shader_module(wgpu::ShaderModuleDescriptor {
-                            label: Some(m.name),
-                            source: wgpu::ShaderSource::Wgsl(src.into()),
-                        })
+                    let desc = wgpu::ShaderModuleDescriptor {
+                        label: Some(m.name),
+                        source: wgpu::ShaderSource::Wgsl(src.into()),
+                    };
+                    if checks {
+                        gpu.device.create_shader_module(desc)
+                    } else {
+                        #[allow(unsafe_code)]
+                        // SAFETY: only reached after `WgpuDevice::disable_runtime_checks`, whose
+                        // caller guarantees in-range scene tables; the WGSL is our own.
+                        unsafe {
+                            gpu.device.create_shader_module_trusted(
+                                desc,
+                                wgpu::ShaderRuntimeChecks::unchecked(),
+                            )
+                        }
+                    }
                 });
                 let entries: Vec<wgpu::BindGroupLayoutEntry> = k
                     .bindings()

@@ -90,6 +90,9 @@ impl Device for AnyDevice {
     fn alive_paths(&mut self) -> Result<u32, String> {
         both!(self, d => d.alive_paths())
     }
+    fn run_bounces(&mut self, bounces: u32, traversal: TraversalMode) -> Result<(), String> {
+        both!(self, d => d.run_bounces(bounces, traversal))
+    }
     fn save(&mut self) -> Result<(), String> {
         both!(self, d => d.save())
     }

@@ -6,11 +6,15 @@
 //!
 //! ```text
 //! begin_pass(tiles, rpp) → generate_rays
-//! repeat for each bounce while alive_paths() > 0:
-//!     traverse_intersect            (merged kernel)   or   traverse ⇄ intersect until 0 pending
-//!     shadow → shade → materials
+//! run_bounces(max_depth):          (provided: step_bounces, or the device's own loop)
+//!     repeat for each bounce while alive_paths() > 0:
+//!         traverse_intersect        (merged kernel)   or   traverse ⇄ intersect until 0 pending
+//!         shadow → shade → materials
 //! save → read_tiles
 //! ```
+//!
+//! [`Device::run_bounces`] has a default built from the stages ([`step_bounces`]); a GPU
+//! overrides it to record the bounces with indirect dispatch and never wait for the lane count.
 //!
 //! A new backend needs nothing beyond this trait. Stage methods may queue work (a GPU records
 //! dispatches) as long as the `read_*` methods and `alive_paths` return results that reflect
@@ -59,6 +63,36 @@ pub struct DeviceCounters {
     pub cache_misses: u64,
 }
 
+/// Runs up to `bounces` bounces through the individual stages, polling
+/// [`Device::alive_paths`] before each (the default of [`Device::run_bounces`]).
+pub fn step_bounces<D: Device + ?Sized>(
+    device: &mut D,
+    bounces: u32,
+    traversal: TraversalMode,
+) -> Result<(), D::Error> {
+    for _bounce in 0..bounces {
+        if device.alive_paths()? == 0 {
+            break;
+        }
+        match traversal {
+            TraversalMode::Merged => device.traverse_intersect()?,
+            TraversalMode::Split => {
+                // kd-restart loop; every round resolves or advances each ray.
+                for _round in 0..4096 {
+                    device.traverse()?;
+                    if device.intersect()? == 0 {
+                        break;
+                    }
+                }
+            }
+        }
+        device.shadow()?;
+        device.shade()?;
+        device.materials()?;
+    }
+    Ok(())
+}
+
 /// A rendering device: the seven stages plus uploads and read-backs.
 pub trait Device {
     /// The device's error (out of memory, device lost, limits exceeded).
@@ -98,6 +132,13 @@ pub trait Device {
     fn alive_paths(&mut self) -> Result<u32, Self::Error>;
     /// Stage 7: accumulation into the film and the tiles' `max_diff`.
     fn save(&mut self) -> Result<(), Self::Error>;
+
+    /// Stages 2–6 for up to `bounces` bounces of the pass's live paths, stopping early once none
+    /// is alive. The default runs the stages one by one ([`step_bounces`]); a device may run the
+    /// same stages without reading the lane count back between bounces.
+    fn run_bounces(&mut self, bounces: u32, traversal: TraversalMode) -> Result<(), Self::Error> {
+        step_bounces(self, bounces, traversal)
+    }
 
     /// The pass's tiles after [`Device::save`] (counter advanced, `max_diff` measured).
     fn read_tiles(&mut self, out: &mut [TileRecord]) -> Result<(), Self::Error>;

@@ -247,7 +247,7 @@ impl Kernel {
             Kernel::CompactScan => &[3, 11, 18, 19],
             Kernel::CompactSums => &[3, 19],
             Kernel::CompactScatter => &[3, 9, 10, 11, 16, 17, 18, 19],
-            Kernel::CompactFinish => &[3],
+            Kernel::CompactFinish => &[3, 40],
             Kernel::TraverseIntersect | Kernel::TraverseIntersectPersistent => {
                 &[2, 3, 4, 5, 10, 12]
             }

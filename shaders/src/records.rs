@@ -53,8 +53,90 @@ pub mod ctrl {
     pub const WORK: usize = 5;
     /// Camera and continuation rays made this pass.
     pub const RAYS: usize = 6;
-    /// Reserved.
-    pub const TOTAL: usize = 7;
+    /// Nonzero: the traversal kernels (merged, persistent, split) return any hit instead of
+    /// the closest (occlusion queries; the render's shadow stage has its own any-hit loop).
+    pub const ANY_HIT: usize = 7;
+    /// Hybrid mode: irradiance-cache lookups that found records this pass.
+    pub const CACHE_HITS: usize = 8;
+    /// Hybrid mode: lookups that found none (the vertex fell back to path tracing) this pass.
+    pub const CACHE_MISSES: usize = 9;
+    /// Words in the buffer.
+    pub const WORDS: usize = 10;
+}
+
+/// Word offsets of the indirect dispatch arguments (`DISPATCH_*` in `common.wgsl`), each an
+/// `(x, y, 1)` triple written by `compact_finish` for the new lane count.
+pub mod dispatch {
+    /// Per-lane kernels (`WG`-wide workgroups).
+    pub const LANES: usize = 0;
+    /// Compaction scan and scatter (`SCAN_WG`-wide workgroups).
+    pub const SCAN: usize = 3;
     /// Words in the buffer.
     pub const WORDS: usize = 8;
+    /// Largest x the shader writes before spilling into y.
+    pub const MAX_DIM: u32 = 65535;
 }
+
+/// The irradiance cache's uniform (hybrid mode; mirrors `CacheInfo` in `types.wgsl`, 80 bytes):
+/// the hash grid's header (`candela_core::irradiance::HashGridHeader`, 32 bytes) and the
+/// interpolation parameters (`InterpParams`) the shade stage needs.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct CacheInfo {
+    /// `HashGridHeader::origin`: xyz grid origin, w level-0 cell side `c₀`.
+    pub grid_origin: [f32; 4],
+    /// `HashGridHeader::info`: bucket mask, level bits, κ (f32 bits), `1/c₀` (f32 bits).
+    pub grid_info: [u32; 4],
+    /// κ of the weight (influence radius `R/(2κ)`).
+    pub kappa: f32,
+    /// Smallest `Σw` of a hit.
+    pub w_min: f32,
+    /// δ of the "in front" test.
+    pub front_delta: f32,
+    /// `1/sqrt(1 − cos θ_max)`.
+    pub normal_scale: f32,
+    /// The weight's normal pre-test bound `1 − 1/(κ·s·κ·s)` (`s` = `normal_scale`), computed on
+    /// the host exactly as `irradiance::weight` computes it.
+    pub cos_lim: f32,
+    /// Records one lookup keeps, clamped to `1..=MAX_RECORDS_CAP`.
+    pub max_records: u32,
+    /// 1: extrapolate with the gradients.
+    pub use_gradients: u32,
+    /// First word of the references in the grid buffer (after `2 · buckets` cell words).
+    pub refs_base: u32,
+    /// Records.
+    pub record_count: u32,
+    /// Buckets of the grid.
+    pub bucket_count: u32,
+    /// Padding to 16 bytes.
+    pub _pad0: u32,
+    /// Padding to 16 bytes.
+    pub _pad1: u32,
+}
+
+const _: () = assert!(core::mem::size_of::<CacheInfo>() == 80);
+
+/// The hybrid-mode kernels' batch uniform (mirrors `HybridParams` in `types.wgsl`, 32 bytes):
+/// which slice of the G-buffer, the gather rays or the probe queries one dispatch covers.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct HybridParams {
+    /// First item of the batch (row-major texel, point-major gather ray, or query).
+    pub base: u32,
+    /// Items in the batch.
+    pub count: u32,
+    /// Index of the point in slot 0 of the uploaded point slice (gather).
+    pub point_base: u32,
+    /// Gather rays per point, `M·N`.
+    pub rays_per_point: u32,
+    /// Polar rings `M`.
+    pub strat_m: u32,
+    /// Azimuthal sectors `N`.
+    pub strat_n: u32,
+    /// Rings of one warp's block of strata (`Stratification::block().0`).
+    pub block_j: u32,
+    /// Sectors of one warp's block (`Stratification::block().1`).
+    pub block_k: u32,
+}
+
+const _: () = assert!(core::mem::size_of::<HybridParams>() == 32);

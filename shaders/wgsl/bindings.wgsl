@@ -1,5 +1,6 @@
 // Every buffer a stage may bind (group 0). A pipeline's layout holds only the bindings its
-// entry point uses, so no stage binds more than 8 storage buffers (the default limit).
+// entry point uses, so no path-tracing stage binds more than 8 storage buffers (the default
+// limit); the hybrid shade stage binds 10 (checked against the adapter before it is built).
 
 @group(0) @binding(0) var<uniform> frame: FrameParams;
 @group(0) @binding(1) var<uniform> camera: CameraFrame;
@@ -27,6 +28,22 @@
 @group(0) @binding(17) var<storage, read_write> paths_out: array<PathState>;
 @group(0) @binding(18) var<storage, read_write> scan: array<u32>;
 @group(0) @binding(19) var<storage, read_write> block_sums: array<u32>;
+// Hybrid mode (irradiance cache), bound only by the hybrid kernels (Kernel::HYBRID).
+// The batch of the G-buffer, gather or probe dispatch.
+@group(0) @binding(20) var<uniform> hybrid: HybridParams;
+// G-buffer output, one texel per pixel of the batch.
+@group(0) @binding(21) var<storage, read_write> gbuf_out: array<GBufferTexel>;
+// Gather points of the batch (from point_base), or probe queries.
+@group(0) @binding(22) var<storage, read> gather_points: array<CachePoint>;
+// One GatherSample (radiance, first-hit distance) per gather ray of the batch, or probe answers.
+@group(0) @binding(23) var<storage, read_write> gather_out: array<vec4<f32>>;
+// The uploaded cache: records, the hash grid (cells, then references) and its uniform.
+@group(0) @binding(24) var<storage, read> cache_records: array<CacheRecord>;
+@group(0) @binding(25) var<storage, read> cache_grid: array<u32>;
+@group(0) @binding(26) var<uniform> cache_info: CacheInfo;
+// Indirect dispatch arguments for the lane count (`DISPATCH_*` offsets): written by
+// `compact_finish`, read by `dispatch_workgroups_indirect` (never bound with ctrl's readers).
+@group(0) @binding(40) var<storage, read_write> dispatch_args: array<u32>;
 
 // Workgroup size of the per-lane kernels.
 const WG: u32 = 64u;
@@ -38,4 +55,9 @@ fn lane_index(gid: vec3<u32>, nwg: vec3<u32>, wg: u32) -> u32 {
 
 fn lane_count() -> u32 {
     return atomicLoad(&ctrl[CTRL_ALIVE]);
+}
+
+// Whether the traversal kernels answer occlusion (any hit) instead of the closest hit.
+fn trace_any_hit() -> bool {
+    return atomicLoad(&ctrl[CTRL_ANY_HIT]) != 0u;
 }

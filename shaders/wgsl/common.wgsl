@@ -20,7 +20,20 @@ const CTRL_SHADOW: u32 = 3u;
 const CTRL_INVALID: u32 = 4u;
 const CTRL_WORK: u32 = 5u;
 const CTRL_RAYS: u32 = 6u;
-const CTRL_TOTAL: u32 = 7u;
+// Nonzero: the traversal kernels stop at any hit (occlusion queries of `bench_trace`).
+const CTRL_ANY_HIT: u32 = 7u;
+// Hybrid mode: irradiance-cache lookups that hit / missed this pass.
+const CTRL_CACHE_HITS: u32 = 8u;
+const CTRL_CACHE_MISSES: u32 = 9u;
+
+// FrameParams::mode (candela_core::integrator::path).
+const MODE_PT: u32 = 0u;
+const MODE_HYBRID: u32 = 1u;
+
+// Word offsets of the indirect dispatch arguments (`records::dispatch`).
+const DISPATCH_LANES: u32 = 0u;
+const DISPATCH_SCAN: u32 = 3u;
+const DISPATCH_MAX_DIM: u32 = 65535u;
 
 fn f_inf() -> f32 {
     return bitcast<f32>(INF_BITS);

@@ -87,10 +87,32 @@ fn compact_scatter(@builtin(local_invocation_index) lid: u32, @builtin(workgroup
     }
 }
 
-// One thread: the compacted count becomes the lane count.
+// Indirect arguments (x, y, 1) covering `items` items with `wg`-wide workgroups, spilling into
+// y past 65535 groups (the guaranteed per-dimension minimum), as `Gpu::groups` does.
+fn write_dispatch(at: u32, items: u32, wg: u32) {
+    let g = max((items + wg - 1u) / wg, 1u);
+    var x = g;
+    var y = 1u;
+    if g > DISPATCH_MAX_DIM {
+        x = DISPATCH_MAX_DIM;
+        y = (g + DISPATCH_MAX_DIM - 1u) / DISPATCH_MAX_DIM;
+    }
+    // No live lane: dispatch nothing.
+    if items == 0u {
+        x = 0u;
+    }
+    dispatch_args[at] = x;
+    dispatch_args[at + 1u] = y;
+    dispatch_args[at + 2u] = 1u;
+}
+
+// One thread: the compacted count becomes the lane count, and the indirect arguments of the
+// next bounce's kernels cover exactly it.
 @compute @workgroup_size(1)
 fn compact_finish() {
     let next = atomicLoad(&ctrl[CTRL_NEXT]);
     atomicStore(&ctrl[CTRL_ALIVE], next);
     atomicAdd(&ctrl[CTRL_RAYS], next);
+    write_dispatch(DISPATCH_LANES, next, WG);
+    write_dispatch(DISPATCH_SCAN, next, SCAN_WG);
 }

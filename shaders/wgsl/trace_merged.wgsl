@@ -1,4 +1,5 @@
-// Stages 2+3 merged: stack traversal to the closest hit, one ray per thread.
+// Stages 2+3 merged: stack traversal to the closest hit (or any hit, `trace_any_hit`), one ray
+// per thread.
 
 @compute @workgroup_size(WG)
 fn traverse_intersect(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -6,5 +7,5 @@ fn traverse_intersect(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(nu
     if i >= lane_count() {
         return;
     }
-    hits[i] = kd_trace(rays[i], false);
+    hits[i] = kd_trace(rays[i], trace_any_hit());
 }

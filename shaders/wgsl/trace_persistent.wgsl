@@ -9,6 +9,7 @@ var<workgroup> batch_base: u32;
 @compute @workgroup_size(WG)
 fn traverse_intersect_persistent(@builtin(local_invocation_index) lid: u32) {
     let n = lane_count();
+    let any_hit = trace_any_hit();
     loop {
         if lid == 0u {
             batch_base = atomicAdd(&ctrl[CTRL_WORK], PERSISTENT_BATCH);
@@ -20,7 +21,7 @@ fn traverse_intersect_persistent(@builtin(local_invocation_index) lid: u32) {
         for (var j = lid; j < PERSISTENT_BATCH; j += WG) {
             let i = base + j;
             if i < n {
-                hits[i] = kd_trace(rays[i], false);
+                hits[i] = kd_trace(rays[i], any_hit);
             }
         }
         workgroupBarrier();

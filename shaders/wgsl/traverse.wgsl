@@ -8,7 +8,7 @@ fn trace_init(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
     if i >= lane_count() {
         return;
     }
-    trace_states[i] = trace_state_new(rays[i], false);
+    trace_states[i] = trace_state_new(rays[i], trace_any_hit());
     hits[i] = miss_hit();
 }
 

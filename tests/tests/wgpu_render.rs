@@ -123,3 +123,77 @@ fn gpu_render_matches_mitsuba_reference() {
         );
     }
 }
+
+/// The indirect-dispatch bounce loop (chunks of 1, 3 and 4 bounces per submission) runs the
+/// same kernels on the same lanes as the stage-by-stage loop that reads the lane count back
+/// before every bounce, so the images, pass counts and ray counts are bit-identical.
+#[test]
+fn indirect_bounce_loop_matches_stepwise_loop_bit_for_bit() {
+    let Some(mut gpu) = device() else { return };
+    let scene = builtin();
+    gpu.load_scene(&scene).unwrap();
+    gpu.set_merged_kernel(MergedKernel::PerRay);
+    // max_depth 6 with chunks of 4 also covers a final partial chunk.
+    let s = RenderSettings {
+        max_depth: 6,
+        ..settings(4, 11, TraversalMode::Merged)
+    };
+    gpu.set_bounce_chunk(0);
+    let (step_img, step_stats) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
+    for chunk in [1, 3, 4] {
+        gpu.set_bounce_chunk(chunk);
+        let (img, stats) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
+        assert_eq!(stats.rays, step_stats.rays, "chunk {chunk}: rays");
+        assert_eq!(stats.passes, step_stats.passes, "chunk {chunk}: passes");
+        assert!(
+            img.pixels == step_img.pixels,
+            "chunk {chunk}: images differ"
+        );
+    }
+}
+
+/// Kernel profiling: every kernel of a pt render is timed once per dispatch, with positive GPU
+/// time for the traversal; or, on an adapter without timestamps, a clear refusal.
+#[test]
+fn kernel_profiler_times_every_stage_or_refuses_clearly() {
+    let Some(mut gpu) = device() else { return };
+    let scene = builtin();
+    gpu.load_scene(&scene).unwrap();
+    gpu.set_merged_kernel(MergedKernel::PerRay);
+    if let Err(e) = gpu.set_profiling(true) {
+        assert!(e.to_string().contains("TIMESTAMP_QUERY"), "{e}");
+        return;
+    }
+    let s = settings(2, 5, TraversalMode::Merged);
+    let (_, stats) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
+    let times = gpu.kernel_times();
+    gpu.set_profiling(false).unwrap();
+    for (k, t) in &times {
+        eprintln!(
+            "{k:>32}: {:>4} dispatches, {:.3} ms",
+            t.dispatches,
+            t.seconds * 1e3
+        );
+    }
+    let get = |name: &str| {
+        times
+            .iter()
+            .find(|(k, _)| *k == name)
+            .map(|(_, t)| *t)
+            .unwrap_or_else(|| panic!("{name} not timed: {times:?}"))
+    };
+    for name in [
+        "generate",
+        "traverse_intersect",
+        "shadow",
+        "shade",
+        "materials",
+        "compact_scan",
+        "save",
+    ] {
+        let t = get(name);
+        assert!(t.dispatches >= stats.passes as u64, "{name}: {t:?}");
+        assert!(t.seconds.is_finite() && t.seconds >= 0.0, "{name}: {t:?}");
+    }
+    assert!(get("traverse_intersect").seconds > 0.0);
+}

@@ -156,3 +156,53 @@ fn gpu_hits_equal_cpu_hits_on_the_cornell_teapot() {
         check_all("cornell-teapot random", &mut gpu, &scene, &rays);
     }
 }
+
+/// Occlusion queries (the any-hit exit of every traversal kernel) agree with the CPU's any-hit
+/// trace on whether each ray is blocked, and a reported hit is a real hit of that ray within
+/// its interval; closest-hit tracing afterwards is unaffected by the any-hit flag.
+#[test]
+fn gpu_occlusion_equals_cpu_any_hit() {
+    let Some(mut gpu) = device() else { return };
+    let scene = generated_mesh();
+    let mut rays = random_rays(&scene, 20_000, 4321);
+    // Finite intervals, as shadow rays have: about half the rays end before their hit.
+    let mut r = Rnd(5);
+    for ray in &mut rays {
+        *ray = Ray::new(ray.o(), ray.d(), 0.0, 0.05 + 1.5 * r.f());
+    }
+    let mut want = 0usize;
+    let blocked: Vec<bool> = rays
+        .iter()
+        .map(|ray| {
+            let h = candela_core::accel::traverse::trace(&scene.tree, &scene.tris, ray, true);
+            want += h.is_hit() as usize;
+            h.is_hit()
+        })
+        .collect();
+    assert!(want > 1000 && want < rays.len() - 1000, "{want} blocked");
+    gpu.load_scene(&scene).unwrap();
+    for (label, mode, kernel) in [
+        ("merged", TraversalMode::Merged, MergedKernel::PerRay),
+        (
+            "persistent",
+            TraversalMode::Merged,
+            MergedKernel::Persistent,
+        ),
+        ("split", TraversalMode::Split, MergedKernel::PerRay),
+    ] {
+        gpu.set_merged_kernel(kernel);
+        let mut hits = vec![Hit::MISS; rays.len()];
+        gpu.occlusion(&rays, &mut hits, mode).unwrap();
+        for (i, (h, &b)) in hits.iter().zip(&blocked).enumerate() {
+            assert_eq!(h.is_hit(), b, "{label}: ray {i}: {h:?}");
+            if h.is_hit() {
+                assert!(
+                    h.t >= rays[i].t_min && h.t <= rays[i].t_max,
+                    "{label}: {h:?}"
+                );
+            }
+        }
+    }
+    gpu.set_merged_kernel(MergedKernel::PerRay);
+    check_all("after occlusion", &mut gpu, &scene, &rays);
+}

@@ -286,26 +286,7 @@ pub fn render<D: Device, H: Host>(
         frame.rays_per_pixel = schedule.rays_per_pixel();
         device.begin_pass(&frame, &batch)?;
         device.generate_rays()?;
-        for _bounce in 0..frame.max_depth {
-            if device.alive_paths()? == 0 {
-                break;
-            }
-            match settings.traversal {
-                TraversalMode::Merged => device.traverse_intersect()?,
-                TraversalMode::Split => {
-                    // kd-restart loop; every round resolves or advances each ray.
-                    for _round in 0..4096 {
-                        device.traverse()?;
-                        if device.intersect()? == 0 {
-                            break;
-                        }
-                    }
-                }
-            }
-            device.shadow()?;
-            device.shade()?;
-            device.materials()?;
-        }
+        device.run_bounces(frame.max_depth, settings.traversal)?;
         device.save()?;
         batch_out.clear();
         batch_out.resize(batch.len(), TileRecord::new(0));

@@ -1,11 +1,12 @@
 //! GPU benchmark: Mrays/s of the traversal kernels (split, merged, persistent threads) on
 //! primary, diffuse-bounce and shadow rays, and path-tracing samples/s plus time to relMSE
-//! 1e-3 / 1e-4 against the references, on cornell-teapot and conference. Prints a table last
+//! 1e-3 / 1e-4 against the references, on cornell-teapot and conference; pt samples/s at depth
+//! 8 and 32 for the bounce-loop variants, and GPU time per kernel. Prints a table last
 //! and writes CSV files to `--out`.
 //!
 //! ```text
 //! bench_wgpu [--scenes DIR] [--references DIR] [--out DIR] [--width W --height H]
-//!            [--time-budget S] [--repeats N] [--scene NAME]...
+//!            [--time-budget S] [--repeats N] [--throughput-spp N] [--scene NAME]...
 //! ```
 //! Defaults: `/work/shared/scenes`, `/work/shared/references`, `bench-wgpu-out`, 1024×768,
 //! 120 s of rendering per scene, 5 repetitions per ray kernel. Headless; needs no Rust
@@ -33,6 +34,7 @@ struct Args {
     height: u32,
     budget: f64,
     repeats: u32,
+    throughput_spp: u32,
     names: Vec<String>,
 }
 
@@ -45,6 +47,7 @@ fn parse() -> Result<Args, String> {
         height: 768,
         budget: 120.0,
         repeats: 5,
+        throughput_spp: 64,
         names: Vec::new(),
     };
     let mut it = std::env::args().skip(1);
@@ -60,8 +63,9 @@ fn parse() -> Result<Args, String> {
             "--time-budget" => a.budget = num(val()?)?,
             "--repeats" => a.repeats = num(val()?)?.max(1.0) as u32,
             "--scene" => a.names.push(val()?),
+            "--throughput-spp" => a.throughput_spp = num(val()?)?.max(1.0) as u32,
             "-h" | "--help" => {
-                println!("bench_wgpu [--scenes DIR] [--references DIR] [--out DIR] [--width W --height H] [--time-budget S] [--repeats N] [--scene NAME]...");
+                println!("bench_wgpu [--scenes DIR] [--references DIR] [--out DIR] [--width W --height H] [--time-budget S] [--repeats N] [--throughput-spp N] [--scene NAME]...");
                 std::process::exit(0);
             }
             _ => return Err(format!("unknown flag {flag}")),
@@ -152,6 +156,107 @@ fn time_to(points: &[(f64, f64)], target: f64) -> Option<f64> {
         .map(|(t, _)| *t)
 }
 
+/// Samples/s of fixed-spp pt renders at depth 8 and 32 for the bounce-loop variants, then one
+/// profiled render at depth 8: GPU time per kernel (timestamp queries).
+fn throughput(
+    dev: &mut WgpuDevice,
+    scene: &PreparedScene,
+    name: &str,
+    a: &Args,
+    csv: &mut String,
+    table: &mut Vec<String>,
+) -> Result<(), String> {
+    let adapter = dev.info().name;
+    let pixels = (a.width * a.height) as f64;
+    // Enough samples for ~1 s per render on an H100 on cornell-teapot.
+    let spp = a.throughput_spp;
+    let settings = |depth: u32| RenderSettings {
+        width: a.width,
+        height: a.height,
+        seed: 1,
+        min_spp: spp,
+        max_spp: spp,
+        error: 0.0,
+        max_depth: depth,
+        ..RenderSettings::default()
+    };
+    let mut line = format!("{name:<15}");
+    for depth in [8u32, 32] {
+        for variant in ["step", "indirect", "unchecked"] {
+            match variant {
+                "step" => dev.set_bounce_chunk(0),
+                _ => dev.set_bounce_chunk(4),
+            }
+            if variant == "unchecked" {
+                // SAFETY: the scene comes straight from PreparedScene::new.
+                #[allow(unsafe_code)]
+                unsafe {
+                    dev.disable_runtime_checks()
+                };
+            } else {
+                dev.enable_runtime_checks();
+            }
+            // Warm-up (pipeline creation after a checks change), then the timed render.
+            let warm = RenderSettings {
+                min_spp: 1,
+                max_spp: 1,
+                ..settings(depth)
+            };
+            driver::render(dev, scene, &warm, &mut SilentHost).map_err(|e| e.to_string())?;
+            let t = Instant::now();
+            let (_, st) = driver::render(dev, scene, &settings(depth), &mut SilentHost)
+                .map_err(|e| e.to_string())?;
+            let secs = t.elapsed().as_secs_f64();
+            let sps = spp as f64 * pixels / secs;
+            let rps = st.rays as f64 / secs;
+            eprintln!(
+                "{name} throughput depth {depth} {variant:9} {spp} spp {secs:.3} s {:.1} M samples/s {:.0} Mrays/s",
+                sps / 1e6,
+                rps / 1e6
+            );
+            let _ = writeln!(
+                csv,
+                "\"{adapter}\",{name},{variant},{depth},{spp},{secs:.4},{sps:.1},{rps:.1}"
+            );
+            let _ = write!(line, " d{depth} {variant} {:.1}", sps / 1e6);
+        }
+    }
+    dev.enable_runtime_checks();
+    dev.set_bounce_chunk(4);
+    table.push(line);
+    // Where the GPU time goes (timestamps around every compute pass).
+    if dev.set_profiling(true).is_ok() {
+        let s = RenderSettings {
+            max_spp: spp.min(16),
+            min_spp: spp.min(16),
+            ..settings(8)
+        };
+        driver::render(dev, scene, &s, &mut SilentHost).map_err(|e| e.to_string())?;
+        let times = dev.kernel_times();
+        dev.set_profiling(false).map_err(|e| e.to_string())?;
+        let total: f64 = times.iter().map(|(_, t)| t.seconds).sum();
+        let mut prof = format!(
+            "{name:<15} GPU time by kernel, depth 8, {} spp, {:.1} ms:",
+            spp.min(16),
+            total * 1e3
+        );
+        let mut sorted = times.clone();
+        sorted.sort_by(|x, y| y.1.seconds.total_cmp(&x.1.seconds));
+        for (k, t) in &sorted {
+            let _ = write!(prof, " {k} {:.1}%", 100.0 * t.seconds / total);
+            let _ = writeln!(
+                csv,
+                "\"{adapter}\",{name},kernel:{k},8,{},{:.6},{},",
+                spp.min(16),
+                t.seconds,
+                t.dispatches
+            );
+        }
+        table.push(prof);
+    }
+    Ok(())
+}
+
 fn main() {
     if let Err(e) = run() {
         eprintln!("bench_wgpu: {e}");
@@ -168,6 +273,9 @@ fn run() -> Result<(), String> {
     let mut rays_csv = String::from("adapter,scene,rays,kernel,count,seconds,mrays_per_s\n");
     let mut pt_csv = String::from("adapter,scene,width,height,spp,seconds,samples_per_s,relmse\n");
     let mut table = Vec::new();
+    let mut tp_csv =
+        String::from("adapter,scene,variant,max_depth,spp,seconds,samples_per_s,rays_per_s\n");
+    let mut tp_table = Vec::new();
     for name in &a.names {
         let obj = a.scenes.join(name).join(format!("{name}.obj"));
         let loaded = candela_io::load_obj(&obj).map_err(|e| format!("{}: {e}", obj.display()))?;
@@ -203,9 +311,12 @@ fn run() -> Result<(), String> {
             ] {
                 dev.set_merged_kernel(mk);
                 // One warm-up, then the timed repetitions.
-                dev.bench_trace(rays, mode, 1).map_err(|e| e.to_string())?;
+                // Shadow rays are occlusion queries (any hit); the others want the closest hit.
+                let any_hit = set == "shadow";
+                dev.bench_trace(rays, mode, 1, any_hit)
+                    .map_err(|e| e.to_string())?;
                 let s = dev
-                    .bench_trace(rays, mode, a.repeats)
+                    .bench_trace(rays, mode, a.repeats, any_hit)
                     .map_err(|e| e.to_string())?;
                 let n = rays.len().min(dev.info().max_paths as usize);
                 let mr = n as f64 / s / 1e6;
@@ -221,6 +332,7 @@ fn run() -> Result<(), String> {
             }
         }
         dev.set_merged_kernel(MergedKernel::PerRay);
+        throughput(&mut dev, &scene, name, &a, &mut tp_csv, &mut tp_table)?;
         // Path tracing: doubling fixed-spp renders until the time budget is spent.
         let reference_path = a.references.join(name).join("512x384/reference.exr");
         let reference = candela_io::read_exr(&reference_path).ok();
@@ -272,7 +384,11 @@ fn run() -> Result<(), String> {
         row.push(fmt(time_to(&points, 1e-4)));
         table.push(row);
     }
-    for (file, body) in [("rays.csv", &rays_csv), ("pt.csv", &pt_csv)] {
+    for (file, body) in [
+        ("rays.csv", &rays_csv),
+        ("pt.csv", &pt_csv),
+        ("throughput.csv", &tp_csv),
+    ] {
         let p = a.out.join(file);
         std::fs::write(&p, body).map_err(|e| format!("{}: {e}", p.display()))?;
     }
@@ -292,6 +408,10 @@ fn run() -> Result<(), String> {
             r[11],
             r[12]
         );
+    }
+    println!("pt throughput at {}x{}, M samples/s (variants: step = lane count read back every bounce; indirect = 4 bounces per submission, indirect dispatch; unchecked = indirect without shader runtime checks)", a.width, a.height);
+    for r in &tp_table {
+        println!("{r}");
     }
     println!("csv: {}", a.out.display());
     Ok(())
