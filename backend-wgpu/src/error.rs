@@ -31,6 +31,15 @@ pub enum WgpuError {
     SizeMismatch(&'static str),
     /// A feature this backend does not implement yet.
     Unsupported(&'static str),
+    /// A kernel binds more storage buffers than the device allows per shader stage.
+    TooManyStorageBuffers {
+        /// The kernel's entry point.
+        kernel: &'static str,
+        /// Storage buffers it binds.
+        needed: u32,
+        /// The device's `max_storage_buffers_per_shader_stage`.
+        allowed: u32,
+    },
 }
 
 impl std::fmt::Display for WgpuError {
@@ -55,6 +64,16 @@ impl std::fmt::Display for WgpuError {
                 write!(f, "wgpu device: {what} called before it was set up")
             }
             WgpuError::SizeMismatch(what) => write!(f, "wgpu device: {what} has the wrong length"),
+            WgpuError::TooManyStorageBuffers {
+                kernel,
+                needed,
+                allowed,
+            } => write!(
+                f,
+                "wgpu: kernel {kernel} binds {needed} storage buffers, more than the device's \
+                 max_storage_buffers_per_shader_stage ({allowed}); hybrid mode needs a device \
+                 created with at least {needed} (WgpuDevice::new asks for the adapter's limits)"
+            ),
             WgpuError::Unsupported(what) => {
                 write!(f, "wgpu device: {what} is not implemented on this backend yet (use --backend cpu)")
             }

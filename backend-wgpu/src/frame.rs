@@ -189,4 +189,24 @@ impl FrameBuffers {
     pub fn is_bound(&self) -> bool {
         !self.groups.is_empty()
     }
+
+    // ---- hybrid mode (`crate::hybrid`) ----
+
+    /// The frame's or scene's buffer behind `binding` at parity `p`; `None` for the hybrid-mode
+    /// bindings (`candela_shaders::HYBRID_BINDINGS`), which `crate::hybrid` owns.
+    pub(crate) fn shared_resource<'a>(
+        &'a self,
+        binding: u32,
+        p: usize,
+        scene: &'a SceneBuffers,
+    ) -> Option<&'a wgpu::Buffer> {
+        (!candela_shaders::HYBRID_BINDINGS.contains(&binding))
+            .then(|| self.resource(binding, p, scene))
+    }
+
+    /// Adds (or replaces) the bind group of a kernel [`FrameBuffers::bind`] does not make (the
+    /// hybrid kernels). [`FrameBuffers::bind`] drops them again.
+    pub(crate) fn insert_group(&mut self, k: Kernel, p: usize, group: wgpu::BindGroup) {
+        self.groups.insert((k, p), group);
+    }
 }

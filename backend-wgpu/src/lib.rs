@@ -33,6 +33,7 @@
 pub mod error;
 pub mod frame;
 pub mod gpu;
+pub mod hybrid;
 pub mod profile;
 pub mod programs;
 pub mod scene;
@@ -128,6 +129,8 @@ pub struct WgpuDevice {
     pass_open: bool,
     rays: u64,
     invalid: u64,
+    /// Hybrid mode: the cache, its buffers and counters (`hybrid.rs`).
+    hybrid: hybrid::Hybrid,
     /// Bounces recorded per submission by `run_bounces`.
     bounce_chunk: u32,
     /// Shader runtime checks (bounds checks, loop bounding) on; see `set_runtime_checks`.
@@ -212,6 +215,7 @@ impl WgpuDevice {
             bounce_chunk: 4,
             runtime_checks: true,
             profiler: None,
+            hybrid: hybrid::Hybrid::default(),
         }
     }
 
@@ -610,6 +614,7 @@ impl WgpuDevice {
         let c = self.read_ctrl()?;
         self.rays += c[ctrl::RAYS] as u64 + c[ctrl::SHADOW] as u64;
         self.invalid += c[ctrl::INVALID] as u64;
+        self.hybrid.account(&c);
         self.pass_open = false;
         Ok(())
     }
@@ -823,6 +828,7 @@ impl Device for WgpuDevice {
             .write_buffer(&f.camera, 0, bytemuck::bytes_of(camera));
         self.rays = 0;
         self.invalid = 0;
+        self.hybrid.begin_frame();
         self.pass_open = false;
         Ok(())
     }
@@ -898,7 +904,8 @@ impl Device for WgpuDevice {
     }
 
     fn shade(&mut self) -> Result<(), WgpuError> {
-        self.submit("shade", &[Op::Run(Kernel::Shade, self.alive)])
+        let k = self.shade_kernel()?;
+        self.submit("shade", &[Op::Run(k, self.alive)])
     }
 
     fn materials(&mut self) -> Result<(), WgpuError> {
@@ -932,11 +939,19 @@ impl Device for WgpuDevice {
             return Ok(());
         }
         self.write_dispatch_args(self.alive)?;
+        let shade = self.shade_kernel()?;
         let mut done = 0;
         let mut previous = None;
         while done < bounces {
             let k = self.bounce_chunk.min(bounces - done);
-            let ops: Vec<Op> = (0..k).flat_map(|_| WgpuDevice::BOUNCE_INDIRECT).collect();
+            // Hybrid frames shade with the cache (`shade_hybrid`).
+            let ops: Vec<Op> = (0..k)
+                .flat_map(|_| WgpuDevice::BOUNCE_INDIRECT)
+                .map(|op| match op {
+                    Op::RunIndirect(Kernel::Shade, at) => Op::RunIndirect(shade, at),
+                    op => op,
+                })
+                .collect();
             self.submit("bounces", &ops)?;
             done += k;
             let probe = self.probe_alive()?;
@@ -985,26 +1000,28 @@ impl Device for WgpuDevice {
         Ok(DeviceCounters {
             rays: self.rays,
             invalid_samples: self.invalid,
-            cache_hits: 0,
-            cache_misses: 0,
+            cache_hits: self.hybrid.hits,
+            cache_misses: self.hybrid.misses,
         })
     }
 
-    fn gbuffer(&mut self, _out: &mut [GBufferTexel]) -> Result<(), WgpuError> {
-        Err(WgpuError::Unsupported("hybrid mode (G-buffer pass)"))
+    fn gbuffer(&mut self, out: &mut [GBufferTexel]) -> Result<(), WgpuError> {
+        self.gbuffer_impl(out)
     }
 
     fn gather(
         &mut self,
-        _points: &[CachePoint],
-        _strat: &Stratification,
-        _out: &mut [GatherSample],
+        points: &[CachePoint],
+        strat: &Stratification,
+        out: &mut [GatherSample],
     ) -> Result<(), WgpuError> {
-        Err(WgpuError::Unsupported("hybrid mode (irradiance gather)"))
+        self.gather_impl(points, strat, out)
     }
 
-    fn upload_cache(&mut self, _cache: &IrradianceCache) -> Result<(), WgpuError> {
-        Err(WgpuError::Unsupported("hybrid mode (irradiance cache)"))
+    /// Uploads the records and the hash grid; the GPU looks up through the grid whatever
+    /// `cache.kind` is (identical answers by construction, see [`hybrid::CacheBuffers`]).
+    fn upload_cache(&mut self, cache: &IrradianceCache) -> Result<(), WgpuError> {
+        self.upload_cache_impl(cache)
     }
 
     fn trace(

@@ -23,18 +23,37 @@ pub struct Programs {
     pub stack: u32,
     /// Feature bits the pipelines were specialised for.
     pub features: u32,
+    /// Shader runtime checks on (see [`Programs::new`]).
+    checks: bool,
     programs: HashMap<Kernel, Program>,
 }
 
 impl Programs {
-    /// Compiles every kernel; `checks` keeps wgpu's shader runtime checks (injected bounds
-    /// checks and loop bounding, see `WgpuDevice::set_runtime_checks`).
+    /// Compiles every kernel of [`Kernel::ALL`] (the hybrid mode's are added on demand with
+    /// [`Programs::add`]); `checks` keeps wgpu's shader runtime checks (injected bounds checks
+    /// and loop bounding, see `WgpuDevice::set_runtime_checks`).
     pub fn new(gpu: &Gpu, stack: u32, features: u32, checks: bool) -> Result<Programs, WgpuError> {
+        let mut p = Programs {
+            stack,
+            features,
+            checks,
+            programs: HashMap::new(),
+        };
+        p.add(gpu, &Kernel::ALL)?;
+        Ok(p)
+    }
+
+    /// Compiles those of `kernels` not compiled yet, for the same configuration.
+    pub fn add(&mut self, gpu: &Gpu, kernels: &[Kernel]) -> Result<(), WgpuError> {
+        let (stack, features, checks) = (self.stack, self.features, self.checks);
+        let programs = &mut self.programs;
         gpu.scoped(|| {
             let constants = feature_constants(features);
             let mut modules = HashMap::new();
-            let mut programs = HashMap::new();
-            for k in Kernel::ALL {
+            for &k in kernels {
+                if programs.contains_key(&k) {
+                    continue;
+                }
                 let m = k.module();
                 let module = modules.entry(m.name).or_insert_with(|| {
                     let src = source(m, stack);
@@ -104,17 +123,19 @@ impl Programs {
                         });
                 programs.insert(k, Program { pipeline, layout });
             }
-            Ok(Programs {
-                stack,
-                features,
-                programs,
-            })
+            Ok(())
         })
+    }
+
+    /// Whether `k` is compiled.
+    pub fn has(&self, k: Kernel) -> bool {
+        self.programs.contains_key(&k)
     }
 
     /// The program of `k`.
     pub fn get(&self, k: Kernel) -> &Program {
-        // Every kernel is inserted by `new`.
+        // `new` inserts every kernel of `Kernel::ALL`; the hybrid ones are added (`add`) before
+        // anything dispatches them.
         &self.programs[&k]
     }
 }

@@ -20,9 +20,11 @@
 //! | `surface.wgsl` | scene access: materials, surface points |
 //! | `lights.wgsl` | emitter sampling, next-event samples, MIS |
 //! | `bindings.wgsl` | every buffer binding (a kernel binds the subset it uses, [`Kernel::bindings`]) |
+//! | `irradiance.wgsl` | hybrid mode only ([`HYBRID_SHARED`]): the irradiance-cache lookup (hash grid, weights, selection) |
 //!
 //! Stage files: `generate`, `compact`, `trace_merged`, `trace_persistent`, `traverse`,
-//! `intersect`, `shadow`, `shade`, `materials`, `save`.
+//! `intersect`, `shadow`, `shade`, `materials`, `save`, and `hybrid` (the hybrid mode's G-buffer,
+//! gather, cached-shading and probe kernels, [`Kernel::HYBRID`]).
 
 pub mod records;
 
@@ -93,6 +95,10 @@ wgsl! {
     MATERIALS = "materials";
     /// Stage 7.
     SAVE = "save";
+    /// Hybrid mode: the irradiance-cache lookup (shared by the hybrid kernels only).
+    IRRADIANCE = "irradiance";
+    /// Hybrid mode: G-buffer, gather, shading with the cache, lookup probe.
+    HYBRID = "hybrid";
 }
 
 /// The shared modules every stage source starts with (after the prelude).
@@ -112,7 +118,12 @@ pub const STAGES: &[Module] = &[
     SHADE,
     MATERIALS,
     SAVE,
+    HYBRID,
 ];
+
+/// Modules only the [`HYBRID`] stage file adds after [`SHARED`] (so that no path-tracing stage
+/// carries cache code).
+pub const HYBRID_SHARED: &[Module] = &[IRRADIANCE];
 
 /// The traversal stack size used when none is given (`accel::MAX_DEPTH`).
 pub const DEFAULT_STACK: u32 = 64;
@@ -126,10 +137,12 @@ pub fn prelude(stack: u32) -> String {
     )
 }
 
-/// The full source of stage file `stage`: prelude, shared modules, stage file.
+/// The full source of stage file `stage`: prelude, shared modules (plus [`HYBRID_SHARED`] for
+/// [`HYBRID`]), stage file.
 pub fn source(stage: Module, stack: u32) -> String {
     let mut s = prelude(stack);
-    for m in SHARED.iter().chain(std::iter::once(&stage)) {
+    let extra: &[Module] = if stage == HYBRID { HYBRID_SHARED } else { &[] };
+    for m in SHARED.iter().chain(extra).chain(std::iter::once(&stage)) {
         s.push_str("// ---- ");
         s.push_str(m.name);
         s.push_str(".wgsl ----\n");
@@ -140,9 +153,13 @@ pub fn source(stage: Module, stack: u32) -> String {
 }
 
 /// Binding numbers of `bindings.wgsl` that are uniforms.
-pub const UNIFORM_BINDINGS: &[u32] = &[0, 1, 2];
+pub const UNIFORM_BINDINGS: &[u32] = &[0, 1, 2, 20, 26];
 /// Binding numbers of `bindings.wgsl` that are read-only storage.
-pub const READ_ONLY_BINDINGS: &[u32] = &[4, 5, 6];
+pub const READ_ONLY_BINDINGS: &[u32] = &[4, 5, 6, 22, 24, 25];
+
+/// The bindings of `bindings.wgsl` only the hybrid kernels use (20–26: batch uniform, G-buffer,
+/// gather points and samples, cache records, grid and uniform).
+pub const HYBRID_BINDINGS: std::ops::RangeInclusive<u32> = 20..=26;
 
 /// One compute entry point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -177,10 +194,23 @@ pub enum Kernel {
     SaveFlush,
     /// Stage 7: accumulate and reduce per tile.
     Save,
+    /// Hybrid mode: one G-buffer texel per pixel of a batch.
+    GBuffer,
+    /// Hybrid mode: the gather paths of a batch (`integrator::generate_gather`).
+    GatherGenerate,
+    /// Hybrid mode: the first-hit distance of each gather ray (after the first traversal).
+    GatherFirstHit,
+    /// Hybrid mode: the batch's gather samples (after the last bounce).
+    GatherFinish,
+    /// Hybrid mode, stage 5: shading with irradiance-cache lookups.
+    ShadeHybrid,
+    /// Hybrid mode: cache lookups at host-given points (tests, debugging).
+    CacheProbe,
 }
 
 impl Kernel {
-    /// Every kernel.
+    /// Every path-tracing kernel: what every scene compiles and binds. The hybrid mode's
+    /// kernels are [`Kernel::HYBRID`].
     pub const ALL: [Kernel; 15] = [
         Kernel::Generate,
         Kernel::CompactScan,
@@ -198,6 +228,30 @@ impl Kernel {
         Kernel::SaveFlush,
         Kernel::Save,
     ];
+
+    /// The hybrid mode's kernels (stage file `hybrid`), built only once a render needs them.
+    /// [`Kernel::ShadeHybrid`] binds 10 storage buffers, more than WebGPU's default limit of 8.
+    pub const HYBRID: [Kernel; 6] = [
+        Kernel::GBuffer,
+        Kernel::GatherGenerate,
+        Kernel::GatherFirstHit,
+        Kernel::GatherFinish,
+        Kernel::ShadeHybrid,
+        Kernel::CacheProbe,
+    ];
+
+    /// Whether the kernel is one of [`Kernel::HYBRID`].
+    pub fn is_hybrid(self) -> bool {
+        Kernel::HYBRID.contains(&self)
+    }
+
+    /// Storage buffers (not uniforms) the kernel binds.
+    pub fn storage_bindings(self) -> usize {
+        self.bindings()
+            .iter()
+            .filter(|b| !UNIFORM_BINDINGS.contains(b))
+            .count()
+    }
 
     /// The WGSL entry point (also the pipeline label).
     pub fn entry_point(self) -> &'static str {
@@ -217,6 +271,12 @@ impl Kernel {
             Kernel::Materials => "materials",
             Kernel::SaveFlush => "save_flush",
             Kernel::Save => "save",
+            Kernel::GBuffer => "gbuffer",
+            Kernel::GatherGenerate => "gather_generate",
+            Kernel::GatherFirstHit => "gather_first_hit",
+            Kernel::GatherFinish => "gather_finish",
+            Kernel::ShadeHybrid => "shade_hybrid",
+            Kernel::CacheProbe => "cache_probe",
         }
     }
 
@@ -236,6 +296,12 @@ impl Kernel {
             Kernel::Shade => SHADE,
             Kernel::Materials => MATERIALS,
             Kernel::SaveFlush | Kernel::Save => SAVE,
+            Kernel::GBuffer
+            | Kernel::GatherGenerate
+            | Kernel::GatherFirstHit
+            | Kernel::GatherFinish
+            | Kernel::ShadeHybrid
+            | Kernel::CacheProbe => HYBRID,
         }
     }
 
@@ -259,6 +325,12 @@ impl Kernel {
             Kernel::Materials => &[0, 2, 3, 4, 5, 6, 10, 11, 12],
             Kernel::SaveFlush => &[3, 9, 11],
             Kernel::Save => &[0, 3, 7, 8, 9],
+            Kernel::GBuffer => &[0, 1, 2, 4, 5, 6, 20, 21],
+            Kernel::GatherGenerate => &[0, 10, 11, 20, 22],
+            Kernel::GatherFirstHit => &[3, 11, 12, 23],
+            Kernel::GatherFinish => &[9, 20, 23],
+            Kernel::ShadeHybrid => &[0, 2, 3, 4, 5, 6, 10, 11, 12, 13, 24, 25, 26],
+            Kernel::CacheProbe => &[20, 22, 23, 24, 25, 26],
         }
     }
 }

@@ -1,13 +1,17 @@
 //! Each kernel's declared binding list ([`Kernel::bindings`]) is exactly what naga finds the
-//! entry point using, and no kernel binds more storage buffers than the default limit (8).
+//! entry point using, no path-tracing kernel binds more storage buffers than the default limit
+//! (8), and only the hybrid kernels bind the hybrid-mode buffers (the hybrid shade stage binds
+//! 10 storage buffers; the wgpu backend checks the adapter's limit before building it).
 
 use std::collections::BTreeSet;
 
-use candela_shaders::{source, Kernel, DEFAULT_STACK, READ_ONLY_BINDINGS, UNIFORM_BINDINGS};
+use candela_shaders::{
+    source, Kernel, DEFAULT_STACK, HYBRID_BINDINGS, READ_ONLY_BINDINGS, UNIFORM_BINDINGS,
+};
 
 #[test]
 fn kernel_binding_lists_are_exact() {
-    for k in Kernel::ALL {
+    for k in Kernel::ALL.into_iter().chain(Kernel::HYBRID) {
         let src = source(k.module(), DEFAULT_STACK);
         let module = naga::front::wgsl::parse_str(&src).unwrap();
         let info = naga::valid::Validator::new(
@@ -34,7 +38,14 @@ fn kernel_binding_lists_are_exact() {
             .iter()
             .filter(|b| !UNIFORM_BINDINGS.contains(b))
             .count();
-        assert!(storage <= 8, "{k:?} binds {storage} storage buffers");
+        assert_eq!(storage, k.storage_bindings(), "{k:?}");
+        let limit = if k == Kernel::ShadeHybrid { 10 } else { 8 };
+        assert!(storage <= limit, "{k:?} binds {storage} storage buffers");
+        assert_eq!(
+            k.is_hybrid(),
+            declared.iter().any(|b| HYBRID_BINDINGS.contains(b)),
+            "{k:?}: hybrid bindings"
+        );
         // Access modes: the read-only list matches the declarations.
         for (_, g) in module.global_variables.iter() {
             if let (Some(b), naga::AddressSpace::Storage { access }) = (&g.binding, g.space) {

@@ -63,6 +63,59 @@ fn wgsl_records_match_rust() {
     use candela_shaders::SceneInfo;
 
     let l = Layouts::new();
+    {
+        use candela_core::irradiance::{CachePoint, CacheRecord, GBufferTexel};
+        use candela_shaders::records::{CacheInfo, HybridParams};
+        check!(l, "GBufferTexel", GBufferTexel, [position, normal]);
+        check!(l, "CachePoint", CachePoint, [position, normal, pixel]);
+        check!(
+            l,
+            "CacheRecord",
+            CacheRecord,
+            [position, normal, irradiance, rot_grad, trans_grad]
+        );
+        check!(
+            l,
+            "CacheInfo",
+            CacheInfo,
+            [
+                grid_origin,
+                grid_info,
+                kappa,
+                w_min,
+                front_delta,
+                normal_scale,
+                cos_lim,
+                max_records,
+                use_gradients,
+                refs_base,
+                record_count,
+                bucket_count,
+                _pad0,
+                _pad1
+            ]
+        );
+        check!(
+            l,
+            "HybridParams",
+            HybridParams,
+            [
+                base,
+                count,
+                point_base,
+                rays_per_point,
+                strat_m,
+                strat_n,
+                block_j,
+                block_k
+            ]
+        );
+        // CacheInfo's first 32 bytes are the hash grid's header.
+        assert_eq!(
+            std::mem::size_of::<candela_core::irradiance::HashGridHeader>(),
+            offset_of!(CacheInfo, kappa)
+        );
+    }
     check!(l, "Ray", Ray, [origin, t_min, dir, t_max]);
     check!(l, "Hit", Hit, [t, triangle, u, v]);
     check!(l, "TriVerts", TriVerts, [p0, p1, p2]);
@@ -168,6 +221,43 @@ fn wgsl_constants_match_rust() {
     assert_eq!(konst("CTRL_INVALID") as usize, ctrl::INVALID);
     assert_eq!(konst("CTRL_WORK") as usize, ctrl::WORK);
     assert_eq!(konst("CTRL_RAYS") as usize, ctrl::RAYS);
+    assert_eq!(konst("CTRL_CACHE_HITS") as usize, ctrl::CACHE_HITS);
+    assert_eq!(konst("CTRL_CACHE_MISSES") as usize, ctrl::CACHE_MISSES);
+    assert_eq!(konst("MODE_PT"), candela_core::integrator::MODE_PT);
+    assert_eq!(konst("MODE_HYBRID"), candela_core::integrator::MODE_HYBRID);
+    let hex = |src: &str, name: &str| -> u32 {
+        let line = src
+            .lines()
+            .find(|l| l.starts_with(&format!("const {name}: u32 = ")))
+            .unwrap_or_else(|| panic!("no const {name}"));
+        let v = line.split('=').nth(1).unwrap().trim().trim_end_matches(';');
+        u32::from_str_radix(v.trim_start_matches("0x").trim_end_matches('u'), 16).unwrap()
+    };
+    assert_eq!(
+        hex(candela_shaders::HYBRID.source, "GATHER_SEED_SALT"),
+        candela_core::integrator::cache_stages::GATHER_SEED_SALT
+    );
+    let irr = candela_shaders::IRRADIANCE.source;
+    let line = irr
+        .lines()
+        .find(|l| l.starts_with("const SEL_CAP"))
+        .unwrap();
+    assert!(line.contains(&format!(
+        "= {}u;",
+        candela_core::irradiance::MAX_RECORDS_CAP
+    )));
+    let line = irr
+        .lines()
+        .find(|l| l.starts_with("const REF_LEVEL_SHIFT"))
+        .unwrap();
+    assert!(line.contains(&format!(
+        "= {}u;",
+        candela_core::irradiance::REF_LEVEL_SHIFT
+    )));
+    assert_eq!(
+        hex(irr, "REF_INDEX_MASK"),
+        (1 << candela_core::irradiance::REF_LEVEL_SHIFT) - 1
+    );
     let kd = candela_shaders::KDTREE.source;
     let line = kd
         .lines()

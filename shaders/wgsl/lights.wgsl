@@ -85,3 +85,55 @@ fn power_heuristic(a: f32, b: f32) -> f32 {
     }
     return 0.0;
 }
+
+// integrator::shade, emission: `l` plus the emission seen at the hit (one-sided, from the front
+// face), MIS-weighted against light sampling unless the ray came from a delta lobe; a gather
+// ray's first hit skips it (direct light is NEE's).
+fn add_emission(l_in: vec3<f32>, path: PathState, ray: Ray, hit: Hit, v: Vertex) -> vec3<f32> {
+    var l = l_in;
+    if is_emissive(v.material) && (path.flags & PATH_GATHER_FIRST) == 0u {
+        let d = ray.dir;
+        let cos_y = -dot3(v.sp.ng, d) / length3(d);
+        if cos_y > 0.0 {
+            let le = v.material.emission.xyz;
+            var w = 1.0;
+            if (path.flags & PATH_SPECULAR) == 0u {
+                let dist2 = hit.t * hit.t * dot3(d, d);
+                let p_light = light_pdf_area(le) * dist2 / cos_y;
+                w = power_heuristic(path.bsdf_pdf, f32(frame.shadow_rays) * p_light);
+            }
+            l += path.throughput * le * w;
+        }
+    }
+    return l;
+}
+
+// integrator::shade, direct light: `l` plus the unoccluded light samples of `mask`, MIS-weighted
+// against BSDF sampling, or at full weight at a vertex the cache answered (`full_weight`: its
+// diffuse lobe is never BSDF-sampled).
+fn add_direct(l_in: vec3<f32>, path: PathState, v: Vertex, mask: u32, full_weight: bool) -> vec3<f32> {
+    var l = l_in;
+    if mask != 0u && does_nee(path, v.material) {
+        let n = f32(frame.shadow_rays);
+        let count = min(frame.shadow_rays, 32u);
+        for (var k = 0u; k < count; k++) {
+            if (mask & (1u << k)) == 0u {
+                continue;
+            }
+            let s = nee_sample(path.rng_key, path.bounce, k, v);
+            if !s.ok {
+                continue;
+            }
+            let e = bsdf_eval(v.material, v.wo, to_local(v.frame, s.wi));
+            if e.value.x == 0.0 && e.value.y == 0.0 && e.value.z == 0.0 {
+                continue;
+            }
+            var w = 1.0;
+            if !full_weight {
+                w = power_heuristic(n * s.pdf, e.pdf);
+            }
+            l += path.throughput * e.value * s.le_over_p * (w / n);
+        }
+    }
+    return l;
+}

@@ -147,3 +147,64 @@ struct SceneInfo {
     normals_base: u32,
     tri_count: u32,
 }
+
+// ---- hybrid mode (irradiance cache) ----
+
+// candela_core::irradiance::GBufferTexel (32 bytes). position.w: 1 = valid Lambertian hit;
+// normal.w: the pixel footprint.
+struct GBufferTexel {
+    position: vec4<f32>,
+    normal: vec4<f32>,
+}
+
+// candela_core::irradiance::CachePoint (48 bytes). position.w: footprint; pixel: x, y, y·W + x,
+// kind.
+struct CachePoint {
+    position: vec4<f32>,
+    normal: vec4<f32>,
+    pixel: vec4<u32>,
+}
+
+// candela_core::irradiance::CacheRecord (144 bytes). position.w: radius R; gradients one row
+// per colour channel (xyz).
+struct CacheRecord {
+    position: vec4<f32>,
+    normal: vec4<f32>,
+    irradiance: vec4<f32>,
+    rot_grad: array<vec4<f32>, 3>,
+    trans_grad: array<vec4<f32>, 3>,
+}
+
+// candela_shaders::records::CacheInfo (80 bytes): the hash grid's header
+// (irradiance::HashGridHeader) and the interpolation parameters.
+struct CacheInfo {
+    // xyz: grid origin; w: level-0 cell side c0.
+    grid_origin: vec4<f32>,
+    // bucket mask, bit l = level l holds records, kappa (f32 bits), 1/c0 (f32 bits).
+    grid_info: vec4<u32>,
+    kappa: f32,
+    w_min: f32,
+    front_delta: f32,
+    normal_scale: f32,
+    cos_lim: f32,
+    max_records: u32,
+    use_gradients: u32,
+    // Words of `cache_grid`: [first, count] per bucket from 0, references from refs_base.
+    refs_base: u32,
+    record_count: u32,
+    bucket_count: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+// candela_shaders::records::HybridParams (32 bytes): the slice one hybrid dispatch covers.
+struct HybridParams {
+    base: u32,
+    count: u32,
+    point_base: u32,
+    rays_per_point: u32,
+    strat_m: u32,
+    strat_n: u32,
+    block_j: u32,
+    block_k: u32,
+}

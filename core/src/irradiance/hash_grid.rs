@@ -7,6 +7,10 @@
 //! `cell_scale · r` wide, referenced in every cell its influence box overlaps (at most 2 per axis
 //! for `cell_scale ≥ 2`). A query reads one cell per non-empty level.
 //!
+//! Cell coordinates are `floor((x − o) · (1/c))` with `1/c = (1/c₀)·2^−ℓ`: a subtraction and a
+//! multiplication, both correctly rounded in IEEE and in WGSL, so a GPU finds exactly the cell the
+//! CPU finds (a division would be allowed 2.5 ULP of error there and could pick a neighbour cell).
+//!
 //! The cells are hashed into `2^b` buckets without keys: a bucket holds the references of every
 //! cell that hashes to it, de-duplicated. Each reference carries its level in its top bits
 //! (`level << 27 | record`), and a query at level `ℓ` skips the others, so a record is never
@@ -54,7 +58,8 @@ impl Default for HashGridParams {
 pub struct HashGridHeader {
     /// xyz: grid origin. w: level-0 cell side `c₀` (level `ℓ`: `c₀·2^ℓ`).
     pub origin: [f32; 4],
-    /// `[bucket mask (buckets − 1), bit ℓ set = level ℓ holds records, κ as f32 bits, 0]`.
+    /// `[bucket mask (buckets − 1), bit ℓ set = level ℓ holds records, κ as f32 bits,
+    /// 1/c₀ as f32 bits]`.
     pub info: [u32; 4],
 }
 
@@ -71,10 +76,16 @@ pub struct HashGrid {
     pub kappa: f32,
 }
 
-/// The cell of `x` at cell side `c` (coordinates relative to `o`).
+/// `2^−level` exactly (`level ≤ 31`).
 #[inline]
-fn cell_of(x: Vec3, o: Vec3, c: f32) -> [i32; 3] {
-    let q = (x - o) / c;
+pub fn level_scale(level: u32) -> f32 {
+    f32::from_bits((127 - level.min(31)) << 23)
+}
+
+/// The cell of `x` for the inverse cell side `inv_c` (coordinates relative to `o`).
+#[inline]
+fn cell_of(x: Vec3, o: Vec3, inv_c: f32) -> [i32; 3] {
+    let q = (x - o) * inv_c;
     [
         math::floor(q.x) as i32,
         math::floor(q.y) as i32,
@@ -121,12 +132,13 @@ impl HashGrid {
                 refs: Vec::new(),
                 header: HashGridHeader {
                     origin: [0.0, 0.0, 0.0, 1.0],
-                    info: [0, 0, kappa.to_bits(), 0],
+                    info: [0, 0, kappa.to_bits(), 1.0f32.to_bits()],
                 },
                 kappa,
             };
         }
         let c0 = r_min * scale;
+        let inv_c0 = 1.0 / c0;
         // (key, ref) pairs, key = (level, cell).
         let mut pairs: Vec<([i32; 4], u32)> = Vec::new();
         let mut level_mask = 0u32;
@@ -139,9 +151,9 @@ impl HashGrid {
                 level += 1;
             }
             level_mask |= 1 << level;
-            let c = c0 * (1u32 << level) as f32;
-            let a = cell_of(r.p() - Vec3::splat(ri), lo, c);
-            let b = cell_of(r.p() + Vec3::splat(ri), lo, c);
+            let inv_c = inv_c0 * level_scale(level);
+            let a = cell_of(r.p() - Vec3::splat(ri), lo, inv_c);
+            let b = cell_of(r.p() + Vec3::splat(ri), lo, inv_c);
             for z in a[2]..=b[2] {
                 for y in a[1]..=b[1] {
                     for x in a[0]..=b[0] {
@@ -185,7 +197,7 @@ impl HashGrid {
             refs,
             header: HashGridHeader {
                 origin: [lo.x, lo.y, lo.z, c0],
-                info: [mask, level_mask, kappa.to_bits(), 0],
+                info: [mask, level_mask, kappa.to_bits(), inv_c0.to_bits()],
             },
             kappa,
         }
@@ -209,11 +221,11 @@ impl CacheLookup for HashGrid {
         let h = &self.header;
         let o = Vec3::new(h.origin[0], h.origin[1], h.origin[2]);
         let (mask, mut levels) = (h.info[0], h.info[1]);
+        let inv_c0 = f32::from_bits(h.info[3]);
         while levels != 0 {
             let level = levels.trailing_zeros();
             levels &= levels - 1;
-            let c = h.origin[3] * (1u32 << level) as f32;
-            let [ix, iy, iz] = cell_of(x, o, c);
+            let [ix, iy, iz] = cell_of(x, o, inv_c0 * level_scale(level));
             let [first, count] = self.cells[bucket(ix, iy, iz, level, mask) as usize];
             for &r in &self.refs[first as usize..(first + count) as usize] {
                 if r >> REF_LEVEL_SHIFT == level {

@@ -1,0 +1,551 @@
+//! Hybrid mode on the GPU (PAPER §5.2, ALGORITHMS §9): the device's half of the irradiance
+//! cache, mirroring the CPU backend stage for stage.
+//!
+//! | `Device` method | GPU work | CPU twin |
+//! |---|---|---|
+//! | `gbuffer` | `gbuffer` kernel, one texel per pixel, read back in batches | `integrator::gbuffer_texel` |
+//! | `gather` | `gather_generate` (bit-identical random keys and strata), then the pt stages (merged traversal, shadow, shade, materials, compaction) bounce by bounce, `gather_first_hit` after the first traversal, `save_flush` + `gather_finish`; batches of the frame's lane capacity | `integrator::generate_gather` + the CPU backend's gather loop |
+//! | `upload_cache` | records, hash grid and [`CacheInfo`] to the GPU ([`CacheBuffers`]) | `IrradianceCache` |
+//! | `shade` (hybrid frame with a cache) | `shade_hybrid`: the shade stage plus the lookup of `irradiance.wgsl`, hits and misses counted in `ctrl` | `integrator::shade(.., Some(cache))` |
+//!
+//! The hybrid kernels ([`Kernel::HYBRID`]) are compiled and bound only once a render calls one
+//! of these, so a pt render runs (and builds) no cache code. Their buffers (bindings 20–26) live
+//! here, not in the frame; their bind groups are added to the frame's table on demand.
+
+use std::collections::HashSet;
+
+use candela_core::device::Device;
+use candela_core::integrator::MODE_HYBRID;
+use candela_core::irradiance::{
+    CachePoint, CacheRecord, GBufferTexel, GatherSample, HashGrid, IrradianceCache, Stratification,
+    MAX_RECORDS_CAP, REF_LEVEL_SHIFT,
+};
+use candela_core::Vec3;
+use candela_shaders::records::{ctrl, CacheInfo, HybridParams};
+use candela_shaders::Kernel;
+
+use crate::error::WgpuError;
+use crate::gpu::Gpu;
+use crate::{Op, WgpuDevice};
+
+/// Most G-buffer texels one batch reads back (32 MB per batch at 32 bytes each).
+const GBUFFER_BATCH: u64 = 1 << 20;
+
+/// The irradiance cache on the GPU: what `shade_hybrid` and `cache_probe` read.
+///
+/// The GPU always looks records up through the **hash grid**, whatever
+/// [`IrradianceCache::kind`] says: every lookup structure offers each record with `w > 0` to the
+/// same selection (the `max_records` largest weights, ties to the lower index, summed in index
+/// order), so brute force, the octree and the grid give identical answers by construction
+/// (`core/src/irradiance/cache.rs` tests it), and the grid is the one that suits a GPU.
+pub struct CacheBuffers {
+    /// `array<CacheRecord>` (binding 24).
+    pub records: wgpu::Buffer,
+    /// `array<u32>` (binding 25): `[first, count]` per bucket, then the references.
+    pub grid: wgpu::Buffer,
+    /// The [`CacheInfo`] uniform (binding 26).
+    pub info_buf: wgpu::Buffer,
+    /// Its contents.
+    pub info: CacheInfo,
+}
+
+/// One answer of [`WgpuDevice::probe_cache`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CacheProbe {
+    /// `Σw` over the kept records (`CacheLookup::interpolate`'s first value).
+    pub weight_sum: f32,
+    /// The interpolated irradiance (0 when `Σw = 0`).
+    pub irradiance: Vec3,
+    /// The lookup's verdict: `Σw > 0` and `Σw ≥ w_min` (`IrradianceCache::lookup` is `Some`).
+    pub hit: bool,
+}
+
+/// A storage buffer and how many elements it holds.
+struct Sized {
+    buf: wgpu::Buffer,
+    elems: u64,
+}
+
+/// The hybrid mode's device state.
+#[derive(Default)]
+pub(crate) struct Hybrid {
+    /// `HybridParams` uniform (binding 20).
+    params: Option<wgpu::Buffer>,
+    /// G-buffer batch output (binding 21), texels.
+    gbuf: Option<Sized>,
+    /// Gather points or probe queries (binding 22).
+    points: Option<Sized>,
+    /// Gather samples or probe answers (binding 23), vec4s.
+    samples: Option<Sized>,
+    /// The uploaded cache (bindings 24–26).
+    cache: Option<CacheBuffers>,
+    /// Hybrid kernels whose bind groups in the frame's table use the current buffers.
+    bound: HashSet<Kernel>,
+    /// Cache lookups that hit, since `begin_frame`.
+    pub(crate) hits: u64,
+    /// Lookups that missed, since `begin_frame`.
+    pub(crate) misses: u64,
+}
+
+impl Hybrid {
+    /// A new frame: no cache (as the CPU device), counters at zero.
+    pub(crate) fn begin_frame(&mut self) {
+        self.cache = None;
+        self.bound.clear();
+        self.hits = 0;
+        self.misses = 0;
+    }
+
+    /// Adds one pass's `ctrl` words.
+    pub(crate) fn account(&mut self, words: &[u32]) {
+        self.hits += words[ctrl::CACHE_HITS] as u64;
+        self.misses += words[ctrl::CACHE_MISSES] as u64;
+    }
+
+    /// The buffer behind hybrid binding `b`, if it exists.
+    fn resource(&self, b: u32) -> Option<&wgpu::Buffer> {
+        match b {
+            20 => self.params.as_ref(),
+            21 => self.gbuf.as_ref().map(|s| &s.buf),
+            22 => self.points.as_ref().map(|s| &s.buf),
+            23 => self.samples.as_ref().map(|s| &s.buf),
+            24 => self.cache.as_ref().map(|c| &c.records),
+            25 => self.cache.as_ref().map(|c| &c.grid),
+            26 => self.cache.as_ref().map(|c| &c.info_buf),
+            _ => None,
+        }
+    }
+
+    /// Makes sure `slot` holds at least `elems` elements of `elem_bytes` (limit-checked); a new
+    /// buffer invalidates the hybrid bind groups.
+    fn ensure(
+        gpu: &Gpu,
+        slot: &mut Option<Sized>,
+        bound: &mut HashSet<Kernel>,
+        what: &'static str,
+        elems: u64,
+        elem_bytes: u64,
+    ) -> Result<(), WgpuError> {
+        if slot.as_ref().is_some_and(|s| s.elems >= elems) {
+            return Ok(());
+        }
+        let buf = gpu.scoped(|| gpu.storage(what, elems.max(1) * elem_bytes))?;
+        *slot = Some(Sized { buf, elems });
+        bound.clear();
+        Ok(())
+    }
+}
+
+/// `grid` is the grid of `records` for the weights of `kappa` (else it is rebuilt).
+fn grid_fits(grid: &HashGrid, records: &[CacheRecord], kappa: f32) -> bool {
+    let mask = (1u32 << REF_LEVEL_SHIFT) - 1;
+    grid.kappa == kappa
+        && grid.cells.len() == grid.header.info[0] as usize + 1
+        && grid
+            .cells
+            .iter()
+            .all(|c| c[0] as usize + c[1] as usize <= grid.refs.len())
+        && grid
+            .refs
+            .iter()
+            .all(|&r| ((r & mask) as usize) < records.len())
+}
+
+impl WgpuDevice {
+    /// Builds the hybrid pipelines if the current ones lack them (checking the device's
+    /// storage-buffer limit first), then the bind groups of `kernels` where they are missing or
+    /// stale.
+    fn ensure_hybrid(&mut self, kernels: &[Kernel]) -> Result<(), WgpuError> {
+        let allowed = self.gpu.limits.max_storage_buffers_per_shader_stage;
+        for k in Kernel::HYBRID {
+            let needed = k.storage_bindings() as u32;
+            if needed > allowed {
+                return Err(WgpuError::TooManyStorageBuffers {
+                    kernel: k.entry_point(),
+                    needed,
+                    allowed,
+                });
+            }
+        }
+        let programs = self
+            .programs
+            .as_mut()
+            .ok_or(WgpuError::NotReady("hybrid pipelines"))?;
+        if !Kernel::HYBRID.iter().all(|&k| programs.has(k)) {
+            programs.add(&self.gpu, &Kernel::HYBRID)?;
+        }
+        let programs = self
+            .programs
+            .as_ref()
+            .ok_or(WgpuError::NotReady("hybrid pipelines"))?;
+        let scene = self
+            .scene
+            .as_ref()
+            .ok_or(WgpuError::NotReady("hybrid bind groups"))?;
+        let frame = self
+            .frame
+            .as_mut()
+            .ok_or(WgpuError::NotReady("hybrid bind groups"))?;
+        let hybrid = &mut self.hybrid;
+        for &k in kernels {
+            if hybrid.bound.contains(&k) && frame.group(k, 0).is_some() {
+                continue;
+            }
+            for p in 0..2 {
+                let group = self.gpu.scoped(|| {
+                    let mut entries = Vec::with_capacity(k.bindings().len());
+                    for &b in k.bindings() {
+                        let buf = frame
+                            .shared_resource(b, p, scene)
+                            .or_else(|| hybrid.resource(b))
+                            .ok_or(WgpuError::NotReady("hybrid buffer"))?;
+                        entries.push(wgpu::BindGroupEntry {
+                            binding: b,
+                            resource: buf.as_entire_binding(),
+                        });
+                    }
+                    Ok(self
+                        .gpu
+                        .device
+                        .create_bind_group(&wgpu::BindGroupDescriptor {
+                            label: Some(k.entry_point()),
+                            layout: &programs.get(k).layout,
+                            entries: &entries,
+                        }))
+                })?;
+                frame.insert_group(k, p, group);
+            }
+            hybrid.bound.insert(k);
+        }
+        Ok(())
+    }
+
+    /// Writes the batch uniform (creating it on first use).
+    fn write_hybrid_params(&mut self, p: &HybridParams) -> Result<(), WgpuError> {
+        if self.hybrid.params.is_none() {
+            self.hybrid.params = Some(
+                self.gpu
+                    .uniform("hybrid params", std::mem::size_of::<HybridParams>() as u64),
+            );
+            self.hybrid.bound.clear();
+        }
+        let buf = self
+            .hybrid
+            .params
+            .as_ref()
+            .ok_or(WgpuError::NotReady("hybrid params"))?;
+        self.gpu.queue.write_buffer(buf, 0, bytemuck::bytes_of(p));
+        Ok(())
+    }
+
+    fn ensure_points(&mut self, elems: u64) -> Result<(), WgpuError> {
+        let h = &mut self.hybrid;
+        Hybrid::ensure(
+            &self.gpu,
+            &mut h.points,
+            &mut h.bound,
+            "gather points",
+            elems,
+            std::mem::size_of::<CachePoint>() as u64,
+        )
+    }
+
+    fn ensure_samples(&mut self, elems: u64) -> Result<(), WgpuError> {
+        let h = &mut self.hybrid;
+        Hybrid::ensure(
+            &self.gpu,
+            &mut h.samples,
+            &mut h.bound,
+            "gather samples",
+            elems,
+            std::mem::size_of::<GatherSample>() as u64,
+        )
+    }
+
+    fn sized<'a>(
+        slot: &'a Option<Sized>,
+        what: &'static str,
+    ) -> Result<&'a wgpu::Buffer, WgpuError> {
+        slot.as_ref()
+            .map(|s| &s.buf)
+            .ok_or(WgpuError::NotReady(what))
+    }
+
+    /// The shade kernel the current pass runs: `shade_hybrid` in a hybrid frame once a cache is
+    /// uploaded (its pipeline and bind groups made sure of), else the path-tracing `shade` — as
+    /// the CPU's `shade` does a lookup only with a cache in hybrid mode. Anything that records
+    /// the shade stage must take its kernel from here.
+    pub(crate) fn shade_kernel(&mut self) -> Result<Kernel, WgpuError> {
+        let hybrid_frame = self.params.is_some_and(|p| p.mode == MODE_HYBRID);
+        if !hybrid_frame || self.hybrid.cache.is_none() {
+            return Ok(Kernel::Shade);
+        }
+        self.ensure_hybrid(&[Kernel::ShadeHybrid])?;
+        Ok(Kernel::ShadeHybrid)
+    }
+
+    /// `Device::gbuffer`: one `gbuffer` dispatch and read-back per batch of at most
+    /// [`GBUFFER_BATCH`] texels (fewer where the adapter's binding limit is smaller).
+    pub(crate) fn gbuffer_impl(&mut self, out: &mut [GBufferTexel]) -> Result<(), WgpuError> {
+        let params = self.params.ok_or(WgpuError::NotReady("gbuffer"))?;
+        self.frame_ref("gbuffer")?;
+        if out.len() != params.width as usize * params.height as usize {
+            return Err(WgpuError::SizeMismatch("gbuffer output"));
+        }
+        if out.is_empty() {
+            return Ok(());
+        }
+        let texel = std::mem::size_of::<GBufferTexel>() as u64;
+        let limit = self
+            .gpu
+            .limits
+            .max_storage_buffer_binding_size
+            .min(self.gpu.limits.max_buffer_size)
+            / texel;
+        let batch = (out.len() as u64).min(GBUFFER_BATCH).min(limit).max(1) as usize;
+        {
+            let h = &mut self.hybrid;
+            Hybrid::ensure(
+                &self.gpu,
+                &mut h.gbuf,
+                &mut h.bound,
+                "g-buffer",
+                batch as u64,
+                texel,
+            )?;
+        }
+        self.write_hybrid_params(&HybridParams::default())?;
+        self.ensure_hybrid(&[Kernel::GBuffer])?;
+        for (b, texels) in out.chunks_mut(batch).enumerate() {
+            let n = texels.len() as u32;
+            self.write_hybrid_params(&HybridParams {
+                base: (b * batch) as u32,
+                count: n,
+                ..HybridParams::default()
+            })?;
+            self.submit("gbuffer", &[Op::Run(Kernel::GBuffer, n)])?;
+            let buf = Self::sized(&self.hybrid.gbuf, "g-buffer")?;
+            let bytes = self.gpu.read(buf, 0, n as u64 * texel)?;
+            texels.copy_from_slice(bytemuck::cast_slice(&bytes));
+        }
+        self.rays += out.len() as u64;
+        Ok(())
+    }
+
+    /// `Device::gather`: the gather rays in batches of the frame's lane capacity. Each batch
+    /// starts its paths with `gather_generate` (lane `i` = gather ray `base + i`, so the lanes
+    /// are in slot order), records the first-hit distances after the first traversal, runs the
+    /// pt stages until no path is alive (at most `max_depth` bounces, as the CPU backend), and
+    /// ends with `save_flush` + `gather_finish`, which leave one `GatherSample` per ray to read
+    /// back. Rays are counted as the CPU counts them: gather rays, shadow rays, continuations.
+    pub(crate) fn gather_impl(
+        &mut self,
+        points: &[CachePoint],
+        strat: &Stratification,
+        out: &mut [GatherSample],
+    ) -> Result<(), WgpuError> {
+        let per = strat.rays() as usize;
+        if out.len() != points.len() * per {
+            return Err(WgpuError::SizeMismatch("gather output"));
+        }
+        let params = self.params.ok_or(WgpuError::NotReady("gather"))?;
+        let capacity = self.frame_ref("gather")?.capacity as usize;
+        if out.is_empty() {
+            return Ok(());
+        }
+        let batch = capacity.max(1);
+        // A batch touches at most batch / per + 2 points.
+        self.ensure_points((batch / per.max(1) + 2) as u64)?;
+        self.ensure_samples(batch as u64)?;
+        self.write_hybrid_params(&HybridParams::default())?;
+        self.ensure_hybrid(&[
+            Kernel::GatherGenerate,
+            Kernel::GatherFirstHit,
+            Kernel::GatherFinish,
+        ])?;
+        // A pass left open is accounted for before the ctrl words are reused.
+        self.account_pass()?;
+        let (block_j, block_k) = strat.block();
+        for (b, samples) in out.chunks_mut(batch).enumerate() {
+            let base = b * batch;
+            let n = samples.len() as u32;
+            let (p0, p1) = (base / per, (base + samples.len() - 1) / per);
+            let pts = Self::sized(&self.hybrid.points, "gather points")?;
+            self.gpu
+                .queue
+                .write_buffer(pts, 0, bytemuck::cast_slice(&points[p0..=p1]));
+            self.write_hybrid_params(&HybridParams {
+                base: base as u32,
+                count: n,
+                point_base: p0 as u32,
+                rays_per_point: per as u32,
+                strat_m: strat.m,
+                strat_n: strat.n,
+                block_j,
+                block_k,
+            })?;
+            let mut words = [0u32; ctrl::WORDS];
+            words[ctrl::ALIVE] = n;
+            let f = self.frame_ref("gather")?;
+            self.gpu
+                .queue
+                .write_buffer(&f.ctrl, 0, bytemuck::cast_slice(&words));
+            self.alive = n;
+            self.pass_open = true;
+            self.split_fresh = true;
+            self.submit("gather generate", &[Op::Run(Kernel::GatherGenerate, n)])?;
+            for bounce in 0..params.max_depth {
+                if bounce > 0 && self.alive_paths()? == 0 {
+                    break;
+                }
+                let alive = self.alive;
+                let mut ops = self.merged_ops(alive);
+                if bounce == 0 {
+                    ops.push(Op::Run(Kernel::GatherFirstHit, alive));
+                }
+                ops.extend([
+                    Op::Run(Kernel::Shadow, alive),
+                    Op::Run(Kernel::Shade, alive),
+                    Op::Run(Kernel::Materials, alive),
+                ]);
+                ops.extend(WgpuDevice::compaction(alive));
+                self.submit("gather bounce", &ops)?;
+            }
+            // `self.alive` bounds the survivors (the kernels read the exact count).
+            self.submit(
+                "gather finish",
+                &[
+                    Op::Run(Kernel::SaveFlush, self.alive),
+                    Op::Run(Kernel::GatherFinish, n),
+                ],
+            )?;
+            let buf = Self::sized(&self.hybrid.samples, "gather samples")?;
+            let bytes = self.gpu.read(buf, 0, n as u64 * 16)?;
+            samples.copy_from_slice(bytemuck::cast_slice(&bytes));
+            self.account_pass()?;
+            self.rays += n as u64;
+        }
+        self.alive = 0;
+        self.split_fresh = true;
+        Ok(())
+    }
+
+    /// `Device::upload_cache`: the records, the hash grid (rebuilt here if it does not belong
+    /// to the records and `params.kappa`) and the [`CacheInfo`] uniform. The GPU looks up
+    /// through the grid whatever `cache.kind` is (see [`CacheBuffers`]). Fails with
+    /// [`WgpuError::Limit`] when the records or the grid exceed a binding, and with
+    /// [`WgpuError::TooManyStorageBuffers`] when the device cannot bind what `shade_hybrid`
+    /// needs.
+    pub(crate) fn upload_cache_impl(&mut self, cache: &IrradianceCache) -> Result<(), WgpuError> {
+        if self.scene.is_none() {
+            return Err(WgpuError::NotReady("upload_cache"));
+        }
+        let n = cache.records.len();
+        if n >= 1 << REF_LEVEL_SHIFT {
+            return Err(WgpuError::SizeMismatch(
+                "upload_cache (more records than a grid reference can index)",
+            ));
+        }
+        let p = &cache.params;
+        let rebuilt;
+        let grid = if grid_fits(&cache.grid, &cache.records, p.kappa) {
+            &cache.grid
+        } else {
+            rebuilt = HashGrid::build(&cache.records, p.kappa);
+            &rebuilt
+        };
+        let mut words: Vec<u32> = Vec::with_capacity(grid.cells.len() * 2 + grid.refs.len());
+        words.extend(grid.cells.iter().flatten());
+        words.extend_from_slice(&grid.refs);
+        let info = CacheInfo {
+            grid_origin: grid.header.origin,
+            grid_info: grid.header.info,
+            kappa: p.kappa,
+            w_min: p.w_min,
+            front_delta: p.front_delta,
+            normal_scale: p.normal_scale,
+            // Exactly the expression of `irradiance::weight`.
+            cos_lim: 1.0 - 1.0 / (p.kappa * p.normal_scale * p.kappa * p.normal_scale),
+            max_records: p.max_records.clamp(1, MAX_RECORDS_CAP as u32),
+            use_gradients: p.use_gradients as u32,
+            refs_base: (grid.cells.len() * 2) as u32,
+            record_count: n as u32,
+            bucket_count: grid.cells.len() as u32,
+            _pad0: 0,
+            _pad1: 0,
+        };
+        let gpu = &self.gpu;
+        let buffers = gpu.scoped(|| {
+            let records =
+                gpu.storage_init("irradiance records", bytemuck::cast_slice(&cache.records))?;
+            let grid = gpu.storage_init("irradiance grid", bytemuck::cast_slice(&words))?;
+            let info_buf = gpu.uniform("irradiance info", std::mem::size_of::<CacheInfo>() as u64);
+            gpu.queue
+                .write_buffer(&info_buf, 0, bytemuck::bytes_of(&info));
+            Ok(CacheBuffers {
+                records,
+                grid,
+                info_buf,
+                info,
+            })
+        })?;
+        self.hybrid.cache = Some(buffers);
+        self.hybrid.bound.clear();
+        // Build the hybrid pipelines now, so that a device that cannot run them says so here.
+        self.ensure_hybrid(&[])
+    }
+
+    /// The uploaded cache, if any.
+    pub fn cache_buffers(&self) -> Option<&CacheBuffers> {
+        self.hybrid.cache.as_ref()
+    }
+
+    /// Test and debugging hook: irradiance-cache lookups at `(x, n)` pairs through the same
+    /// WGSL function `shade_hybrid` calls (`cache_lookup`), on the uploaded cache. Needs
+    /// `begin_frame` and `upload_cache` first; batches of the frame's lane capacity.
+    pub fn probe_cache(&mut self, queries: &[(Vec3, Vec3)]) -> Result<Vec<CacheProbe>, WgpuError> {
+        if self.hybrid.cache.is_none() {
+            return Err(WgpuError::NotReady("probe_cache (no cache uploaded)"));
+        }
+        let capacity = self.frame_ref("probe_cache")?.capacity as usize;
+        let mut answers = Vec::with_capacity(queries.len());
+        if queries.is_empty() {
+            return Ok(answers);
+        }
+        let batch = capacity.max(1);
+        self.ensure_points(batch as u64)?;
+        self.ensure_samples(2 * batch as u64)?;
+        self.write_hybrid_params(&HybridParams::default())?;
+        self.ensure_hybrid(&[Kernel::CacheProbe])?;
+        for (b, qs) in queries.chunks(batch).enumerate() {
+            let pts: Vec<CachePoint> = qs
+                .iter()
+                .map(|(x, n)| CachePoint {
+                    position: [x.x, x.y, x.z, 0.0],
+                    normal: [n.x, n.y, n.z, 0.0],
+                    pixel: [0; 4],
+                })
+                .collect();
+            let buf = Self::sized(&self.hybrid.points, "probe queries")?;
+            self.gpu
+                .queue
+                .write_buffer(buf, 0, bytemuck::cast_slice(&pts));
+            let n = qs.len() as u32;
+            self.write_hybrid_params(&HybridParams {
+                base: (b * batch) as u32,
+                count: n,
+                ..HybridParams::default()
+            })?;
+            self.submit("cache probe", &[Op::Run(Kernel::CacheProbe, n)])?;
+            let buf = Self::sized(&self.hybrid.samples, "probe answers")?;
+            let bytes = self.gpu.read(buf, 0, n as u64 * 32)?;
+            let v: &[[f32; 4]] = bytemuck::cast_slice(&bytes);
+            answers.extend(v.chunks_exact(2).map(|a| CacheProbe {
+                weight_sum: a[0][3],
+                irradiance: Vec3::new(a[0][0], a[0][1], a[0][2]),
+                hit: a[1][0] > 0.5,
+            }));
+        }
+        Ok(answers)
+    }
+}

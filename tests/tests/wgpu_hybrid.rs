@@ -1,0 +1,516 @@
+//! Hybrid mode (irradiance cache) on the GPU against the CPU backend, stage by stage and end to
+//! end, on the built-in scene.
+//!
+//! | what | compared | tolerance |
+//! |---|---|---|
+//! | G-buffer | validity, position, normal, footprint per pixel | see [`gbuffer_matches_the_cpu_gbuffer`] |
+//! | gather | one `GatherSample` per ray; batched = unbatched on the GPU | see [`gather_matches_the_cpu_gather`] |
+//! | lookups | `probe_cache` vs `IrradianceCache::lookup` (all three lookup kinds) | see [`gpu_cache_lookups_match_the_cpu_lookups`] |
+//! | shade | `shade_hybrid` vs `integrator::shade(.., Some(cache))` per lane, hit/miss counts | see [`hybrid_shade_stage_matches_the_cpu_stage`] |
+//! | render | the driver's hybrid render, GPU vs CPU, same seed | see [`hybrid_render_matches_cpu_render_of_the_same_seed`] |
+//!
+//! Why not bit-identical: the random numbers, strata, traversal and the hash grid's cells are
+//! identical on both sides, but `sin`, `cos`, `tan`, `atan2`, square roots and divisions may
+//! round differently on the GPU (and the GPU may fuse multiply-adds), so positions and
+//! directions differ in the last bits. Such a difference can send a ray grazing an edge to the
+//! neighbouring triangle or flip a Russian-roulette decision, and then that path differs
+//! completely. Every comparison therefore allows a small, stated fraction of outliers and
+//! requires everything else to agree to float rounding.
+
+mod wgpu_common;
+
+use candela_core::convergence::TileRecord;
+use candela_core::device::{Device, DeviceCounters, TraversalMode};
+use candela_core::driver::{
+    self, build_cache, frame_params, RenderMode, RenderSettings, SilentHost,
+};
+use candela_core::integrator::{self, CacheUse, FrameParams};
+use candela_core::irradiance::{
+    place_points, GBufferTexel, GatherSample, HashGrid, InterpParams, IrradianceCache, LookupKind,
+    PlacementParams, Stratification,
+};
+use candela_core::scene::PreparedScene;
+use candela_core::tiles::TileGrid;
+use candela_core::Vec3;
+use candela_cpu::CpuDevice;
+use candela_tests::relmse;
+use candela_wgpu::{MergedKernel, WgpuDevice};
+use wgpu_common::{builtin, device, Rnd};
+
+const W: u32 = 96;
+const H: u32 = 72;
+
+fn close(a: f32, b: f32, rel: f32, abs: f32) -> bool {
+    (a - b).abs() <= rel * a.abs().max(b.abs()) + abs
+}
+
+fn settings(seed: u32) -> RenderSettings {
+    RenderSettings {
+        width: W,
+        height: H,
+        seed,
+        mode: RenderMode::Hybrid,
+        shadow_rays: 4,
+        ..RenderSettings::default()
+    }
+}
+
+/// `begin_frame` for `s`; returns the frame constants and the tile grid.
+fn begin<D: Device>(
+    dev: &mut D,
+    scene: &PreparedScene,
+    s: &RenderSettings,
+) -> (FrameParams, TileGrid)
+where
+    D::Error: std::fmt::Debug,
+{
+    let grid = TileGrid::new(s.width, s.height, s.tile_size);
+    let frame = frame_params(scene, s, &grid);
+    let camera = scene.camera.frame(grid.width, grid.height);
+    dev.begin_frame(&frame, &camera, grid.slot_count()).unwrap();
+    (frame, grid)
+}
+
+/// The CPU's cache for `s` (the whole cache phase on the CPU device).
+fn cpu_cache(scene: &PreparedScene, s: &RenderSettings) -> IrradianceCache {
+    let mut cpu = CpuDevice::new(0);
+    cpu.load_scene(scene).unwrap();
+    begin(&mut cpu, scene, s);
+    let (cache, report) = build_cache(&mut cpu, s.width, s.height, s.seed, &s.cache).unwrap();
+    eprintln!(
+        "cpu cache: {} records ({} from coverage passes)",
+        report.points, report.coverage_points
+    );
+    cache
+}
+
+/// G-buffer: every pixel's validity (a Lambertian first hit) must agree except where the
+/// pixel-centre ray grazes an edge between surfaces of different materials (≤ 0.2 % of
+/// pixels); where both are valid, positions agree to 1e-5 of the scene's extent, unit normals
+/// to 1e-5, footprints to 1e-5 relative (they go through `tan(atan2(·))` on the GPU) — except
+/// the same edge pixels, which may hit the neighbouring triangle (counted in the same 0.2 %).
+#[test]
+fn gbuffer_matches_the_cpu_gbuffer() {
+    let Some(mut gpu) = device() else { return };
+    let scene = builtin();
+    let s = settings(1);
+    let mut cpu = CpuDevice::new(0);
+    cpu.load_scene(&scene).unwrap();
+    gpu.load_scene(&scene).unwrap();
+    begin(&mut cpu, &scene, &s);
+    begin(&mut gpu, &scene, &s);
+    let n = (W * H) as usize;
+    let mut cg = vec![GBufferTexel::MISS; n];
+    let mut gg = vec![GBufferTexel::MISS; n];
+    cpu.gbuffer(&mut cg).unwrap();
+    gpu.gbuffer(&mut gg).unwrap();
+    let extent = (scene.tree.bounds.max - scene.tree.bounds.min).max_element();
+    let (mut differ, mut exact, mut valid) = (0, 0, 0);
+    for (i, (c, g)) in cg.iter().zip(&gg).enumerate() {
+        exact += (c == g) as usize;
+        valid += c.valid() as usize;
+        let ok = c.valid() == g.valid()
+            && (!c.valid()
+                || ((c.p() - g.p()).abs().max_element() <= 1e-5 * extent
+                    && (c.n() - g.n()).abs().max_element() <= 1e-5
+                    && close(c.footprint(), g.footprint(), 1e-5, 0.0)));
+        if !ok {
+            eprintln!("pixel {i}: cpu {c:?} gpu {g:?}");
+            differ += 1;
+        }
+    }
+    eprintln!("gbuffer: {valid} valid of {n}, {exact} bit-identical, {differ} differ");
+    assert!(valid > n / 2, "the built-in scene is mostly Lambertian");
+    assert!(differ * 500 <= n, "{differ} of {n} texels differ");
+    // A G-buffer ray per pixel, as the CPU counts them.
+    assert_eq!(gpu.counters().unwrap().rays, n as u64);
+    assert_eq!(cpu.counters().unwrap().rays, n as u64);
+}
+
+/// Gather: the GPU's samples are bit-identical whatever the batch size (the gather rays are
+/// keyed by point and ray index only). Against the CPU: the first-hit distance `r` agrees to
+/// 1e-4 relative on ≥ 99.5 % of the rays (a ray whose direction differs in the last bit may
+/// graze past an edge to another surface); the radiance agrees to 1e-3 relative (+1e-5) on
+/// ≥ 99 % (a path that took a different roulette or lobe decision, or hit another triangle,
+/// differs entirely); the points' irradiance `π·mean L` agrees to 2 % on ≥ 97 % of the points
+/// and to 0.2 % on average over all of them; the ray counts (gather, shadow and continuation
+/// rays) to 1 %. (On lavapipe every ray agrees and the mean |ΔE|/E is ~1e-7; the allowances
+/// are for GPUs with coarser `sin`/`cos`.)
+#[test]
+fn gather_matches_the_cpu_gather() {
+    let Some(gpu) = device() else { return };
+    // 1792 lanes: a batch boundary falls inside a point's 128 rays.
+    let mut gpu_small = gpu.with_max_paths(256 * 7);
+    let Some(mut gpu) = device() else { return };
+    let scene = builtin();
+    let s = settings(2);
+    let mut cpu = CpuDevice::new(0);
+    cpu.load_scene(&scene).unwrap();
+    gpu.load_scene(&scene).unwrap();
+    gpu_small.load_scene(&scene).unwrap();
+    begin(&mut cpu, &scene, &s);
+    begin(&mut gpu, &scene, &s);
+    begin(&mut gpu_small, &scene, &s);
+    let mut gbuf = vec![GBufferTexel::MISS; (W * H) as usize];
+    cpu.gbuffer(&mut gbuf).unwrap();
+    let all = place_points(&gbuf, W, H, &PlacementParams::default(), s.seed);
+    // Every third point keeps the test short while covering the whole image.
+    let points: Vec<_> = all.iter().step_by(3).copied().collect();
+    let strat = Stratification::new(8, 16).unwrap();
+    let per = strat.rays() as usize;
+    let n = points.len() * per;
+    let mut cs = vec![GatherSample::default(); n];
+    let mut gs = vec![GatherSample::default(); n];
+    let mut gs_small = vec![GatherSample::default(); n];
+    let r0 = (cpu.counters().unwrap().rays, gpu.counters().unwrap().rays);
+    cpu.gather(&points, &strat, &mut cs).unwrap();
+    gpu.gather(&points, &strat, &mut gs).unwrap();
+    gpu_small.gather(&points, &strat, &mut gs_small).unwrap();
+    let (cr, gr) = (
+        cpu.counters().unwrap().rays - r0.0,
+        gpu.counters().unwrap().rays - r0.1,
+    );
+    assert!(gs == gs_small, "gpu gather depends on the batch size");
+    assert_eq!(gpu_small.counters().unwrap().rays, gr);
+
+    let (mut exact, mut r_bad, mut l_bad) = (0, 0, 0);
+    for (c, g) in cs.iter().zip(&gs) {
+        exact += (c == g) as usize;
+        let r_ok = (c.r().is_infinite() && g.r().is_infinite()) || close(c.r(), g.r(), 1e-4, 0.0);
+        r_bad += !r_ok as usize;
+        let l_ok = (0..3).all(|k| close(c.l()[k], g.l()[k], 1e-3, 1e-5));
+        l_bad += !l_ok as usize;
+    }
+    let e = |s: &[GatherSample]| -> Vec<Vec3> {
+        s.chunks(per)
+            .map(|c| c.iter().map(|g| g.l()).sum::<Vec3>() * (std::f32::consts::PI / per as f32))
+            .collect()
+    };
+    let (ce, ge) = (e(&cs), e(&gs));
+    let mut e_bad = 0;
+    let (mut sum_c, mut sum_diff) = (0.0f64, 0.0f64);
+    for (c, g) in ce.iter().zip(&ge) {
+        e_bad += !(0..3).all(|k| close(c[k], g[k], 0.02, 1e-4)) as usize;
+        sum_c += c.element_sum() as f64;
+        sum_diff += (*c - *g).abs().element_sum() as f64;
+    }
+    eprintln!(
+        "gather: {} points, {n} rays, {exact} bit-identical, r differs on {r_bad}, L on {l_bad}; \
+         E differs by > 2 % on {e_bad} points, mean |ΔE| / E = {:.2e}; rays cpu {cr} gpu {gr}",
+        points.len(),
+        sum_diff / sum_c
+    );
+    assert!(points.len() > 50, "too few points: {}", points.len());
+    assert!(
+        r_bad * 200 <= n,
+        "first-hit distances differ on {r_bad} of {n} rays"
+    );
+    assert!(l_bad * 100 <= n, "radiance differs on {l_bad} of {n} rays");
+    assert!(
+        e_bad * 100 <= 3 * points.len(),
+        "E differs on {e_bad} points"
+    );
+    assert!(
+        sum_diff / sum_c < 2e-3,
+        "mean |ΔE| / E = {}",
+        sum_diff / sum_c
+    );
+    assert!(
+        (gr as f64 - cr as f64).abs() <= 0.01 * cr as f64,
+        "rays: gpu {gr} cpu {cr}"
+    );
+}
+
+/// Queries at every valid G-buffer texel, at points a few footprints off them with tilted
+/// normals (partial coverage, the rim of the weights), and at random points of the scene box
+/// (mostly misses).
+fn queries(gbuf: &[GBufferTexel], scene: &PreparedScene) -> Vec<(Vec3, Vec3)> {
+    let mut r = Rnd(17);
+    let mut q = Vec::new();
+    for t in gbuf.iter().filter(|t| t.valid()) {
+        q.push((t.p(), t.n()));
+        let off = Vec3::new(r.f() - 0.5, r.f() - 0.5, r.f() - 0.5) * (8.0 * t.footprint());
+        let tilt = Vec3::new(r.f() - 0.5, r.f() - 0.5, r.f() - 0.5) * 0.3;
+        q.push((t.p() + off, (t.n() + tilt).normalize()));
+    }
+    let b = scene.tree.bounds;
+    for _ in 0..2000 {
+        let n = Vec3::new(r.f() - 0.5, r.f() - 0.5, r.f() - 0.5).normalize_or(Vec3::Y);
+        q.push((r.in_box(b.min, b.max), n));
+    }
+    q
+}
+
+/// Lookups on the GPU equal `IrradianceCache::lookup` for every lookup kind the CPU can use
+/// (the GPU always walks its hash grid). Tolerances: the hit/miss verdict agrees on all queries
+/// but those whose `Σw` lies within 1e-4 of `w_min` (at most 0.1 % of them: the GPU's square
+/// roots and divisions may round the weights differently); where both hit, `Σw` agrees to 1e-4
+/// relative and `E` to 1e-4 relative (+1e-6). The candidate records are exactly the CPU's (same
+/// cells), so a record lost or found twice would break these by far more. Also: a cache whose
+/// grid does not match its records is re-gridded on upload, and other interpolation
+/// parameters (4 records, no gradients) are honoured.
+#[test]
+fn gpu_cache_lookups_match_the_cpu_lookups() {
+    let Some(mut gpu) = device() else { return };
+    let scene = builtin();
+    let s = settings(3);
+    let mut cache = cpu_cache(&scene, &s);
+    gpu.load_scene(&scene).unwrap();
+    begin(&mut gpu, &scene, &s);
+    let mut gbuf = vec![GBufferTexel::MISS; (W * H) as usize];
+    gpu.gbuffer(&mut gbuf).unwrap();
+    let q = queries(&gbuf, &scene);
+
+    let check = |gpu: &mut WgpuDevice, cache: &IrradianceCache, label: &str| {
+        gpu.upload_cache(cache).unwrap();
+        let answers = gpu.probe_cache(&q).unwrap();
+        assert_eq!(answers.len(), q.len());
+        let (mut hits, mut verdict_bad, mut value_bad) = (0, 0, 0);
+        for (i, (&(x, n), a)) in q.iter().zip(&answers).enumerate() {
+            let want = cache.lookup(x, n);
+            let (sw, e) =
+                cache
+                    .structure(cache.kind)
+                    .interpolate(&cache.records, x, n, &cache.params);
+            hits += want.is_some() as usize;
+            if want.is_some() != a.hit {
+                assert!(
+                    (sw - cache.params.w_min).abs() <= 1e-4,
+                    "{label}: query {i} at {x}: cpu Σw {sw} hit {} / gpu Σw {} hit {}",
+                    want.is_some(),
+                    a.weight_sum,
+                    a.hit
+                );
+                verdict_bad += 1;
+                continue;
+            }
+            if let Some(e_cpu) = want {
+                let ok = close(sw, a.weight_sum, 1e-4, 0.0)
+                    && (0..3).all(|k| close(e_cpu[k], a.irradiance[k], 1e-4, 1e-6));
+                if !ok {
+                    eprintln!(
+                        "{label}: query {i}: cpu ({sw}, {e}) gpu ({}, {})",
+                        a.weight_sum, a.irradiance
+                    );
+                }
+                value_bad += !ok as usize;
+            }
+        }
+        eprintln!(
+            "{label}: {} queries, {hits} hits on the cpu, verdicts differ on {verdict_bad}, values on {value_bad}",
+            q.len()
+        );
+        assert!(hits * 3 > q.len(), "{label}: too few hits ({hits})");
+        assert!(hits < q.len(), "{label}: no misses");
+        assert!(
+            verdict_bad * 1000 <= q.len(),
+            "{label}: {verdict_bad} verdicts differ"
+        );
+        assert_eq!(value_bad, 0, "{label}: {value_bad} lookups differ");
+        answers
+    };
+
+    let base = check(&mut gpu, &cache, "hash grid");
+    for kind in [LookupKind::Octree, LookupKind::BruteForce] {
+        cache.kind = kind;
+        let a = check(&mut gpu, &cache, &format!("{kind:?}"));
+        assert!(
+            a == base,
+            "{kind:?}: the GPU's answers changed with the CPU's lookup kind"
+        );
+    }
+    cache.kind = LookupKind::HashGrid;
+    // A grid that does not belong to the records: rebuilt on upload, same answers.
+    // (The CPU answers by brute force: its own lookup would walk the stale grid.)
+    let mut stale = cache.clone();
+    stale.grid = HashGrid::default();
+    stale.kind = LookupKind::BruteForce;
+    let a = check(&mut gpu, &stale, "stale grid");
+    assert!(a == base, "the re-gridded cache answers differently");
+    // Fewer records per lookup, no gradients.
+    let mut other = cache.clone();
+    other.params = InterpParams {
+        max_records: 4,
+        use_gradients: false,
+        ..cache.params
+    };
+    let a = check(&mut gpu, &other, "4 records, no gradients");
+    assert!(a != base, "the interpolation parameters were ignored");
+}
+
+/// `shade_hybrid` on the GPU's lanes equals `integrator::shade` with the same cache on the same
+/// lanes, over three bounces: radiance to 1e-4 relative (+1e-6) and the path flags (`CACHED`
+/// at a hit) on ≥ 99.5 % of the lanes (the lookup's verdict may flip where `Σw` rounds across
+/// `w_min`, see the lookup test; emission and light samples round as in `wgpu_stages.rs`);
+/// cache hits and misses counted by the GPU (ctrl atomics, `counters()`) equal the CPU's
+/// `CacheUse` counts to 0.2 %.
+#[test]
+fn hybrid_shade_stage_matches_the_cpu_stage() {
+    let Some(mut gpu) = device() else { return };
+    let scene = builtin();
+    let s = settings(4);
+    let cache = cpu_cache(&scene, &s);
+    gpu.load_scene(&scene).unwrap();
+    let (mut frame, grid) = begin(&mut gpu, &scene, &s);
+    gpu.upload_cache(&cache).unwrap();
+    frame.rays_per_pixel = 2;
+    let tiles: Vec<TileRecord> = (0..grid.tile_count())
+        .map(|i| TileRecord {
+            index: i,
+            counter: 0,
+            max_diff: f32::INFINITY,
+            samples: 2,
+        })
+        .collect();
+    gpu.begin_pass(&frame, &tiles).unwrap();
+    gpu.generate_rays().unwrap();
+    let (mut cpu_hits, mut cpu_misses, mut lanes, mut bad) = (0u64, 0u64, 0usize, 0usize);
+    for bounce in 0..3 {
+        if gpu.alive_paths().unwrap() == 0 {
+            break;
+        }
+        gpu.traverse_intersect().unwrap();
+        gpu.shadow().unwrap();
+        let before = gpu.read_lanes().unwrap();
+        gpu.shade().unwrap();
+        let after = gpu.read_lanes().unwrap();
+        let n = before.paths.len();
+        let mut bounce_bad = 0;
+        for i in 0..n {
+            let mut p = before.paths[i];
+            match integrator::shade(
+                &scene,
+                &frame,
+                &mut p,
+                &before.rays[i],
+                &before.hits[i],
+                before.masks[i],
+                Some(&cache),
+            ) {
+                CacheUse::Hit => cpu_hits += 1,
+                CacheUse::Miss => cpu_misses += 1,
+                CacheUse::None => {}
+            }
+            let g = &after.paths[i];
+            let ok = p.flags == g.flags
+                && (0..3).all(|k| close(p.radiance[k], g.radiance[k], 1e-4, 1e-6));
+            bounce_bad += !ok as usize;
+        }
+        eprintln!("bounce {bounce}: {n} lanes, {bounce_bad} differ");
+        lanes += n;
+        bad += bounce_bad;
+        gpu.materials().unwrap();
+    }
+    let DeviceCounters {
+        cache_hits,
+        cache_misses,
+        ..
+    } = gpu.counters().unwrap();
+    eprintln!(
+        "shade: {bad} of {lanes} lanes differ; cache hits gpu {cache_hits} cpu {cpu_hits}, misses gpu {cache_misses} cpu {cpu_misses}"
+    );
+    assert!(
+        cpu_hits > 1000 && cpu_misses > 0,
+        "the test must see hits and misses"
+    );
+    assert!(bad * 200 <= lanes, "{bad} of {lanes} lanes differ");
+    let near = |a: u64, b: u64| (a as f64 - b as f64).abs() <= 0.002 * b.max(1) as f64;
+    assert!(
+        near(cache_hits, cpu_hits),
+        "hits gpu {cache_hits} cpu {cpu_hits}"
+    );
+    assert!(
+        near(cache_misses, cpu_misses),
+        "misses gpu {cache_misses} cpu {cpu_misses}"
+    );
+}
+
+/// Per-pixel tolerance of the render comparison: |gpu − cpu| ≤ REL·max(|cpu|, 0.05).
+const REL: f32 = 0.01;
+/// Fraction of pixels allowed beyond it.
+const MAX_DIFFERING: f64 = 0.03;
+
+/// The driver's whole hybrid render (cache phase and passes) on the GPU against the CPU's of
+/// the same seed, 8 spp at 96×72, 4 shadow rays, with each traversal scheduling. Both caches come from the same points and
+/// rays, but a gather path that diverged (see the module docs) changes its record's
+/// irradiance, radius and gradients a little — over every pixel that interpolates the record —
+/// and a changed radius can move the coverage passes' extra points. So the bound is looser than
+/// `wgpu_render.rs`'s pt test: `REL` = 1 % per pixel with at most `MAX_DIFFERING` = 3 % of the
+/// pixels beyond it, relMSE between the two images below 1e-3, record counts within 2 %, cache
+/// hits and misses within 2 % (of the hits). (On lavapipe no pixel is beyond 1 %, the relMSE is
+/// ~1e-9 and the counts are equal.) A GPU shading without the cache (pt at 8 spp: no hits,
+/// 70 % of the pixels beyond 1 %, relMSE 7e-3) or with a wrong weight differs by far more.
+#[test]
+fn hybrid_render_matches_cpu_render_of_the_same_seed() {
+    let Some(mut gpu) = device() else { return };
+    let scene = builtin();
+    let mut cpu = CpuDevice::new(0);
+    cpu.load_scene(&scene).unwrap();
+    gpu.load_scene(&scene).unwrap();
+    let s = RenderSettings {
+        min_spp: 8,
+        max_spp: 8,
+        error: 0.0,
+        ..settings(5)
+    };
+    let (ci, cs) = driver::render(&mut cpu, &scene, &s, &mut SilentHost).unwrap();
+    assert!(
+        cs.cache_hits > 10 * cs.cache_misses,
+        "the cpu cache misses too often"
+    );
+    // The indirect bounce loop (merged), and the stage-by-stage loop (persistent, split).
+    for (label, traversal, kernel) in [
+        ("merged", TraversalMode::Merged, MergedKernel::PerRay),
+        (
+            "persistent",
+            TraversalMode::Merged,
+            MergedKernel::Persistent,
+        ),
+        ("split", TraversalMode::Split, MergedKernel::PerRay),
+    ] {
+        gpu.set_merged_kernel(kernel);
+        let s = RenderSettings { traversal, ..s };
+        let (gi, gs) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
+        let n = ci.pixels.len();
+        let (mut differing, mut exact) = (0usize, 0usize);
+        for (c, g) in ci.pixels.iter().zip(&gi.pixels) {
+            exact += (c == g) as usize;
+            differing += (0..3).any(|k| (g[k] - c[k]).abs() > REL * c[k].abs().max(0.05)) as usize;
+        }
+        let e = relmse(&gi.pixels, &ci.pixels);
+        eprintln!(
+            "{label}: {exact}/{n} pixels bit-identical, {differing} beyond {REL} ({:.2} %), relMSE gpu vs cpu {e:.2e}; \
+             cache points gpu {} cpu {}, hits gpu {} cpu {}, misses gpu {} cpu {}, rays gpu {} cpu {}",
+            100.0 * differing as f64 / n as f64,
+            gs.cache_points,
+            cs.cache_points,
+            gs.cache_hits,
+            cs.cache_hits,
+            gs.cache_misses,
+            cs.cache_misses,
+            gs.rays,
+            cs.rays
+        );
+        assert_eq!(gs.passes, cs.passes, "{label}: passes");
+        assert_eq!(gs.spp_max, cs.spp_max, "{label}: spp");
+        assert_eq!(gs.invalid_samples, 0, "{label}: non-finite samples");
+        assert!(
+            (gs.cache_points as f64 - cs.cache_points as f64).abs()
+                <= 0.02 * cs.cache_points as f64,
+            "{label}: cache points gpu {} cpu {}",
+            gs.cache_points,
+            cs.cache_points
+        );
+        let near = |a: u64, b: u64| (a as f64 - b as f64).abs() <= 0.02 * cs.cache_hits as f64;
+        assert!(near(gs.cache_hits, cs.cache_hits), "{label}: cache hits");
+        assert!(
+            near(gs.cache_misses, cs.cache_misses),
+            "{label}: cache misses"
+        );
+        assert!(
+            (differing as f64) <= MAX_DIFFERING * n as f64,
+            "{label}: {differing} of {n} pixels differ"
+        );
+        assert!(e < 1e-3, "{label}: relMSE gpu vs cpu {e:.2e}");
+    }
+}
