@@ -54,6 +54,7 @@ use frame::FrameBuffers;
 use gpu::Gpu;
 pub use profile::KernelTime;
 use profile::Profiler;
+pub use programs::KernelOptions;
 use programs::Programs;
 use scene::SceneBuffers;
 
@@ -133,8 +134,8 @@ pub struct WgpuDevice {
     hybrid: hybrid::Hybrid,
     /// Bounces recorded per submission by `run_bounces`.
     bounce_chunk: u32,
-    /// Shader runtime checks (bounds checks, loop bounding) on; see `set_runtime_checks`.
-    runtime_checks: bool,
+    /// How the kernels are compiled (runtime checks, mailbox).
+    options: KernelOptions,
     profiler: Option<Profiler>,
 }
 
@@ -213,7 +214,7 @@ impl WgpuDevice {
             rays: 0,
             invalid: 0,
             bounce_chunk: 4,
-            runtime_checks: true,
+            options: KernelOptions::default(),
             profiler: None,
             hybrid: hybrid::Hybrid::default(),
         }
@@ -285,18 +286,23 @@ impl WgpuDevice {
     /// undefined behaviour on the GPU.
     #[allow(unsafe_code)] // the one unsafe knob of the backend: see programs.rs
     pub unsafe fn disable_runtime_checks(&mut self) {
-        if self.runtime_checks {
-            self.runtime_checks = false;
-            self.programs = None;
-        }
+        self.options.runtime_checks = false;
     }
 
     /// Restores the shader runtime checks (the default).
     pub fn enable_runtime_checks(&mut self) {
-        if !self.runtime_checks {
-            self.runtime_checks = true;
-            self.programs = None;
-        }
+        self.options.runtime_checks = true;
+    }
+
+    /// Whether traversal keeps an 8-entry mailbox of tested triangles per ray (default on).
+    /// Either way the hits are the same; the pipelines are rebuilt at their next use.
+    pub fn set_mailbox(&mut self, on: bool) {
+        self.options.mailbox = on;
+    }
+
+    /// How the kernels are compiled.
+    pub fn kernel_options(&self) -> KernelOptions {
+        self.options
     }
 
     /// The adapter's description.
@@ -327,17 +333,11 @@ impl WgpuDevice {
             .as_ref()
             .ok_or(WgpuError::NotReady("pipelines"))?;
         let want = scene.features | features;
-        let ok = self
-            .programs
-            .as_ref()
-            .is_some_and(|p| p.stack == scene.stack && p.features & want == want);
+        let ok = self.programs.as_ref().is_some_and(|p| {
+            p.stack == scene.stack && p.features & want == want && p.options == self.options
+        });
         if !ok {
-            self.programs = Some(Programs::new(
-                &self.gpu,
-                scene.stack,
-                want,
-                self.runtime_checks,
-            )?);
+            self.programs = Some(Programs::new(&self.gpu, scene.stack, want, self.options)?);
             if let Some(f) = self.frame.as_mut() {
                 f.bind(
                     &self.gpu,

@@ -130,7 +130,7 @@ fn test_leaf(r: TravRay, node: KdNode, best: ptr<function, Hit>, t_best: ptr<fun
     var found = false;
     for (var j = 0u; j < count; j++) {
         let id = scene_u[scene_info.leaf_base + first + j];
-        if mailbox_seen(mb, id) {
+        if KD_MAILBOX && mailbox_seen(mb, id) {
             continue;
         }
         if id >= scene_info.tri_count {

@@ -182,11 +182,12 @@ fn throughput(
     };
     let mut line = format!("{name:<15}");
     for depth in [8u32, 32] {
-        for variant in ["step", "indirect", "unchecked"] {
+        for variant in ["step", "indirect", "unchecked", "nomailbox"] {
             match variant {
                 "step" => dev.set_bounce_chunk(0),
                 _ => dev.set_bounce_chunk(4),
             }
+            dev.set_mailbox(variant != "nomailbox");
             if variant == "unchecked" {
                 // SAFETY: the scene comes straight from PreparedScene::new.
                 #[allow(unsafe_code)]
@@ -222,6 +223,7 @@ fn throughput(
         }
     }
     dev.enable_runtime_checks();
+    dev.set_mailbox(true);
     dev.set_bounce_chunk(4);
     table.push(line);
     // Where the GPU time goes (timestamps around every compute pass).
@@ -308,8 +310,14 @@ fn run() -> Result<(), String> {
                     TraversalMode::Merged,
                     MergedKernel::Persistent,
                 ),
+                (
+                    "merged-nomailbox",
+                    TraversalMode::Merged,
+                    MergedKernel::PerRay,
+                ),
             ] {
                 dev.set_merged_kernel(mk);
+                dev.set_mailbox(kernel != "merged-nomailbox");
                 // One warm-up, then the timed repetitions.
                 // Shadow rays are occlusion queries (any hit); the others want the closest hit.
                 let any_hit = set == "shadow";
@@ -331,6 +339,7 @@ fn run() -> Result<(), String> {
                 row.push(format!("{mr:.1}"));
             }
         }
+        dev.set_mailbox(true);
         dev.set_merged_kernel(MergedKernel::PerRay);
         throughput(&mut dev, &scene, name, &a, &mut tp_csv, &mut tp_table)?;
         // Path tracing: doubling fixed-spp renders until the time budget is spent.
@@ -392,24 +401,24 @@ fn run() -> Result<(), String> {
         let p = a.out.join(file);
         std::fs::write(&p, body).map_err(|e| format!("{}: {e}", p.display()))?;
     }
-    println!("adapter: {adapter}; Mrays/s (split/merged/persistent); pt at {}x{}; times in s (n/r = not reached in the budget)", a.width, a.height);
+    println!("adapter: {adapter}; Mrays/s (split/merged/persistent/merged without mailbox; shadow rays any-hit); pt at {}x{}, depth 32; times in s (n/r = not reached in the budget)", a.width, a.height);
     println!(
-        "{:<15} {:>17} {:>17} {:>17} {:>9} {:>8} {:>8}",
+        "{:<15} {:>24} {:>24} {:>24} {:>9} {:>8} {:>8}",
         "scene", "primary", "diffuse", "shadow", "Msamp/s", "t(1e-3)", "t(1e-4)"
     );
     for r in &table {
         println!(
-            "{:<15} {:>17} {:>17} {:>17} {:>9} {:>8} {:>8}",
+            "{:<15} {:>24} {:>24} {:>24} {:>9} {:>8} {:>8}",
             r[0],
-            format!("{}/{}/{}", r[1], r[2], r[3]),
-            format!("{}/{}/{}", r[4], r[5], r[6]),
-            format!("{}/{}/{}", r[7], r[8], r[9]),
-            r[10],
-            r[11],
-            r[12]
+            r[1..5].join("/"),
+            r[5..9].join("/"),
+            r[9..13].join("/"),
+            r[13],
+            r[14],
+            r[15]
         );
     }
-    println!("pt throughput at {}x{}, M samples/s (variants: step = lane count read back every bounce; indirect = 4 bounces per submission, indirect dispatch; unchecked = indirect without shader runtime checks)", a.width, a.height);
+    println!("pt throughput at {}x{}, M samples/s (variants: step = lane count read back every bounce; indirect = 4 bounces per submission, indirect dispatch; unchecked = indirect without shader runtime checks; nomailbox = indirect without the traversal mailbox)", a.width, a.height);
     for r in &tp_table {
         println!("{r}");
     }
