@@ -9,6 +9,24 @@ use candela_shaders::{feature_constants, source, Kernel, READ_ONLY_BINDINGS, UNI
 use crate::error::WgpuError;
 use crate::gpu::Gpu;
 
+/// How the kernels are compiled, beyond the scene's features (measured in BENCHMARKS.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct KernelOptions {
+    /// wgpu's shader runtime checks (injected bounds checks, loop bounding).
+    pub runtime_checks: bool,
+    /// The per-ray 8-entry mailbox of tested triangles in traversal (`KD_MAILBOX`).
+    pub mailbox: bool,
+}
+
+impl Default for KernelOptions {
+    fn default() -> Self {
+        KernelOptions {
+            runtime_checks: true,
+            mailbox: true,
+        }
+    }
+}
+
 /// A kernel's pipeline and the layout its bind groups are made for.
 pub struct Program {
     /// The pipeline.
@@ -23,20 +41,25 @@ pub struct Programs {
     pub stack: u32,
     /// Feature bits the pipelines were specialised for.
     pub features: u32,
-    /// Shader runtime checks on (see [`Programs::new`]).
-    checks: bool,
+    /// The options they were compiled with.
+    pub options: KernelOptions,
     programs: HashMap<Kernel, Program>,
 }
 
 impl Programs {
     /// Compiles every kernel of [`Kernel::ALL`] (the hybrid mode's are added on demand with
-    /// [`Programs::add`]); `checks` keeps wgpu's shader runtime checks (injected bounds checks
-    /// and loop bounding, see `WgpuDevice::set_runtime_checks`).
-    pub fn new(gpu: &Gpu, stack: u32, features: u32, checks: bool) -> Result<Programs, WgpuError> {
+    /// [`Programs::add`]) with `options` (runtime checks are off only after
+    /// `WgpuDevice::disable_runtime_checks`).
+    pub fn new(
+        gpu: &Gpu,
+        stack: u32,
+        features: u32,
+        options: KernelOptions,
+    ) -> Result<Programs, WgpuError> {
         let mut p = Programs {
             stack,
             features,
-            checks,
+            options,
             programs: HashMap::new(),
         };
         p.add(gpu, &Kernel::ALL)?;
@@ -45,10 +68,12 @@ impl Programs {
 
     /// Compiles those of `kernels` not compiled yet, for the same configuration.
     pub fn add(&mut self, gpu: &Gpu, kernels: &[Kernel]) -> Result<(), WgpuError> {
-        let (stack, features, checks) = (self.stack, self.features, self.checks);
+        let (stack, features, options) = (self.stack, self.features, self.options);
+        let checks = options.runtime_checks;
         let programs = &mut self.programs;
         gpu.scoped(|| {
-            let constants = feature_constants(features);
+            let mut constants = feature_constants(features).to_vec();
+            constants.push(("KD_MAILBOX", options.mailbox as u32 as f64));
             let mut modules = HashMap::new();
             for &k in kernels {
                 if programs.contains_key(&k) {
