@@ -338,6 +338,8 @@ impl WgpuDevice {
     /// pt stages until no path is alive (at most `max_depth` bounces, as the CPU backend), and
     /// ends with `save_flush` + `gather_finish`, which leave one `GatherSample` per ray to read
     /// back. Rays are counted as the CPU counts them: gather rays, shadow rays, continuations.
+    /// The frame's lanes and `ctrl` words are reused, so a pass in progress loses its state (the
+    /// driver gathers between `begin_frame` and the first pass).
     pub(crate) fn gather_impl(
         &mut self,
         points: &[CachePoint],
