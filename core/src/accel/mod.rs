@@ -8,6 +8,7 @@
 //! | `clip.rs` | perfect-split bounds: Sutherland–Hodgman clipping in f64 |
 //! | `build.rs` | the event-sweep builder |
 //! | `traverse.rs` | the stack walk ([`KdTree::intersect`], [`KdTree::occluded`]) and the shared robustness rules |
+//! | `counters.rs` | per-ray traversal work counters for the counted walk ([`KdTree::intersect_counted`]) |
 //! | `leaf_list.rs` | the paper's traversal/intersection kernels over GPU-storable state |
 //!
 //! Triangles are referenced by their index in the slice given to [`KdTree::build`]; the same
@@ -24,6 +25,7 @@ use crate::math::Aabb;
 
 mod build;
 mod clip;
+pub mod counters;
 pub mod leaf_list;
 mod node;
 #[cfg(test)]
@@ -32,6 +34,7 @@ pub(crate) mod test_meshes;
 mod tests;
 pub mod traverse;
 
+pub use counters::{NoCount, TraceCounter, TraceCounts};
 pub use leaf_list::{
     intersect_leaves, traverse_leaves, LeafList, TraceState, LEAF_LIST_LEN, MAX_RESTARTS,
 };
@@ -145,6 +148,18 @@ impl KdTree {
     /// True when anything lies in `(ray.t_min, ray.t_max]`.
     pub fn occluded(&self, tris: &[TriVerts], ray: &Ray) -> bool {
         traverse::trace(self, tris, ray, true).is_hit()
+    }
+    /// [`KdTree::intersect`] (or, with `any_hit`, the walk of [`KdTree::occluded`]) with the
+    /// traversal work of this ray: the same hit, plus its [`TraceCounts`].
+    pub fn intersect_counted(
+        &self,
+        tris: &[TriVerts],
+        ray: &Ray,
+        any_hit: bool,
+    ) -> (Hit, TraceCounts) {
+        let mut c = TraceCounts::default();
+        let h = traverse::trace_counted(self, tris, ray, any_hit, &mut c);
+        (h, c)
     }
     /// Closest hit through the paper's leaf-list kernels with kd-restart
     /// ([`traverse_leaves`] / [`intersect_leaves`] in a loop). Equal to [`KdTree::intersect`].

@@ -577,3 +577,158 @@ fn parallel_build_equals_serial_build() {
     assert!(((sa.sah_cost - sb.sah_cost) / sa.sah_cost).abs() < 1e-5);
     assert!(a.nodes.len() > 10_000);
 }
+
+/// Checks the counted walk against the plain one for `ray` (closest and any hit) and the
+/// counts for plausibility; returns the closest-hit counts.
+fn check_counted(tree: &KdTree, tris: &[TriVerts], ray: &Ray) -> TraceCounts {
+    let (h, c) = tree.intersect_counted(tris, ray, false);
+    assert_eq!(h, tree.intersect(tris, ray), "counted hit differs: {ray:?}");
+    let (o, co) = tree.intersect_counted(tris, ray, true);
+    assert_eq!(o.is_hit(), tree.occluded(tris, ray), "{ray:?}");
+    for c in [c, co] {
+        assert!(c.walks <= 4, "{c:?}");
+        assert!(c.leaves_nonempty <= c.leaves_visited, "{c:?}");
+        assert!(c.max_stack <= tree.depth_bound, "{c:?}");
+        // Every decision for both children pushes (these trees never overflow the stack).
+        assert_eq!(c.pushes, c.split_steps, "{c:?}");
+        // Each walk reaches its first leaf without a pop; every later leaf needs a pop.
+        assert!(c.leaves_visited <= c.walks + c.pushes, "{c:?}");
+        assert!(c.in_plane_steps + c.origin_on_plane_steps <= c.inner_steps);
+        if c.walks == 0 {
+            assert_eq!(c, TraceCounts::default(), "no walk, no work: {ray:?}");
+        }
+    }
+    // The closest-hit walk schedules another pass exactly when it met a plane containing the
+    // ray.
+    assert_eq!(c.walks >= 2, c.in_plane_steps > 0, "{c:?} {ray:?}");
+    if h.is_hit() {
+        assert!(
+            c.tris_tested >= 1 && c.leaves_nonempty >= 1 && c.walks >= 1,
+            "{c:?}"
+        );
+        assert!(co.tris_tested <= c.tris_tested, "{co:?} {c:?}");
+    }
+    c
+}
+
+#[test]
+fn counted_trace_equals_trace_and_counts_are_plausible() {
+    let mut rng = Rng(0x00c0_ffee);
+    let tris = random_soup(&mut rng, 3000, 0.08);
+    let tree = KdTree::build(&tris, &KdParams::default());
+    let mut total = TraceCounts::default();
+    for _ in 0..3000 {
+        let o = rng.vec(-1.5, 1.5);
+        let c = check_counted(
+            &tree,
+            &tris,
+            &Ray::new(o, rng.vec(-1.0, 1.0), 0.0, f32::INFINITY),
+        );
+        total.accumulate(&c);
+    }
+    assert!(
+        total.inner_steps > 3000 && total.tris_tested > 3000,
+        "{total:?}"
+    );
+    assert_eq!(total.overflow_restarts, 0);
+    // Rays missing the scene bounds (and invalid rays) do no work at all.
+    for ray in [
+        Ray::new(Vec3::new(5.0, 5.0, 5.0), Vec3::ONE, 0.0, f32::INFINITY),
+        Ray::new(Vec3::new(0.0, 5.0, 0.0), Vec3::X, 0.0, f32::INFINITY),
+        Ray::new(Vec3::new(-5.0, 0.0, 0.0), Vec3::X, 0.0, 1.0),
+        Ray::new(Vec3::ZERO, Vec3::ZERO, 0.0, f32::INFINITY),
+        Ray::new(Vec3::new(f32::NAN, 0.0, 0.0), Vec3::X, 0.0, f32::INFINITY),
+    ] {
+        for any_hit in [false, true] {
+            let (h, c) = tree.intersect_counted(&tris, &ray, any_hit);
+            assert!(!h.is_hit(), "{ray:?}");
+            assert_eq!(c, TraceCounts::default(), "{ray:?}");
+        }
+    }
+}
+
+/// Rays in split planes walk once per side choice, and the counters see the planes.
+#[test]
+fn counted_trace_sees_in_plane_rays() {
+    let mut tris = Vec::new();
+    let mut rng = Rng(5);
+    for i in 0..40 {
+        let z = -0.9 + 0.045 * i as f32;
+        let (x0, y0) = (rng.next() * 1.2 - 1.0, rng.next() * 1.5);
+        tris.extend(test_meshes::quad_z(z, x0, y0, x0 + 0.4, y0 + 0.3));
+    }
+    let tree = KdTree::build(&tris, &KdParams::default());
+    let planes = split_planes(&tree);
+    let (lo, hi) = (tree.bounds.min, tree.bounds.max);
+    let inside = |rng: &mut Rng| lo + (hi - lo) * rng.vec(0.0, 1.0);
+    // Every walk decides at the root, so a ray in (or starting on) the root's plane is seen.
+    let (a, s) = planes[0];
+    for _ in 0..50 {
+        let mut o = inside(&mut rng);
+        o[a] = s;
+        let mut d = rng.vec(-1.0, 1.0);
+        d[a] = 0.0;
+        let c = check_counted(&tree, &tris, &Ray::new(o, d, 0.0, f32::INFINITY));
+        assert!(c.in_plane_steps > 0 && c.side_mask_restarts() > 0, "{c:?}");
+        d[a] = 0.5;
+        let c = check_counted(&tree, &tris, &Ray::new(o, d, 0.0, f32::INFINITY));
+        assert!(
+            c.origin_on_plane_steps > 0 && c.side_mask_restarts() == 0,
+            "{c:?}"
+        );
+    }
+    // Deeper planes: the counted walk agrees with the plain one and the counts stay plausible.
+    for &(a, s) in planes.iter().take(200) {
+        let mut o = inside(&mut rng);
+        o[a] = s;
+        let mut d = rng.vec(-1.0, 1.0);
+        d[a] = 0.0;
+        check_counted(&tree, &tris, &Ray::new(o, d, 0.0, f32::INFINITY));
+        check_counted(
+            &tree,
+            &tris,
+            &Ray::new(o, rng.vec(-1.0, 1.0), 0.0, f32::INFINITY),
+        );
+    }
+}
+
+/// A hand-made chain of 70 nested splits overflows the 64-entry stack: the counted walk reports
+/// the kd-restarts and still finds the hit.
+#[test]
+fn counted_trace_reports_overflow_restarts() {
+    const CHAIN: u32 = 70;
+    let tri = TriVerts::new(
+        Vec3::new(0.8, -0.5, -0.5),
+        Vec3::new(0.8, 0.5, -0.5),
+        Vec3::new(0.8, 0.0, 0.5),
+    );
+    // Inner node i splits x at 0.5 − 0.005 i; its below child is node i + 1, its above child a
+    // leaf after the chain (the leaf above node 0 holds the triangle).
+    let mut nodes = Vec::new();
+    for i in 0..CHAIN {
+        nodes.push(KdNode::inner(0, 0.5 - 0.005 * i as f32, 2 * CHAIN - i));
+    }
+    nodes.push(KdNode::leaf(0, 0));
+    for i in (0..CHAIN).rev() {
+        nodes.push(KdNode::leaf(0, (i == 0) as u32));
+    }
+    let tree = KdTree {
+        nodes,
+        leaf_tris: alloc::vec![0],
+        bounds: Aabb {
+            min: Vec3::splat(-1.0),
+            max: Vec3::splat(1.0),
+        },
+        depth_bound: MAX_DEPTH,
+        stats: KdStats::default(),
+    };
+    let tris = [tri];
+    let ray = Ray::new(Vec3::new(-0.9, 0.0, 0.0), Vec3::X, 0.0, f32::INFINITY);
+    let (h, c) = tree.intersect_counted(&tris, &ray, false);
+    assert_eq!(h.triangle, 0);
+    assert!((h.t - 1.7).abs() < 1e-5, "{h:?}");
+    assert_eq!(h, tree.intersect_restart(&tris, &ray));
+    assert!(c.overflow_restarts >= 1, "{c:?}");
+    assert_eq!(c.max_stack as usize, traverse::STACK_SIZE);
+    assert_eq!(c.tris_tested, 1);
+}

@@ -28,6 +28,7 @@
 //!    at that. Should a (hand-made) tree ever overflow it, the walk drops the stack at the next
 //!    leaf and restarts from the root past that leaf (kd-restart) instead of losing nodes.
 
+use super::counters::{NoCount, TraceCounter};
 use super::node::KdNode;
 use super::KdTree;
 use crate::geometry::slab::slab;
@@ -189,6 +190,35 @@ pub fn test_leaf(
     t_best: &mut f32,
     any_hit: bool,
 ) -> bool {
+    test_leaf_counted(
+        tree,
+        tris,
+        r,
+        u32::MAX,
+        node,
+        best,
+        t_best,
+        any_hit,
+        &mut NoCount,
+    )
+}
+
+/// [`test_leaf`] reporting the leaf (`index` is its node index, only passed on to `counter`)
+/// and each triangle test to `counter`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn test_leaf_counted<C: TraceCounter>(
+    tree: &KdTree,
+    tris: &[TriVerts],
+    r: &TravRay,
+    index: u32,
+    node: KdNode,
+    best: &mut Hit,
+    t_best: &mut f32,
+    any_hit: bool,
+    counter: &mut C,
+) -> bool {
+    counter.leaf(index, node);
     let (first, count) = (node.first() as usize, node.count() as usize);
     let ids = tree.leaf_tris.get(first..first + count).unwrap_or(&[]);
     let mut found = false;
@@ -196,6 +226,7 @@ pub fn test_leaf(
         let Some(tri) = tris.get(id as usize) else {
             continue;
         };
+        counter.triangle(id);
         if let Some((t, u, v)) = intersect_triangle(&r.pre, tri, r.t_min, *t_best) {
             // intersect_triangle guarantees t <= t_best.
             if t < *t_best || id < best.triangle {
@@ -227,6 +258,20 @@ struct Entry {
 
 /// The stack walk: closest hit (or, with `any_hit`, the first hit found).
 pub fn trace(tree: &KdTree, tris: &[TriVerts], ray: &Ray, any_hit: bool) -> Hit {
+    trace_counted(tree, tris, ray, any_hit, &mut NoCount)
+}
+
+/// [`trace`] reporting its work to `counter` (a [`TraceCounts`](super::TraceCounts) for
+/// per-ray totals). The same walk, decision for decision: the hit equals [`trace`]'s, and with
+/// [`NoCount`] this is [`trace`] (always inlined, so `trace` keeps the uncounted walk's code).
+#[inline(always)]
+pub fn trace_counted<C: TraceCounter>(
+    tree: &KdTree,
+    tris: &[TriVerts],
+    ray: &Ray,
+    any_hit: bool,
+    counter: &mut C,
+) -> Hit {
     let Some(r) = TravRay::new(ray) else {
         return Hit::MISS;
     };
@@ -243,6 +288,7 @@ pub fn trace(tree: &KdTree, tris: &[TriVerts], ray: &Ray, any_hit: bool) -> Hit 
             &mut best,
             &mut t_best,
             any_hit,
+            counter,
         );
         if any_hit && best.is_hit() {
             break;
@@ -256,8 +302,9 @@ pub fn trace(tree: &KdTree, tris: &[TriVerts], ray: &Ray, any_hit: bool) -> Hit 
 }
 
 /// One pass of the stack walk with in-plane side choice `mask`.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn walk(
+fn walk<C: TraceCounter>(
     tree: &KdTree,
     tris: &[TriVerts],
     r: &TravRay,
@@ -266,10 +313,12 @@ fn walk(
     best: &mut Hit,
     t_best: &mut f32,
     any_hit: bool,
+    counter: &mut C,
 ) {
     let Some((mut t0, mut t1)) = r.clip(tree, r.t_min) else {
         return;
     };
+    counter.walk();
     let scene_t1 = t1;
     let nodes = &tree.nodes[..];
     let mut stack = [Entry::default(); STACK_SIZE];
@@ -281,7 +330,9 @@ fn walk(
             return;
         };
         while !node.is_leaf() {
-            match inner_step(node, index, r, t0, t1, mask, seen) {
+            let step = inner_step(node, index, r, t0, t1, mask, seen);
+            counter.inner_step(index, node, r, &step);
+            match step {
                 Step::One(c) => index = c,
                 Step::Split { near, far, t_split } => {
                     if sp < STACK_SIZE {
@@ -291,6 +342,7 @@ fn walk(
                             t1,
                         };
                         sp += 1;
+                        counter.push(sp);
                     } else {
                         overflow = true;
                     }
@@ -303,7 +355,8 @@ fn walk(
                 None => return,
             };
         }
-        if test_leaf(tree, tris, r, node, best, t_best, any_hit) && any_hit {
+        if test_leaf_counted(tree, tris, r, index, node, best, t_best, any_hit, counter) && any_hit
+        {
             return;
         }
         // Every pending entry starts at or after this leaf's exit (no in-plane double visits,
@@ -313,6 +366,7 @@ fn walk(
         }
         if overflow {
             // kd-restart past this leaf: the dropped entry lies before everything on the stack.
+            counter.overflow_restart();
             overflow = false;
             sp = 0;
             index = 0;

@@ -81,6 +81,7 @@ pub struct RayPrecomp {
 impl RayPrecomp {
     /// Precomputes the shear for `ray`. A ray with a NaN or infinite component or a zero
     /// direction gets NaN shear constants, so [`intersect_triangle`] never reports a hit for it.
+    #[inline]
     pub fn new(ray: &Ray) -> RayPrecomp {
         let d = ray.dir;
         let a = d.map(|c| f32::from_bits(c.to_bits() & 0x7fff_ffff));
