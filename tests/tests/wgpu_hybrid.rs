@@ -1,5 +1,5 @@
 //! Hybrid mode (irradiance cache) on the GPU against the CPU backend, stage by stage and end to
-//! end, on the built-in scene.
+//! end, on the built-in scene (and one scene whose cache stays empty).
 //!
 //! | what | compared | tolerance |
 //! |---|---|---|
@@ -8,6 +8,7 @@
 //! | lookups | `probe_cache` vs `IrradianceCache::lookup` (all three lookup kinds) | see [`gpu_cache_lookups_match_the_cpu_lookups`] |
 //! | shade | `shade_hybrid` vs `integrator::shade(.., Some(cache))` per lane, hit/miss counts | see [`hybrid_shade_stage_matches_the_cpu_stage`] |
 //! | render | the driver's hybrid render, GPU vs CPU, same seed | see [`hybrid_render_matches_cpu_render_of_the_same_seed`] |
+//! | empty cache | no record, every lookup misses and falls back to pt | see [`hybrid_render_with_an_empty_cache_falls_back_to_path_tracing`] |
 //!
 //! Why not bit-identical: the random numbers, strata, traversal and the hash grid's cells are
 //! identical on both sides, but `sin`, `cos`, `tan`, `atan2`, square roots and divisions may
@@ -513,4 +514,98 @@ fn hybrid_render_matches_cpu_render_of_the_same_seed() {
         );
         assert!(e < 1e-3, "{label}: relMSE gpu vs cpu {e:.2e}");
     }
+}
+
+/// A mirror floor under a Lambertian ceiling the camera sees only in the mirror: the G-buffer has
+/// no Lambertian pixel, so the cache has no record, every lookup (at the ceiling, behind the
+/// mirror) misses and falls back to path tracing. Both backends must agree on that: no records,
+/// no hits, the same misses (±0.5 %), and the same image (`REL`/`MAX_DIFFERING` as above).
+#[test]
+fn hybrid_render_with_an_empty_cache_falls_back_to_path_tracing() {
+    use candela_core::accel::KdParams;
+    use candela_core::scene::{Camera, Material, Scene, Triangle};
+    let Some(mut gpu) = device() else { return };
+    let v = Vec3::new;
+    let s = Scene {
+        positions: vec![
+            // Mirror floor (y = 0).
+            v(-2.0, 0.0, -2.0),
+            v(2.0, 0.0, -2.0),
+            v(2.0, 0.0, 2.0),
+            v(-2.0, 0.0, 2.0),
+            // Lambertian ceiling (y = 2).
+            v(-3.0, 2.0, -3.0),
+            v(3.0, 2.0, -3.0),
+            v(3.0, 2.0, 3.0),
+            v(-3.0, 2.0, 3.0),
+            // A light under the ceiling, facing it.
+            v(-0.3, 1.9, -0.3),
+            v(0.3, 1.9, -0.3),
+            v(0.0, 1.9, 0.3),
+        ],
+        materials: vec![
+            Material::mirror(Vec3::splat(0.9)),
+            Material::lambert(Vec3::new(0.7, 0.6, 0.5)),
+            Material::lambert(Vec3::ZERO).with_emission(Vec3::splat(20.0)),
+        ],
+        triangles: vec![
+            Triangle::flat([0, 2, 1], 0),
+            Triangle::flat([0, 3, 2], 0),
+            Triangle::flat([4, 5, 6], 1),
+            Triangle::flat([4, 6, 7], 1),
+            Triangle::flat([8, 10, 9], 2),
+        ],
+        camera: Camera {
+            eye: v(0.0, 0.6, 3.0),
+            look_at: v(0.0, 0.0, 0.0),
+            ..Camera::default()
+        },
+        ..Scene::default()
+    };
+    let scene = PreparedScene::new(&s, &KdParams::default()).unwrap();
+    let mut cpu = CpuDevice::new(0);
+    cpu.load_scene(&scene).unwrap();
+    gpu.load_scene(&scene).unwrap();
+    let rs = RenderSettings {
+        width: 48,
+        height: 32,
+        min_spp: 4,
+        max_spp: 4,
+        error: 0.0,
+        ..settings(6)
+    };
+    let (ci, cs) = driver::render(&mut cpu, &scene, &rs, &mut SilentHost).unwrap();
+    let (gi, gs) = driver::render(&mut gpu, &scene, &rs, &mut SilentHost).unwrap();
+    let n = ci.pixels.len();
+    let differing = ci
+        .pixels
+        .iter()
+        .zip(&gi.pixels)
+        .filter(|(c, g)| (0..3).any(|k| (g[k] - c[k]).abs() > REL * c[k].abs().max(0.05)))
+        .count();
+    eprintln!(
+        "empty cache: points gpu {} cpu {}, misses gpu {} cpu {}, {differing} of {n} pixels differ, relMSE {:.2e}",
+        gs.cache_points,
+        cs.cache_points,
+        gs.cache_misses,
+        cs.cache_misses,
+        relmse(&gi.pixels, &ci.pixels)
+    );
+    assert_eq!((cs.cache_points, gs.cache_points), (0, 0));
+    assert_eq!((cs.cache_hits, gs.cache_hits), (0, 0));
+    assert!(
+        cs.cache_misses > n as u64 / 2,
+        "the ceiling must be looked up"
+    );
+    assert!(
+        (gs.cache_misses as f64 - cs.cache_misses as f64).abs() <= 0.005 * cs.cache_misses as f64,
+        "misses gpu {} cpu {}",
+        gs.cache_misses,
+        cs.cache_misses
+    );
+    assert!(gi.pixels.iter().flatten().any(|&c| c > 0.0), "black image");
+    assert!(
+        (differing as f64) <= MAX_DIFFERING * n as f64,
+        "{differing} of {n} pixels differ"
+    );
 }
