@@ -18,12 +18,13 @@ use std::time::Instant;
 
 use candela_core::accel::KdParams;
 use candela_core::device::{Device, TraversalMode};
-use candela_core::driver::{self, RenderSettings, SilentHost};
+use candela_core::driver::{self, RenderMode, RenderSettings, SilentHost};
 use candela_core::geometry::{offset_ray_origin, Hit, Ray};
 use candela_core::metrics;
 use candela_core::sampling::{cosine_hemisphere, Frame, PathRng};
 use candela_core::scene::PreparedScene;
 use candela_core::tiles::morton_decode;
+use candela_core::Vec3;
 use candela_wgpu::{MergedKernel, WgpuDevice};
 
 struct Args {
@@ -259,6 +260,85 @@ fn throughput(
     Ok(())
 }
 
+/// GPU cost of one irradiance-cache lookup (the `cache_lookup` WGSL function `shade_hybrid`
+/// calls, timed through the `cache_probe` kernel with timestamps) at the visible points of the
+/// primary rays, against the cost of one diffuse ray of the merged kernel, and the kernel
+/// profile of a hybrid render.
+fn lookup_cost(
+    dev: &mut WgpuDevice,
+    scene: &PreparedScene,
+    name: &str,
+    a: &Args,
+    (primary, hits): (&[Ray], &[Hit]),
+    diffuse_mrays: f64,
+    table: &mut Vec<String>,
+) -> Result<(), String> {
+    let s = RenderSettings {
+        width: a.width,
+        height: a.height,
+        seed: 1,
+        min_spp: 4,
+        max_spp: 4,
+        error: 0.0,
+        mode: RenderMode::Hybrid,
+        ..RenderSettings::default()
+    };
+    if dev.set_profiling(true).is_err() {
+        return Ok(());
+    }
+    let (_, st) =
+        driver::render(dev, scene, &s, &mut driver::ClockHost::new()).map_err(|e| e.to_string())?;
+    let times = dev.kernel_times();
+    let total: f64 = times.iter().map(|(_, t)| t.seconds).sum();
+    let mut prof = format!(
+        "{name:<15} hybrid 4 spp (profiled, so slower): {} records, cache {:.2} s, {} hits / {} misses; GPU time by kernel {:.1} ms:",
+        st.cache_points,
+        st.cache_s,
+        st.cache_hits,
+        st.cache_misses,
+        total * 1e3
+    );
+    let mut sorted = times.clone();
+    sorted.sort_by(|x, y| y.1.seconds.total_cmp(&x.1.seconds));
+    for (k, t) in sorted.iter().take(8) {
+        let _ = write!(prof, " {k} {:.1}%", 100.0 * t.seconds / total);
+    }
+    table.push(prof);
+    // The cache of that render stays uploaded: look it up at every visible point.
+    let queries: Vec<(Vec3, Vec3)> = primary
+        .iter()
+        .zip(hits)
+        .filter(|(_, h)| h.is_hit())
+        .map(|(r, h)| {
+            let sp = scene.surface(h.triangle, h.u, h.v);
+            let n = if sp.ng.dot(r.d()) < 0.0 {
+                sp.ng
+            } else {
+                -sp.ng
+            };
+            (sp.p, n)
+        })
+        .collect();
+    dev.probe_cache(&queries).map_err(|e| e.to_string())?; // warm-up
+    dev.reset_kernel_times();
+    let answers = dev.probe_cache(&queries).map_err(|e| e.to_string())?;
+    let probe = dev
+        .kernel_times()
+        .into_iter()
+        .find(|(k, _)| *k == "cache_probe")
+        .map_or(f64::NAN, |(_, t)| t.seconds);
+    dev.set_profiling(false).map_err(|e| e.to_string())?;
+    let ns_lookup = probe * 1e9 / queries.len().max(1) as f64;
+    let ns_ray = 1e3 / diffuse_mrays;
+    table.push(format!(
+        "{name:<15} GPU cache lookup: {ns_lookup:.2} ns per lookup ({} queries, {:.1} % hits) = {:.2} diffuse rays ({ns_ray:.2} ns per ray, merged kernel)",
+        queries.len(),
+        100.0 * answers.iter().filter(|p| p.hit).count() as f64 / answers.len().max(1) as f64,
+        ns_lookup / ns_ray
+    ));
+    Ok(())
+}
+
 fn main() {
     if let Err(e) = run() {
         eprintln!("bench_wgpu: {e}");
@@ -342,6 +422,16 @@ fn run() -> Result<(), String> {
         dev.set_mailbox(true);
         dev.set_merged_kernel(MergedKernel::PerRay);
         throughput(&mut dev, &scene, name, &a, &mut tp_csv, &mut tp_table)?;
+        let diffuse_mrays = row[6].parse::<f64>().unwrap_or(f64::NAN);
+        lookup_cost(
+            &mut dev,
+            &scene,
+            name,
+            &a,
+            (&primary, &hits),
+            diffuse_mrays,
+            &mut tp_table,
+        )?;
         // Path tracing: doubling fixed-spp renders until the time budget is spent.
         let reference_path = a.references.join(name).join("512x384/reference.exr");
         let reference = candela_io::read_exr(&reference_path).ok();
