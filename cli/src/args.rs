@@ -289,11 +289,11 @@ pub struct BenchArgs {
     /// Integrator.
     #[arg(long, value_enum, default_value = "pt")]
     pub mode: Mode,
-    /// Adaptive error thresholds to render at.
+    /// Adaptive error thresholds to render at [default: 0.4,0.2,0.1,0.05,0.025,0.0125, or none
+    /// when --spp is given].
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "0.4,0.2,0.1,0.05,0.025,0.0125",
         value_parser = parse_pos,
         allow_negative_numbers = true
     )]

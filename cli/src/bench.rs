@@ -10,6 +10,9 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
+/// The threshold ladder when neither `--thresholds` nor `--spp` is given.
+const DEFAULT_THRESHOLDS: [f32; 6] = [0.4, 0.2, 0.1, 0.05, 0.025, 0.0125];
+
 use candela_core::device::Device;
 use candela_core::driver::{self, ClockHost, RenderMode, RenderSettings, StopReason};
 use candela_core::metrics;
@@ -91,9 +94,7 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
     let mut device = crate::device_choice::open(a.backend, a.threads)?;
     device.load_scene(&setup.scene).map_err(|e| e.to_string())?;
     let info = device.info();
-    let mut ladder: Vec<(&'static str, f64)> = Vec::new();
-    ladder.extend(a.thresholds.iter().map(|&t| ("threshold", t as f64)));
-    ladder.extend(a.spp.iter().map(|&s| ("spp", s as f64)));
+    let ladder = ladder(&a.thresholds, &a.spp);
     let mut points = Vec::new();
     for &(kind, value) in &ladder {
         for seed in 0..a.seeds {
@@ -255,5 +256,39 @@ mod tests {
         assert!((time_to(&pts, 1e-3).unwrap() - 10.0).abs() < 1e-9);
         assert!((time_to(&pts, 10f64.powf(-2.5)).unwrap() - 10f64.sqrt()).abs() < 1e-9);
         assert_eq!(time_to(&pts, 1e-5), None);
+    }
+}
+
+/// The points to render: the given thresholds, then the given sample counts; with neither, the
+/// default threshold ladder.
+fn ladder(thresholds: &[f32], spp: &[u32]) -> Vec<(&'static str, f64)> {
+    let thresholds: &[f32] = if thresholds.is_empty() && spp.is_empty() {
+        &DEFAULT_THRESHOLDS
+    } else {
+        thresholds
+    };
+    thresholds
+        .iter()
+        .map(|&t| ("threshold", t as f64))
+        .chain(spp.iter().map(|&s| ("spp", s as f64)))
+        .collect()
+}
+
+#[cfg(test)]
+mod ladder_tests {
+    use super::*;
+
+    #[test]
+    fn spp_alone_renders_no_threshold_points() {
+        assert_eq!(ladder(&[], &[4, 8]), vec![("spp", 4.0), ("spp", 8.0)]);
+    }
+
+    #[test]
+    fn neither_gives_the_default_thresholds_and_both_give_both() {
+        assert_eq!(ladder(&[], &[]).len(), DEFAULT_THRESHOLDS.len());
+        assert_eq!(
+            ladder(&[0.5], &[2]),
+            vec![("threshold", 0.5f32 as f64), ("spp", 2.0)]
+        );
     }
 }
