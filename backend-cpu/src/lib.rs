@@ -217,6 +217,43 @@ impl Device for CpuDevice {
         Ok(())
     }
 
+    /// Stages 2–6 per bounce: the traversal stage, then shadow, shade and materials fused lane
+    /// by lane ([`stages::bounce`]: one vertex per lane and bounce) — the same results, bit for
+    /// bit, as [`candela_core::device::step_bounces`] running the stages one by one.
+    fn run_bounces(&mut self, bounces: u32, traversal: TraversalMode) -> Result<(), CpuError> {
+        let (scene, frame) = self.ready("run_bounces")?;
+        for _bounce in 0..bounces {
+            if self.wave.len() == 0 {
+                break;
+            }
+            match traversal {
+                TraversalMode::Merged => {
+                    stages::traverse_intersect(self.threads, &scene, &mut self.wave)
+                }
+                TraversalMode::Split => {
+                    // The kd-restart rounds of step_bounces.
+                    for _round in 0..4096 {
+                        stages::traverse(self.threads, &scene, &mut self.wave);
+                        if stages::intersect(self.threads, &scene, &mut self.wave) == 0 {
+                            break;
+                        }
+                    }
+                }
+            }
+            let c = stages::bounce(
+                self.threads,
+                &scene,
+                &frame,
+                self.cache.as_deref(),
+                &mut self.wave,
+            );
+            self.counters.rays += c.rays;
+            self.counters.cache_hits += c.cache_hits;
+            self.counters.cache_misses += c.cache_misses;
+        }
+        Ok(())
+    }
+
     fn alive_paths(&mut self) -> Result<u32, CpuError> {
         Ok(self.wave.len() as u32)
     }

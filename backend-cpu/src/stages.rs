@@ -92,6 +92,72 @@ pub fn intersect(threads: usize, scene: &PreparedScene, wave: &mut Wavefront) ->
     }) as u32
 }
 
+/// What [`bounce`] counted.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BounceCounts {
+    /// Shadow rays traced plus continuation rays made.
+    pub rays: u64,
+    /// Irradiance-cache lookups that hit.
+    pub cache_hits: u64,
+    /// Irradiance-cache lookups that missed.
+    pub cache_misses: u64,
+}
+
+/// Stages 4–6 of one bounce (after the traversal), lane by lane: each lane's vertex
+/// ([`integrator::path_vertex`]) is built once and shared by its shadow, shade and materials
+/// steps (the separate stages [`shadow`], [`shade`], [`materials`] each rebuild it), and the
+/// lane stays in cache through all three. Per lane these are the functions the separate stages
+/// call, in the same order, so the results are the same bit for bit. Ends with the compaction
+/// of [`materials`]. (Traversal stays a pass of its own: consecutive rays share tree nodes.)
+pub fn bounce(
+    threads: usize,
+    scene: &PreparedScene,
+    frame: &FrameParams,
+    cache: Option<&IrradianceCache>,
+    wave: &mut Wavefront,
+) -> BounceCounts {
+    use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+    let (hits, misses) = (AtomicU64::new(0), AtomicU64::new(0));
+    let rays = for_chunks(threads, &mut wave.lanes, |_, chunk| {
+        let (mut rays, mut h, mut m) = (0u64, 0u64, 0u64);
+        for l in chunk {
+            let v = integrator::path_vertex(scene, &l.path, &l.ray, &l.hit);
+            let (mask, n) = integrator::shadow_at(scene, frame, &l.path, v.as_ref(), |r| {
+                scene.tree.occluded(&scene.tris, r)
+            });
+            l.shadow_mask = mask;
+            rays += n as u64;
+            let used = integrator::shade_at(
+                scene,
+                frame,
+                &mut l.path,
+                &l.ray,
+                &l.hit,
+                v.as_ref(),
+                mask,
+                cache,
+            );
+            match used {
+                CacheUse::Hit => h += 1,
+                CacheUse::Miss => m += 1,
+                CacheUse::None => {}
+            }
+            if integrator::materials_at(scene, frame, &mut l.path, &mut l.ray, &l.hit, v.as_ref()) {
+                rays += 1;
+            }
+        }
+        hits.fetch_add(h, Relaxed);
+        misses.fetch_add(m, Relaxed);
+        rays
+    });
+    wave.compact();
+    BounceCounts {
+        rays,
+        cache_hits: hits.into_inner(),
+        cache_misses: misses.into_inner(),
+    }
+}
+
 /// Stage 4: shadow rays. Returns the shadow rays traced.
 pub fn shadow(
     threads: usize,
@@ -308,12 +374,12 @@ pub fn gather(
         rays += wave.lanes.len() as u64;
         first_t.clear();
         first_t.resize(batch.len(), f32::INFINITY);
-        for bounce in 0..pt.max_depth {
+        for depth in 0..pt.max_depth {
             if wave.lanes.is_empty() {
                 break;
             }
             traverse_intersect(threads, scene, &mut wave);
-            if bounce == 0 {
+            if depth == 0 {
                 for l in &wave.lanes {
                     first_t[l.path.id as usize] = if l.hit.is_hit() {
                         l.hit.t
@@ -322,9 +388,7 @@ pub fn gather(
                     };
                 }
             }
-            rays += shadow(threads, scene, &pt, &mut wave);
-            shade(threads, scene, &pt, None, &mut wave);
-            rays += materials(threads, scene, &pt, &mut wave);
+            rays += bounce(threads, scene, &pt, None, &mut wave).rays;
         }
         for l in wave.lanes.iter_mut() {
             l.path.flags = 0;

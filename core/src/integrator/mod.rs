@@ -18,4 +18,7 @@ pub mod stages;
 
 pub use cache_stages::{gbuffer_texel, generate_gather, texel_from_hit};
 pub use path::{FrameParams, PathState, MODE_HYBRID, MODE_PT};
-pub use stages::{generate, materials, save_tile, shade, shadow, CacheUse};
+pub use stages::{
+    generate, materials, materials_at, path_vertex, save_tile, shade, shade_at, shadow, shadow_at,
+    vertex, CacheUse, Vertex,
+};

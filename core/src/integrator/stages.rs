@@ -64,16 +64,31 @@ pub fn generate(
     Some((path, Ray::new(origin, dir, 0.0, f32::INFINITY)))
 }
 
-/// The local view of a path vertex.
-struct Vertex<'a> {
-    sp: SurfacePoint,
-    frame: Frame,
-    wo: Vec3,
-    material: &'a Material,
+/// The local view of a path vertex: the hit's surface point, its shading frame and the
+/// direction back along the ray in that frame. Shadow, shade and materials all need it; a
+/// backend may build it once per bounce ([`path_vertex`]) and pass it to the `*_at` stage
+/// variants, which then compute exactly what the plain stages compute.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Vertex {
+    /// Position, normals and material of the hit.
+    pub sp: SurfacePoint,
+    /// Shading frame around `sp.ns`.
+    pub frame: Frame,
+    /// Unit direction toward the ray's origin, in `frame`.
+    pub wo: Vec3,
 }
 
+impl Vertex {
+    /// The vertex's material.
+    #[inline]
+    fn material<'a>(&self, scene: &'a PreparedScene) -> &'a Material {
+        &scene.materials[self.sp.material as usize]
+    }
+}
+
+/// The vertex at `hit` of `ray` (a hit of the scene).
 #[inline]
-fn vertex<'a>(scene: &'a PreparedScene, ray: &Ray, hit: &Hit) -> Vertex<'a> {
+pub fn vertex(scene: &PreparedScene, ray: &Ray, hit: &Hit) -> Vertex {
     let sp = scene.surface(hit.triangle, hit.u, hit.v);
     let frame = Frame::new(sp.ns);
     let wo_world = -ray.d().normalize();
@@ -81,8 +96,19 @@ fn vertex<'a>(scene: &'a PreparedScene, ray: &Ray, hit: &Hit) -> Vertex<'a> {
         sp,
         frame,
         wo: frame.to_local(wo_world),
-        material: &scene.materials[sp.material as usize],
     }
+}
+
+/// The vertex the shadow, shade and materials stages of this bounce work on: `None` for a
+/// dead path or a missed ray (those stages then do nothing but end the path).
+#[inline]
+pub fn path_vertex(
+    scene: &PreparedScene,
+    path: &PathState,
+    ray: &Ray,
+    hit: &Hit,
+) -> Option<Vertex> {
+    (path.alive() && hit.is_hit()).then(|| vertex(scene, ray, hit))
 }
 
 /// One next-event light sample at a vertex.
@@ -160,17 +186,28 @@ pub fn shadow(
     hit: &Hit,
     occluded: impl Fn(&Ray) -> bool,
 ) -> (u32, u32) {
-    if !path.alive() || !hit.is_hit() {
+    let v = path_vertex(scene, path, ray, hit);
+    shadow_at(scene, frame, path, v.as_ref(), occluded)
+}
+
+/// [`shadow`] at the bounce's vertex `v` (from [`path_vertex`] for the same path, ray and hit).
+pub fn shadow_at(
+    scene: &PreparedScene,
+    frame: &FrameParams,
+    path: &PathState,
+    v: Option<&Vertex>,
+    occluded: impl Fn(&Ray) -> bool,
+) -> (u32, u32) {
+    let Some(v) = v.filter(|_| path.alive()) else {
         return (0, 0);
-    }
-    let v = vertex(scene, ray, hit);
-    if !does_nee(frame, scene, path, v.material) {
+    };
+    if !does_nee(frame, scene, path, v.material(scene)) {
         return (0, 0);
     }
     let rng = PathRng::from_key(path.rng_key);
     let (mut mask, mut traced) = (0u32, 0u32);
     for k in 0..frame.shadow_rays.min(32) {
-        if let Some(s) = nee_sample(scene, &rng, path.bounce, k, &v) {
+        if let Some(s) = nee_sample(scene, &rng, path.bounce, k, v) {
             traced += 1;
             if !occluded(&s.ray) {
                 mask |= 1 << k;
@@ -214,19 +251,38 @@ pub fn shade(
     mask: u32,
     cache: Option<&IrradianceCache>,
 ) -> CacheUse {
+    let v = path_vertex(scene, path, ray, hit);
+    shade_at(scene, frame, path, ray, hit, v.as_ref(), mask, cache)
+}
+
+/// [`shade`] at the bounce's vertex `v` (from [`path_vertex`] for the same path, ray and hit).
+#[allow(clippy::too_many_arguments)]
+pub fn shade_at(
+    scene: &PreparedScene,
+    frame: &FrameParams,
+    path: &mut PathState,
+    ray: &Ray,
+    hit: &Hit,
+    v: Option<&Vertex>,
+    mask: u32,
+    cache: Option<&IrradianceCache>,
+) -> CacheUse {
     if !path.alive() || !hit.is_hit() {
         return CacheUse::None;
     }
-    let v = vertex(scene, ray, hit);
+    let Some(v) = v else {
+        return CacheUse::None;
+    };
+    let material = v.material(scene);
     let beta = path.beta();
     let mut l = path.l();
     // Emission: one-sided, from the front (counter-clockwise) face; a gather ray's first hit
     // skips it (direct light is NEE's).
-    if v.material.is_emissive() && path.flags & PATH_GATHER_FIRST == 0 {
+    if material.is_emissive() && path.flags & PATH_GATHER_FIRST == 0 {
         let d = ray.d();
         let cos_y = -v.sp.ng.dot(d) / d.length();
         if cos_y > 0.0 {
-            let le = v.material.emission();
+            let le = material.emission();
             let w = if path.flags & PATH_SPECULAR != 0 {
                 1.0
             } else {
@@ -239,12 +295,12 @@ pub fn shade(
     }
     // Hybrid mode: the secondary diffuse light of a Lambertian vertex comes from the cache.
     let mut used = CacheUse::None;
-    if frame.mode == MODE_HYBRID && v.material.kind() == MaterialKind::Lambert {
+    if frame.mode == MODE_HYBRID && material.kind() == MaterialKind::Lambert {
         if let Some(cache) = cache {
             let n = if v.wo.z < 0.0 { -v.sp.ns } else { v.sp.ns };
             match cache.lookup(v.sp.p, n) {
                 Some(e) => {
-                    l += beta * v.material.albedo() * core::f32::consts::FRAC_1_PI * e;
+                    l += beta * material.albedo() * core::f32::consts::FRAC_1_PI * e;
                     path.flags |= PATH_CACHED;
                     used = CacheUse::Hit;
                 }
@@ -252,7 +308,7 @@ pub fn shade(
             }
         }
     }
-    if mask != 0 && does_nee(frame, scene, path, v.material) {
+    if mask != 0 && does_nee(frame, scene, path, material) {
         let rng = PathRng::from_key(path.rng_key);
         let n = frame.shadow_rays as f32;
         let full_weight = path.flags & PATH_CACHED != 0;
@@ -260,10 +316,10 @@ pub fn shade(
             if mask & (1 << k) == 0 {
                 continue;
             }
-            let Some(s) = nee_sample(scene, &rng, path.bounce, k, &v) else {
+            let Some(s) = nee_sample(scene, &rng, path.bounce, k, v) else {
                 continue;
             };
-            let e = bsdf::eval(v.material, v.wo, v.frame.to_local(s.wi));
+            let e = bsdf::eval(material, v.wo, v.frame.to_local(s.wi));
             if e.value == Vec3::ZERO {
                 continue;
             }
@@ -289,6 +345,25 @@ pub fn materials(
     ray: &mut Ray,
     hit: &Hit,
 ) -> bool {
+    // Only a path that goes on needs its vertex (the early outs of materials_at).
+    let goes_on = path.alive()
+        && hit.is_hit()
+        && path.bounce + 1 < frame.max_depth
+        && path.flags & PATH_CACHED == 0;
+    let v = goes_on.then(|| vertex(scene, ray, hit));
+    materials_at(scene, frame, path, ray, hit, v.as_ref())
+}
+
+/// [`materials`] at the bounce's vertex `v` (from [`path_vertex`] for the same path, ray and
+/// hit, taken before this call replaces `ray`).
+pub fn materials_at(
+    scene: &PreparedScene,
+    frame: &FrameParams,
+    path: &mut PathState,
+    ray: &mut Ray,
+    hit: &Hit,
+    v: Option<&Vertex>,
+) -> bool {
     if !path.alive() {
         return false;
     }
@@ -299,7 +374,9 @@ pub fn materials(
     if !hit.is_hit() || path.bounce + 1 >= frame.max_depth || path.flags & PATH_CACHED != 0 {
         return kill(path);
     }
-    let v = vertex(scene, ray, hit);
+    let Some(v) = v else {
+        return kill(path);
+    };
     let rng = PathRng::from_key(path.rng_key);
     let b = path.bounce;
     let u = [
@@ -307,7 +384,7 @@ pub fn materials(
         rng.at(b, Dim::Bsdf1),
         rng.at(b, Dim::Bsdf2),
     ];
-    let Some(bs) = bsdf::sample(v.material, v.wo, u) else {
+    let Some(bs) = bsdf::sample(v.material(scene), v.wo, u) else {
         return kill(path);
     };
     let wi = v.frame.to_world(bs.wi).normalize();
