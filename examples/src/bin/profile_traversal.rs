@@ -7,13 +7,16 @@
 //!
 //! ```text
 //! profile_traversal [--scenes DIR] [--scene NAME]... [--width W --height H] [--csv FILE]
-//!                   [--images DIR] [--top N] [--kt K_T] [--ki K_I] [--max-depth D]
+//!                   [--images DIR] [--per-ray DIR] [--top N] [--kt K_T] [--ki K_I]
+//!                   [--max-depth D]
 //! ```
 //! Defaults: `/work/shared/scenes`, scenes `conference` and `cornell-teapot`, 1024×768,
 //! `profile_traversal.csv`, no images, top 10. `--images DIR` writes per-pixel work maps of the
 //! primary rays (`SCENE-primary-work.exr`: R inner steps, G triangle tests, B leaves;
 //! `SCENE-primary-work.png`: the SAH-weighted cost, white at the 99.9th percentile).
 //! `--kt`, `--ki`, `--max-depth` change the tree build (not the model's work weights).
+//! `--per-ray DIR` writes every ray's counts and hit (`SCENE-KIND.rays.csv`, dispatch order),
+//! for comparison with counts taken elsewhere (a GPU counter pass).
 //!
 //! # The warp model
 //!
@@ -57,6 +60,7 @@ struct Args {
     height: u32,
     csv: PathBuf,
     images: Option<PathBuf>,
+    per_ray: Option<PathBuf>,
     top: usize,
     params: KdParams,
 }
@@ -69,6 +73,7 @@ fn parse() -> Result<Args, String> {
         height: 768,
         csv: "profile_traversal.csv".into(),
         images: None,
+        per_ray: None,
         top: 10,
         params: KdParams::default(),
     };
@@ -87,12 +92,13 @@ fn parse() -> Result<Args, String> {
             "--height" => a.height = num(val()?)?.max(1),
             "--csv" => a.csv = val()?.into(),
             "--images" => a.images = Some(val()?.into()),
+            "--per-ray" => a.per_ray = Some(val()?.into()),
             "--top" => a.top = num(val()?)? as usize,
             "--kt" => a.params.traversal_cost = fnum(val()?)?,
             "--ki" => a.params.intersection_cost = fnum(val()?)?,
             "--max-depth" => a.params.max_depth = Some(num(val()?)?),
             "-h" | "--help" => {
-                println!("profile_traversal [--scenes DIR] [--scene NAME]... [--width W --height H] [--csv FILE] [--images DIR] [--top N] [--kt K_T] [--ki K_I] [--max-depth D]");
+                println!("profile_traversal [--scenes DIR] [--scene NAME]... [--width W --height H] [--csv FILE] [--images DIR] [--per-ray DIR] [--top N] [--kt K_T] [--ki K_I] [--max-depth D]");
                 std::process::exit(0);
             }
             _ => return Err(format!("unknown flag {flag}")),
@@ -552,6 +558,9 @@ fn run() -> Result<(), String> {
                 records[i] = Some(r)
             });
             let records: Vec<RayRecord> = records.into_iter().flatten().collect();
+            if let Some(dir) = &a.per_ray {
+                write_per_ray(dir, name, kind, &records)?;
+            }
             for (i, (r, ray)) in records.iter().zip(rays).enumerate() {
                 let same = if any_hit {
                     r.hit.is_hit() == tree.occluded(tris, ray)
@@ -726,6 +735,40 @@ fn run() -> Result<(), String> {
     }
     println!("csv: {} and {}", a.csv.display(), eff_path.display());
     Ok(())
+}
+
+/// Writes `DIR/SCENE-KIND.rays.csv`: one row per ray in dispatch order.
+fn write_per_ray(
+    dir: &std::path::Path,
+    name: &str,
+    kind: &str,
+    records: &[RayRecord],
+) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let mut out = String::from("ray,walks,inner_steps,leaves_visited,leaves_nonempty,tris_tested,mailbox_skips,pushes,max_stack,overflow_restarts,t,triangle\n");
+    for (i, r) in records.iter().enumerate() {
+        let c = &r.counts;
+        let (t, tri) = if r.hit.is_hit() {
+            (r.hit.t.to_string(), r.hit.triangle.to_string())
+        } else {
+            (String::new(), String::new())
+        };
+        let _ = writeln!(
+            out,
+            "{i},{},{},{},{},{},{},{},{},{},{t},{tri}",
+            c.walks,
+            c.inner_steps,
+            c.leaves_visited,
+            c.leaves_nonempty,
+            c.tris_tested,
+            r.mailbox_skips,
+            c.pushes,
+            c.max_stack,
+            c.overflow_restarts
+        );
+    }
+    let p = dir.join(format!("{name}-{kind}.rays.csv"));
+    std::fs::write(&p, out).map_err(|e| format!("{}: {e}", p.display()))
 }
 
 /// Whether the eye lies on split planes, and how many primary directions have zero components.
