@@ -30,6 +30,11 @@
 //!   lanes could run any part of their work at any time;
 //! * `lockstep`: `Σ work / (32 · Σ_warps Σ_k max_lanes(work_k))` — the loop structure above.
 //!
+//! Orders: `dispatch` (the ray set's own order), `shuffled` (a fixed random permutation) and
+//! `costly-1st` (blocks of 256 consecutive rays, most work first: the same warps, scheduled
+//! longest first). The dispatch tail is modelled by list scheduling the warps' lockstep costs,
+//! in order, on 4096 warp slots.
+//!
 //! Work is counted as inner steps, triangle tests, and the SAH-weighted sum
 //! `K_T · steps + K_I · tests` (the default build costs, 15 and 20). The mailbox column counts
 //! the triangle references the GPU's 8-entry per-walk mailbox would skip (the CPU walk has
@@ -443,6 +448,25 @@ fn run_warps(
     stats
 }
 
+/// Rays per block of the `costly-1st` order: one 16×16 tile of primary rays.
+const BLOCK: usize = 256;
+
+/// Dispatch order by blocks of [`BLOCK`] consecutive rays, the blocks sorted by decreasing
+/// total work (SAH-weighted, from `records`), rays inside a block in dispatch order: the
+/// longest-first schedule that keeps every warp's rays (and so its coherence) as they are.
+fn costly_blocks_first(records: &[RayRecord]) -> Vec<u32> {
+    let mut blocks: Vec<(f64, usize)> = records
+        .chunks(BLOCK)
+        .enumerate()
+        .map(|(b, c)| (c.iter().map(|r| metric(r, 12)).sum(), b))
+        .collect();
+    blocks.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+    blocks
+        .iter()
+        .flat_map(|&(_, b)| (b * BLOCK..((b + 1) * BLOCK).min(records.len())).map(|i| i as u32))
+        .collect()
+}
+
 /// A deterministic shuffle (Fisher–Yates over a 64-bit LCG).
 fn shuffled(n: usize, seed: u64) -> Vec<u32> {
     let mut v: Vec<u32> = (0..n as u32).collect();
@@ -574,6 +598,8 @@ fn run() -> Result<(), String> {
                 }
             }
             let wr = run_warps(tree, tris, rays, &shuffled(n, 0x5eed), any_hit, |_, _| {});
+            let costly = costly_blocks_first(&records);
+            let wc = run_warps(tree, tris, rays, &costly, any_hit, |_, _| {});
             println!(
                 "-- {name} {kind}: {n} rays ({})",
                 if any_hit { "any hit" } else { "closest hit" }
@@ -622,7 +648,7 @@ fn run() -> Result<(), String> {
                 "max/mean"
             );
             let mut effs = Vec::new();
-            for (order, w) in [("dispatch", &ws), ("shuffled", &wr)] {
+            for (order, w) in [("dispatch", &ws), ("shuffled", &wr), ("costly-1st", &wc)] {
                 let e: Vec<(f64, f64)> = (0..3).map(|k| w.efficiency(k)).collect();
                 let mut wc = w.warp_cost.clone();
                 let s = summary(&mut wc);
@@ -679,7 +705,7 @@ fn run() -> Result<(), String> {
                     w.sharing(),
                     tail
                 );
-                effs.push((e, s[0], sec[3]));
+                effs.push((e, s[0], sec[3], tail));
             }
             // Share of the lockstep cost in the costliest 1 % of warps (dispatch order).
             let mut wc = ws.warp_cost.clone();
@@ -699,9 +725,9 @@ fn run() -> Result<(), String> {
     std::fs::write(&a.csv, &csv).map_err(|e| format!("{}: {e}", a.csv.display()))?;
     let eff_path = a.csv.with_extension("warps.csv");
     std::fs::write(&eff_path, &eff_csv).map_err(|e| format!("{}: {e}", eff_path.display()))?;
-    println!("== summary: means per ray; lockstep SIMT efficiency and mean warp cost (K_T·steps + K_I·tests per warp), dispatch order / shuffled; memory sectors per ray (dispatch)");
+    println!("== summary: means per ray; lockstep SIMT efficiency and mean warp cost (K_T·steps + K_I·tests per warp), dispatch order / shuffled; memory sectors per ray (dispatch); dispatch tail on 4096 warp slots, dispatch order / costly-1st");
     println!(
-        "{:<15} {:<10} {:>6} {:>6} {:>6} {:>6} {:>6} {:>7} {:>13} {:>13} {:>13} {:>8}",
+        "{:<15} {:<10} {:>6} {:>6} {:>6} {:>6} {:>6} {:>7} {:>13} {:>13} {:>13} {:>8} {:>11}",
         "scene",
         "kind",
         "steps",
@@ -713,11 +739,12 @@ fn run() -> Result<(), String> {
         "eff steps",
         "eff tris",
         "warp cost",
-        "sectors"
+        "sectors",
+        "tail"
     );
     for (name, kind, s, e) in &table {
         println!(
-            "{name:<15} {kind:<10} {:>6.1} {:>6.1} {:>6.1} {:>6.1} {:>6.2} {:>7.0} {:>5.1}%/{:>5.1}% {:>5.1}%/{:>5.1}% {:>6.0}/{:>6.0} {:>8.1}",
+            "{name:<15} {kind:<10} {:>6.1} {:>6.1} {:>6.1} {:>6.1} {:>6.2} {:>7.0} {:>5.1}%/{:>5.1}% {:>5.1}%/{:>5.1}% {:>6.0}/{:>6.0} {:>8.1} {:>5.2}/{:>4.2}",
             s[1],
             s[5],
             s[6],
@@ -730,7 +757,9 @@ fn run() -> Result<(), String> {
             100.0 * e[1].0[1].1,
             e[0].1,
             e[1].1,
-            e[0].2
+            e[0].2,
+            e[0].3,
+            e[2].3
         );
     }
     println!("csv: {} and {}", a.csv.display(), eff_path.display());
