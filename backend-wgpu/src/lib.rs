@@ -294,7 +294,8 @@ impl WgpuDevice {
         self.options.runtime_checks = true;
     }
 
-    /// Whether traversal keeps an 8-entry mailbox of tested triangles per ray (default on).
+    /// Whether traversal keeps an 8-entry mailbox of tested triangles per ray (default off: it
+    /// lives in local memory and costs more than the re-tests it saves).
     /// Either way the hits are the same; the pipelines are rebuilt at their next use.
     pub fn set_mailbox(&mut self, on: bool) {
         self.options.mailbox = on;
@@ -594,14 +595,28 @@ impl WgpuDevice {
     }
 
     fn merged_ops(&self, n: u32) -> Vec<Op> {
+        self.merged_trace_ops(n, false)
+    }
+
+    /// The merged kernel's dispatches for `n` rays, closest hit or (`any_hit`) occlusion.
+    fn merged_trace_ops(&self, n: u32, any_hit: bool) -> Vec<Op> {
         match self.merged {
-            MergedKernel::PerRay => vec![Op::Run(Kernel::TraverseIntersect, n)],
+            MergedKernel::PerRay => {
+                let k = if any_hit {
+                    Kernel::Occlusion
+                } else {
+                    Kernel::TraverseIntersect
+                };
+                vec![Op::Run(k, n)]
+            }
             MergedKernel::Persistent => {
                 let groups = n.div_ceil(BATCH).min(self.persistent_groups);
-                vec![
-                    Op::Clear(ctrl::WORK),
-                    Op::Run(Kernel::TraverseIntersectPersistent, groups * WG),
-                ]
+                let k = if any_hit {
+                    Kernel::OcclusionPersistent
+                } else {
+                    Kernel::TraverseIntersectPersistent
+                };
+                vec![Op::Clear(ctrl::WORK), Op::Run(k, groups * WG)]
             }
         }
     }
@@ -621,15 +636,18 @@ impl WgpuDevice {
 
     /// Traces the `n` rays already uploaded to the ray buffer with the merged kernel or the
     /// split traverse ⇄ intersect rounds (kd-restart) — shared by `trace` and `bench_trace`.
+    /// `any_hit` picks the occlusion kernels (the split kernels read the `ANY_HIT` ctrl word,
+    /// which the callers set).
     fn trace_uploaded(
         &mut self,
         n: u32,
         mode: TraversalMode,
+        any_hit: bool,
         label: &'static str,
     ) -> Result<(), WgpuError> {
         match mode {
             TraversalMode::Merged => {
-                let ops = self.merged_ops(n);
+                let ops = self.merged_trace_ops(n, any_hit);
                 self.submit(label, &ops)?;
             }
             TraversalMode::Split => {
@@ -672,7 +690,7 @@ impl WgpuDevice {
         self.gpu.wait()?;
         let start = std::time::Instant::now();
         for _ in 0..repeats.max(1) {
-            self.trace_uploaded(n as u32, mode, "bench")?;
+            self.trace_uploaded(n as u32, mode, any_hit, "bench")?;
         }
         self.gpu.wait()?;
         let secs = start.elapsed().as_secs_f64() / repeats.max(1) as f64;
@@ -718,7 +736,7 @@ impl WgpuDevice {
                 .write_buffer(&f.rays[self.parity], 0, bytemuck::cast_slice(rs));
             self.write_ctrl(&[(ctrl::ALIVE, n), (ctrl::ANY_HIT, any_hit as u32)])?;
             self.alive = n;
-            self.trace_uploaded(n, mode, "trace")?;
+            self.trace_uploaded(n, mode, any_hit, "trace")?;
             let f = self.frame_ref("trace")?;
             let bytes = self.gpu.read(&f.hits, 0, n as u64 * 16)?;
             hs.copy_from_slice(bytemuck::cast_slice(&bytes));

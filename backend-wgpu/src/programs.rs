@@ -14,7 +14,8 @@ use crate::gpu::Gpu;
 pub struct KernelOptions {
     /// wgpu's shader runtime checks (injected bounds checks, loop bounding).
     pub runtime_checks: bool,
-    /// The per-ray 8-entry mailbox of tested triangles in traversal (`KD_MAILBOX`).
+    /// The per-ray 8-entry mailbox of tested triangles in traversal (`KD_MAILBOX`), off by
+    /// default.
     pub mailbox: bool,
 }
 
@@ -22,7 +23,9 @@ impl Default for KernelOptions {
     fn default() -> Self {
         KernelOptions {
             runtime_checks: true,
-            mailbox: true,
+            // Off: the same hits (the CPU has none), and 3x faster on the conference room
+            // on the H100 (BENCHMARKS.md §3).
+            mailbox: false,
         }
     }
 }

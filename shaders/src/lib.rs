@@ -178,6 +178,10 @@ pub enum Kernel {
     TraverseIntersect,
     /// Stages 2+3 merged, persistent threads.
     TraverseIntersectPersistent,
+    /// Stages 2+3 merged, any hit (occlusion queries).
+    Occlusion,
+    /// Stages 2+3 merged, persistent threads, any hit.
+    OcclusionPersistent,
     /// Split traversal: fresh trace states.
     TraceInit,
     /// Stage 2.
@@ -211,7 +215,7 @@ pub enum Kernel {
 impl Kernel {
     /// Every path-tracing kernel: what every scene compiles and binds. The hybrid mode's
     /// kernels are [`Kernel::HYBRID`].
-    pub const ALL: [Kernel; 15] = [
+    pub const ALL: [Kernel; 17] = [
         Kernel::Generate,
         Kernel::CompactScan,
         Kernel::CompactSums,
@@ -219,6 +223,8 @@ impl Kernel {
         Kernel::CompactFinish,
         Kernel::TraverseIntersect,
         Kernel::TraverseIntersectPersistent,
+        Kernel::Occlusion,
+        Kernel::OcclusionPersistent,
         Kernel::TraceInit,
         Kernel::Traverse,
         Kernel::Intersect,
@@ -263,6 +269,8 @@ impl Kernel {
             Kernel::CompactFinish => "compact_finish",
             Kernel::TraverseIntersect => "traverse_intersect",
             Kernel::TraverseIntersectPersistent => "traverse_intersect_persistent",
+            Kernel::Occlusion => "occlusion",
+            Kernel::OcclusionPersistent => "occlusion_persistent",
             Kernel::TraceInit => "trace_init",
             Kernel::Traverse => "traverse",
             Kernel::Intersect => "intersect",
@@ -288,8 +296,8 @@ impl Kernel {
             | Kernel::CompactSums
             | Kernel::CompactScatter
             | Kernel::CompactFinish => COMPACT,
-            Kernel::TraverseIntersect => TRACE_MERGED,
-            Kernel::TraverseIntersectPersistent => TRACE_PERSISTENT,
+            Kernel::TraverseIntersect | Kernel::Occlusion => TRACE_MERGED,
+            Kernel::TraverseIntersectPersistent | Kernel::OcclusionPersistent => TRACE_PERSISTENT,
             Kernel::TraceInit | Kernel::Traverse => TRAVERSE,
             Kernel::Intersect => INTERSECT,
             Kernel::Shadow => SHADOW,
@@ -314,9 +322,10 @@ impl Kernel {
             Kernel::CompactSums => &[3, 19],
             Kernel::CompactScatter => &[3, 9, 10, 11, 16, 17, 18, 19],
             Kernel::CompactFinish => &[3, 40],
-            Kernel::TraverseIntersect | Kernel::TraverseIntersectPersistent => {
-                &[2, 3, 4, 5, 10, 12]
-            }
+            Kernel::TraverseIntersect
+            | Kernel::TraverseIntersectPersistent
+            | Kernel::Occlusion
+            | Kernel::OcclusionPersistent => &[2, 3, 4, 5, 10, 12],
             Kernel::TraceInit => &[3, 10, 12, 14],
             Kernel::Traverse => &[2, 3, 5, 10, 14, 15],
             Kernel::Intersect => &[2, 3, 4, 5, 10, 12, 14, 15],

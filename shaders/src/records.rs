@@ -53,8 +53,9 @@ pub mod ctrl {
     pub const WORK: usize = 5;
     /// Camera and continuation rays made this pass.
     pub const RAYS: usize = 6;
-    /// Nonzero: the traversal kernels (merged, persistent, split) return any hit instead of
-    /// the closest (occlusion queries; the render's shadow stage has its own any-hit loop).
+    /// Nonzero: the split kernels' fresh trace states return any hit instead of the closest
+    /// (occlusion queries; the merged kernels have `occlusion` entry points, and the render's
+    /// shadow stage has its own any-hit loop).
     pub const ANY_HIT: usize = 7;
     /// Hybrid mode: irradiance-cache lookups that found records this pass.
     pub const CACHE_HITS: usize = 8;

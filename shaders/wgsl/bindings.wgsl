@@ -57,7 +57,8 @@ fn lane_count() -> u32 {
     return atomicLoad(&ctrl[CTRL_ALIVE]);
 }
 
-// Whether the traversal kernels answer occlusion (any hit) instead of the closest hit.
+// Whether the split kernels' fresh trace states answer occlusion (any hit) instead of the
+// closest hit (the merged kernels have separate occlusion entry points).
 fn trace_any_hit() -> bool {
     return atomicLoad(&ctrl[CTRL_ANY_HIT]) != 0u;
 }

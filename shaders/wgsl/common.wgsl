@@ -20,7 +20,7 @@ const CTRL_SHADOW: u32 = 3u;
 const CTRL_INVALID: u32 = 4u;
 const CTRL_WORK: u32 = 5u;
 const CTRL_RAYS: u32 = 6u;
-// Nonzero: the traversal kernels stop at any hit (occlusion queries of `bench_trace`).
+// Nonzero: fresh split-traversal states stop at any hit (occlusion queries of `bench_trace`).
 const CTRL_ANY_HIT: u32 = 7u;
 // Hybrid mode: irradiance-cache lookups that hit / missed this pass.
 const CTRL_CACHE_HITS: u32 = 8u;

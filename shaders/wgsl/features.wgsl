@@ -11,4 +11,4 @@ override HAS_MOTION: bool = true;
 // Kernel tuning (not scene features; `candela_shaders::TUNING_CONSTANTS`): skip triangles
 // already tested by this ray in its last 8 leaves. Off gives the same hits (a re-test of the
 // current best can never replace it).
-override KD_MAILBOX: bool = true;
+override KD_MAILBOX: bool = false;

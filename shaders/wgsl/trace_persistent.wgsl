@@ -6,10 +6,9 @@ const PERSISTENT_BATCH: u32 = 256u;
 
 var<workgroup> batch_base: u32;
 
-@compute @workgroup_size(WG)
-fn traverse_intersect_persistent(@builtin(local_invocation_index) lid: u32) {
+// The batch loop; the entry points pass a constant `any_hit`.
+fn persistent_loop(lid: u32, any_hit: bool) {
     let n = lane_count();
-    let any_hit = trace_any_hit();
     loop {
         if lid == 0u {
             batch_base = atomicAdd(&ctrl[CTRL_WORK], PERSISTENT_BATCH);
@@ -26,4 +25,14 @@ fn traverse_intersect_persistent(@builtin(local_invocation_index) lid: u32) {
         }
         workgroupBarrier();
     }
+}
+
+@compute @workgroup_size(WG)
+fn traverse_intersect_persistent(@builtin(local_invocation_index) lid: u32) {
+    persistent_loop(lid, false);
+}
+
+@compute @workgroup_size(WG)
+fn occlusion_persistent(@builtin(local_invocation_index) lid: u32) {
+    persistent_loop(lid, true);
 }

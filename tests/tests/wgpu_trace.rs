@@ -130,10 +130,10 @@ fn gpu_hits_equal_cpu_hits_on_a_generated_mesh() {
         }
     }
     check_all("grid vertices", &mut gpu, &scene, &edge_rays);
-    // Without the per-ray mailbox (a tuning option) the hits are the same.
-    gpu.set_mailbox(false);
-    check_all("generated, no mailbox", &mut gpu, &scene, &rays);
+    // With the per-ray mailbox (a tuning option, off by default) the hits are the same.
     gpu.set_mailbox(true);
+    check_all("generated, mailbox", &mut gpu, &scene, &rays);
+    gpu.set_mailbox(false);
     let _ = TriVerts::new(Vec3::ZERO, Vec3::X, Vec3::Y);
 }
 

@@ -183,12 +183,12 @@ fn throughput(
     };
     let mut line = format!("{name:<15}");
     for depth in [8u32, 32] {
-        for variant in ["step", "indirect", "unchecked", "nomailbox"] {
+        for variant in ["step", "indirect", "unchecked", "mailbox"] {
             match variant {
                 "step" => dev.set_bounce_chunk(0),
                 _ => dev.set_bounce_chunk(4),
             }
-            dev.set_mailbox(variant != "nomailbox");
+            dev.set_mailbox(variant == "mailbox");
             if variant == "unchecked" {
                 // SAFETY: the scene comes straight from PreparedScene::new.
                 #[allow(unsafe_code)]
@@ -224,7 +224,7 @@ fn throughput(
         }
     }
     dev.enable_runtime_checks();
-    dev.set_mailbox(true);
+    dev.set_mailbox(false);
     dev.set_bounce_chunk(4);
     table.push(line);
     // Where the GPU time goes (timestamps around every compute pass).
@@ -391,13 +391,13 @@ fn run() -> Result<(), String> {
                     MergedKernel::Persistent,
                 ),
                 (
-                    "merged-nomailbox",
+                    "merged+mailbox",
                     TraversalMode::Merged,
                     MergedKernel::PerRay,
                 ),
             ] {
                 dev.set_merged_kernel(mk);
-                dev.set_mailbox(kernel != "merged-nomailbox");
+                dev.set_mailbox(kernel == "merged+mailbox");
                 // One warm-up, then the timed repetitions.
                 // Shadow rays are occlusion queries (any hit); the others want the closest hit.
                 let any_hit = set == "shadow";
@@ -419,7 +419,7 @@ fn run() -> Result<(), String> {
                 row.push(format!("{mr:.1}"));
             }
         }
-        dev.set_mailbox(true);
+        dev.set_mailbox(false);
         dev.set_merged_kernel(MergedKernel::PerRay);
         throughput(&mut dev, &scene, name, &a, &mut tp_csv, &mut tp_table)?;
         let diffuse_mrays = row[6].parse::<f64>().unwrap_or(f64::NAN);
@@ -491,7 +491,7 @@ fn run() -> Result<(), String> {
         let p = a.out.join(file);
         std::fs::write(&p, body).map_err(|e| format!("{}: {e}", p.display()))?;
     }
-    println!("adapter: {adapter}; Mrays/s (split/merged/persistent/merged without mailbox; shadow rays any-hit); pt at {}x{}, depth 32; times in s (n/r = not reached in the budget)", a.width, a.height);
+    println!("adapter: {adapter}; Mrays/s (split/merged/persistent/merged with the mailbox; shadow rays any-hit); pt at {}x{}, depth 32; times in s (n/r = not reached in the budget)", a.width, a.height);
     println!(
         "{:<15} {:>24} {:>24} {:>24} {:>9} {:>8} {:>8}",
         "scene", "primary", "diffuse", "shadow", "Msamp/s", "t(1e-3)", "t(1e-4)"
@@ -508,7 +508,7 @@ fn run() -> Result<(), String> {
             r[15]
         );
     }
-    println!("pt throughput at {}x{}, M samples/s (variants: step = lane count read back every bounce; indirect = 4 bounces per submission, indirect dispatch; unchecked = indirect without shader runtime checks; nomailbox = indirect without the traversal mailbox)", a.width, a.height);
+    println!("pt throughput at {}x{}, M samples/s (variants: step = lane count read back every bounce; indirect = 4 bounces per submission, indirect dispatch; unchecked = indirect without shader runtime checks; mailbox = indirect with the traversal mailbox)", a.width, a.height);
     for r in &tp_table {
         println!("{r}");
     }
