@@ -9,7 +9,8 @@
 //!            [--time-budget S] [--repeats N] [--throughput-spp N] [--scene NAME]...
 //! ```
 //! Defaults: `/work/shared/scenes`, `/work/shared/references`, `bench-wgpu-out`, 1024×768,
-//! 120 s of rendering per scene, 5 repetitions per ray kernel. Headless; needs no Rust
+//! 120 s of rendering per scene, 40 repetitions per ray kernel (fewer give GPU clocks no time
+//! to settle: 5 repetitions measured the conference rays 5x too slow). Headless; needs no Rust
 //! toolchain at run time.
 
 use std::fmt::Write as _;
@@ -47,7 +48,7 @@ fn parse() -> Result<Args, String> {
         width: 1024,
         height: 768,
         budget: 120.0,
-        repeats: 5,
+        repeats: 40,
         throughput_spp: 64,
         names: Vec::new(),
     };
