@@ -126,6 +126,9 @@ pub struct RenderArgs {
     /// Shadow rays per path vertex [default: 1 in pt mode, 4 in hybrid mode (the paper's)].
     #[arg(long = "shadow-rays", value_parser = clap::value_parser!(u32).range(1..=32), allow_negative_numbers = true)]
     pub shadow_rays: Option<u32>,
+    /// Hybrid mode: gather strata per cache record, MxN (M·N rays, a multiple of 32) [default: 8x16].
+    #[arg(long = "gather-strata", value_parser = parse_strata, default_value = "8x16")]
+    pub gather_strata: (u32, u32),
     /// Tile edge in pixels.
     #[arg(long = "tile-size", default_value = "16", value_parser = parse_tile, allow_negative_numbers = true)]
     pub tile_size: u32,
@@ -248,6 +251,27 @@ fn parse_spp(s: &str) -> Result<u32, String> {
     Ok(v as u32)
 }
 
+/// `MxN` gather strata: both at least 1, `M·N` a whole number of 32-ray warps, at most 4096 rays.
+fn parse_strata(s: &str) -> Result<(u32, u32), String> {
+    let (m, n) = s
+        .trim()
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("'{s}' is not MxN (e.g. 8x16)"))?;
+    let num = |t: &str| {
+        t.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("'{s}': '{t}' is not a whole number"))
+    };
+    let (m, n) = (num(m)?, num(n)?);
+    let rays = m as u64 * n as u64;
+    if m == 0 || n == 0 || rays % 32 != 0 || rays > 4096 {
+        return Err(format!(
+            "'{s}' gives {rays} rays per record: it must be a multiple of 32 (whole warps), at most 4096"
+        ));
+    }
+    Ok((m, n))
+}
+
 /// Most CPU threads accepted (each stage spawns this many).
 pub const MAX_THREADS: usize = 1024;
 
@@ -313,6 +337,9 @@ pub struct BenchArgs {
     /// Shadow rays per path vertex [default: 1 in pt mode, 4 in hybrid mode (the paper's)].
     #[arg(long = "shadow-rays", value_parser = clap::value_parser!(u32).range(1..=32), allow_negative_numbers = true)]
     pub shadow_rays: Option<u32>,
+    /// Hybrid mode: gather strata per cache record, MxN (M·N rays, a multiple of 32) [default: 8x16].
+    #[arg(long = "gather-strata", value_parser = parse_strata, default_value = "8x16")]
+    pub gather_strata: (u32, u32),
     /// Time limit per point, seconds.
     #[arg(long = "time-limit", value_parser = parse_pos, allow_negative_numbers = true)]
     pub time_limit: Option<f32>,

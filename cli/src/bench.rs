@@ -14,7 +14,9 @@ use std::path::PathBuf;
 const DEFAULT_THRESHOLDS: [f32; 6] = [0.4, 0.2, 0.1, 0.05, 0.025, 0.0125];
 
 use candela_core::device::Device;
-use candela_core::driver::{self, ClockHost, RenderMode, RenderSettings, StopReason};
+use candela_core::driver::{
+    self, CacheSettings, ClockHost, RenderMode, RenderSettings, StopReason,
+};
 use candela_core::metrics;
 
 use crate::args::{BenchArgs, Mode};
@@ -105,6 +107,10 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
                 shadow_rays: a
                     .shadow_rays
                     .unwrap_or(if a.mode == Mode::Hybrid { 4 } else { 1 }),
+                cache: CacheSettings {
+                    strata: a.gather_strata,
+                    ..CacheSettings::default()
+                },
                 mode: match a.mode {
                     Mode::Pt => RenderMode::Pt,
                     Mode::Hybrid => RenderMode::Hybrid,

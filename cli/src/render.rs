@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use candela_core::device::{Device, TraversalMode};
-use candela_core::driver::{self, RenderMode, RenderSettings, StopReason};
+use candela_core::driver::{self, CacheSettings, RenderMode, RenderSettings, StopReason};
 use candela_core::tiles::TileSize;
 
 use crate::args::{Mode, RenderArgs, Traversal};
@@ -55,6 +55,10 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
         shadow_rays: a
             .shadow_rays
             .unwrap_or(if a.mode == Mode::Hybrid { 4 } else { 1 }),
+        cache: CacheSettings {
+            strata: a.gather_strata,
+            ..CacheSettings::default()
+        },
         mode: match a.mode {
             Mode::Pt => RenderMode::Pt,
             Mode::Hybrid => RenderMode::Hybrid,

@@ -376,6 +376,8 @@ fn absurd_bench_and_trace_flags_name_the_flag() {
         (&["--spp", "0"][..], "--spp"),
         (&["--seeds", "0"][..], "--seeds"),
         (&["--min-spp", "64", "--max-spp", "8"][..], "--min-spp"),
+        (&["--gather-strata", "5x5"][..], "--gather-strata"),
+        (&["--gather-strata", "16"][..], "--gather-strata"),
     ] {
         let args: Vec<&str> = r.iter().chain(flags.iter()).copied().collect();
         fails(&dir, &args, &[needle]);
