@@ -264,7 +264,7 @@ fn parse_strata(s: &str) -> Result<(u32, u32), String> {
     };
     let (m, n) = (num(m)?, num(n)?);
     let rays = m as u64 * n as u64;
-    if m == 0 || n == 0 || rays % 32 != 0 || rays > 4096 {
+    if m == 0 || n == 0 || !rays.is_multiple_of(32) || rays > 4096 {
         return Err(format!(
             "'{s}' gives {rays} rays per record: it must be a multiple of 32 (whole warps), at most 4096"
         ));
