@@ -26,7 +26,7 @@ use candela_shaders::Kernel;
 
 use crate::error::WgpuError;
 use crate::gpu::Gpu;
-use crate::{Op, WgpuDevice};
+use crate::{MergedKernel, Op, WgpuDevice};
 
 /// Most G-buffer texels one batch reads back (32 MB per batch at 32 bytes each).
 const GBUFFER_BATCH: u64 = 1 << 20;
@@ -396,7 +396,15 @@ impl WgpuDevice {
             self.pass_open = true;
             self.split_fresh = true;
             self.submit("gather generate", &[Op::Run(Kernel::GatherGenerate, n)])?;
+            // After the first bounce (which records the first hits) the merged per-ray kernel
+            // runs the rest with indirect dispatch, like `run_bounces` (pt shading: gather
+            // paths never read the cache).
+            let indirect = self.merged == MergedKernel::PerRay && self.bounce_chunk > 0;
             for bounce in 0..params.max_depth {
+                if bounce == 1 && indirect {
+                    self.bounces_indirect(params.max_depth - 1, Kernel::Shade)?;
+                    break;
+                }
                 if bounce > 0 && self.alive_paths()? == 0 {
                     break;
                 }

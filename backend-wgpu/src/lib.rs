@@ -744,6 +744,38 @@ impl WgpuDevice {
         self.write_ctrl(&[(ctrl::ANY_HIT, 0)])
     }
 
+    /// The indirect bounce loop of [`Device::run_bounces`] (merged per-ray traversal, `shade`
+    /// as stage 5): the dispatch arguments must cover the live lanes (`write_dispatch_args`, or
+    /// a compaction just before).
+    pub(crate) fn bounces_indirect(
+        &mut self,
+        bounces: u32,
+        shade: Kernel,
+    ) -> Result<(), WgpuError> {
+        let mut done = 0;
+        let mut previous = None;
+        while done < bounces {
+            let k = self.bounce_chunk.min(bounces - done);
+            let ops: Vec<Op> = (0..k)
+                .flat_map(|_| WgpuDevice::BOUNCE_INDIRECT)
+                .map(|op| match op {
+                    Op::RunIndirect(Kernel::Shade, at) => Op::RunIndirect(shade, at),
+                    op => op,
+                })
+                .collect();
+            self.submit("bounces", &ops)?;
+            done += k;
+            let probe = self.probe_alive()?;
+            if let Some(p) = previous.replace(probe) {
+                if self.read_probe(p)? == 0 {
+                    break;
+                }
+            }
+        }
+        self.split_fresh = true;
+        Ok(())
+    }
+
     // ---- host hooks (tests, debugging) ----
 
     /// Reads the live lanes (the first `alive_paths()` of them).
@@ -957,30 +989,9 @@ impl Device for WgpuDevice {
             return Ok(());
         }
         self.write_dispatch_args(self.alive)?;
+        // Hybrid frames shade with the cache (`shade_hybrid`).
         let shade = self.shade_kernel()?;
-        let mut done = 0;
-        let mut previous = None;
-        while done < bounces {
-            let k = self.bounce_chunk.min(bounces - done);
-            // Hybrid frames shade with the cache (`shade_hybrid`).
-            let ops: Vec<Op> = (0..k)
-                .flat_map(|_| WgpuDevice::BOUNCE_INDIRECT)
-                .map(|op| match op {
-                    Op::RunIndirect(Kernel::Shade, at) => Op::RunIndirect(shade, at),
-                    op => op,
-                })
-                .collect();
-            self.submit("bounces", &ops)?;
-            done += k;
-            let probe = self.probe_alive()?;
-            if let Some(p) = previous.replace(probe) {
-                if self.read_probe(p)? == 0 {
-                    break;
-                }
-            }
-        }
-        self.split_fresh = true;
-        Ok(())
+        self.bounces_indirect(bounces, shade)
     }
 
     fn save(&mut self) -> Result<(), WgpuError> {
