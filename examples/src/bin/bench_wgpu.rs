@@ -20,12 +20,11 @@ use std::time::Instant;
 use candela_core::accel::KdParams;
 use candela_core::device::{Device, TraversalMode};
 use candela_core::driver::{self, RenderMode, RenderSettings, SilentHost};
-use candela_core::geometry::{offset_ray_origin, Hit, Ray};
+use candela_core::geometry::{Hit, Ray};
 use candela_core::metrics;
-use candela_core::sampling::{cosine_hemisphere, Frame, PathRng};
 use candela_core::scene::PreparedScene;
-use candela_core::tiles::morton_decode;
 use candela_core::Vec3;
+use candela_examples::ray_sets::{primary_rays, secondary_rays, SecondaryRays};
 use candela_wgpu::{MergedKernel, WgpuDevice};
 
 struct Args {
@@ -77,68 +76,6 @@ fn parse() -> Result<Args, String> {
         a.names = vec!["cornell-teapot".into(), "conference".into()];
     }
     Ok(a)
-}
-
-/// Camera rays through every pixel, tile by tile in Morton order (the renderer's order).
-fn primary_rays(scene: &PreparedScene, w: u32, h: u32) -> Vec<Ray> {
-    let cam = scene.camera.frame(w, h);
-    let mut rays = Vec::with_capacity((w * h) as usize);
-    for ty in 0..h.div_ceil(16) {
-        for tx in 0..w.div_ceil(16) {
-            for m in 0..256 {
-                let (lx, ly) = morton_decode(m);
-                let (x, y) = (tx * 16 + lx, ty * 16 + ly);
-                if x >= w || y >= h {
-                    continue;
-                }
-                let r = PathRng::new(1, y * w + x, 0);
-                let (o, d, _) = cam.generate(
-                    x as f32 + r.get(0, 0),
-                    y as f32 + r.get(0, 1),
-                    [0.5, 0.5],
-                    0.0,
-                );
-                rays.push(Ray::new(o, d, 0.0, f32::INFINITY));
-            }
-        }
-    }
-    rays
-}
-
-/// Cosine-distributed diffuse bounces and shadow rays toward the lights from the primary hits.
-fn secondary_rays(scene: &PreparedScene, primary: &[Ray], hits: &[Hit]) -> (Vec<Ray>, Vec<Ray>) {
-    let mut bounce = Vec::new();
-    let mut shadow = Vec::new();
-    for (i, (r, h)) in primary.iter().zip(hits).enumerate() {
-        if !h.is_hit() {
-            continue;
-        }
-        let sp = scene.surface(h.triangle, h.u, h.v);
-        let ng = if sp.ng.dot(r.d()) < 0.0 {
-            sp.ng
-        } else {
-            -sp.ng
-        };
-        let rng = PathRng::new(2, i as u32, 0);
-        let local = cosine_hemisphere(rng.get(1, 5), rng.get(1, 6));
-        let d = Frame::new(ng).to_world(local);
-        let o = offset_ray_origin(sp.p, ng);
-        bounce.push(Ray::new(o, d, 0.0, f32::INFINITY));
-        let u = [rng.get(1, 16), rng.get(1, 17), rng.get(1, 18)];
-        if let Some(ls) = scene
-            .lights
-            .sample(&scene.tris, &scene.tri_material, &scene.materials, u)
-        {
-            let target = offset_ray_origin(ls.point, ls.normal);
-            shadow.push(Ray::new(
-                o,
-                target - o,
-                0.0,
-                candela_core::math::next_down(1.0),
-            ));
-        }
-    }
-    (bounce, shadow)
 }
 
 fn time_to(points: &[(f64, f64)], target: f64) -> Option<f64> {
@@ -376,7 +313,7 @@ fn run() -> Result<(), String> {
         let mut hits = vec![Hit::MISS; primary.len()];
         dev.trace(&primary, &mut hits, TraversalMode::Merged)
             .map_err(|e| e.to_string())?;
-        let (bounce, shadow) = secondary_rays(&scene, &primary, &hits);
+        let SecondaryRays { bounce, shadow, .. } = secondary_rays(&scene, &primary, &hits);
         let mut row = vec![name.clone()];
         for (set, rays) in [
             ("primary", &primary),
