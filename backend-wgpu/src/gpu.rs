@@ -142,13 +142,26 @@ impl Gpu {
                 label: Some("readback"),
             });
         enc.copy_buffer_to_buffer(src, offset, &staging, 0, size);
-        self.queue.submit([enc.finish()]);
+        let index = self.queue.submit([enc.finish()]);
+        self.map_read(&staging, index)
+    }
+
+    /// Maps `staging` (a `MAP_READ` buffer written by submission `index`), waiting for that
+    /// submission only, and returns its bytes.
+    pub fn map_read(
+        &self,
+        staging: &wgpu::Buffer,
+        index: wgpu::SubmissionIndex,
+    ) -> Result<Vec<u8>, WgpuError> {
         let (tx, rx) = std::sync::mpsc::channel();
         staging.map_async(wgpu::MapMode::Read, .., move |r| {
             let _ = tx.send(r);
         });
         self.device
-            .poll(wgpu::PollType::wait_indefinitely())
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(index),
+                timeout: None,
+            })
             .map_err(|e| WgpuError::Device(e.to_string()))?;
         match rx.recv() {
             Ok(Ok(())) => {}

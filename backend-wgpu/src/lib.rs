@@ -519,12 +519,7 @@ impl WgpuDevice {
         let f = self.frame_ref("dispatch args")?;
         let mut words = [0u32; dispatch::WORDS];
         for (at, wg) in [(dispatch::LANES, WG), (dispatch::SCAN, SCAN_WG)] {
-            let g = n.div_ceil(wg);
-            let (x, y) = if g <= dispatch::MAX_DIM {
-                (g, 1)
-            } else {
-                (dispatch::MAX_DIM, g.div_ceil(dispatch::MAX_DIM))
-            };
+            let (x, y) = self.gpu.groups(n, wg);
             words[at..at + 3].copy_from_slice(&[x, y, 1]);
         }
         self.gpu
@@ -557,31 +552,8 @@ impl WgpuDevice {
     /// Waits for a probe's submission (not for later ones) and returns the lane count it saw.
     fn read_probe(&self, probe: (wgpu::Buffer, wgpu::SubmissionIndex)) -> Result<u32, WgpuError> {
         let (staging, index) = probe;
-        let (tx, rx) = std::sync::mpsc::channel();
-        staging.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r);
-        });
-        self.gpu
-            .device
-            .poll(wgpu::PollType::Wait {
-                submission_index: Some(index),
-                timeout: None,
-            })
-            .map_err(|e| WgpuError::Device(e.to_string()))?;
-        match rx.recv() {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(WgpuError::Device(format!("map failed: {e}"))),
-            Err(_) => return Err(WgpuError::Device("map callback never ran".into())),
-        }
-        let n = {
-            let view = staging
-                .slice(..)
-                .get_mapped_range()
-                .map_err(|e| WgpuError::Device(e.to_string()))?;
-            u32::from_le_bytes([view[0], view[1], view[2], view[3]])
-        };
-        staging.unmap();
-        Ok(n)
+        let bytes = self.gpu.map_read(&staging, index)?;
+        Ok(u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]))
     }
 
     fn compaction(n: u32) -> [Op; 5] {

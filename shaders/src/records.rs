@@ -74,8 +74,6 @@ pub mod dispatch {
     pub const SCAN: usize = 3;
     /// Words in the buffer.
     pub const WORDS: usize = 8;
-    /// Largest x the shader writes before spilling into y.
-    pub const MAX_DIM: u32 = 65535;
 }
 
 /// The irradiance cache's uniform (hybrid mode; mirrors `CacheInfo` in `types.wgsl`, 80 bytes):

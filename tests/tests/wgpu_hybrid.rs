@@ -21,7 +21,7 @@
 mod wgpu_common;
 
 use candela_core::convergence::TileRecord;
-use candela_core::device::{Device, DeviceCounters, TraversalMode};
+use candela_core::device::{Device, DeviceCounters};
 use candela_core::driver::{
     self, build_cache, frame_params, RenderMode, RenderSettings, SilentHost,
 };
@@ -35,8 +35,8 @@ use candela_core::tiles::TileGrid;
 use candela_core::Vec3;
 use candela_cpu::CpuDevice;
 use candela_tests::relmse;
-use candela_wgpu::{MergedKernel, WgpuDevice};
-use wgpu_common::{builtin, device, Rnd};
+use candela_wgpu::WgpuDevice;
+use wgpu_common::{builtin, device, Rnd, TRAVERSALS};
 
 const W: u32 = 96;
 const H: u32 = 72;
@@ -460,15 +460,7 @@ fn hybrid_render_matches_cpu_render_of_the_same_seed() {
         "the cpu cache misses too often"
     );
     // The indirect bounce loop (merged), and the stage-by-stage loop (persistent, split).
-    for (label, traversal, kernel) in [
-        ("merged", TraversalMode::Merged, MergedKernel::PerRay),
-        (
-            "persistent",
-            TraversalMode::Merged,
-            MergedKernel::Persistent,
-        ),
-        ("split", TraversalMode::Split, MergedKernel::PerRay),
-    ] {
+    for (label, traversal, kernel) in TRAVERSALS {
         gpu.set_merged_kernel(kernel);
         let s = RenderSettings { traversal, ..s };
         let (gi, gs) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();

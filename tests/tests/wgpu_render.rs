@@ -15,7 +15,7 @@ use candela_core::driver::{self, RenderSettings, SilentHost};
 use candela_cpu::CpuDevice;
 use candela_tests::{data, mean_rgb, relmse};
 use candela_wgpu::MergedKernel;
-use wgpu_common::{builtin, device};
+use wgpu_common::{builtin, device, TRAVERSALS};
 
 /// Per-pixel tolerance: |gpu − cpu| <= REL·max(|cpu|, 0.05) per channel.
 const REL: f32 = 1e-3;
@@ -44,15 +44,7 @@ fn gpu_render_matches_cpu_render_of_the_same_seed() {
     gpu.load_scene(&scene).unwrap();
     let s = settings(8, 3, TraversalMode::Merged);
     let (ci, cs) = driver::render(&mut cpu, &scene, &s, &mut SilentHost).unwrap();
-    for (label, mode, kernel) in [
-        ("merged", TraversalMode::Merged, MergedKernel::PerRay),
-        (
-            "persistent",
-            TraversalMode::Merged,
-            MergedKernel::Persistent,
-        ),
-        ("split", TraversalMode::Split, MergedKernel::PerRay),
-    ] {
+    for (label, mode, kernel) in TRAVERSALS {
         gpu.set_merged_kernel(kernel);
         let s = settings(8, 3, mode);
         let (gi, gs) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();

@@ -12,7 +12,7 @@ use candela_core::scene::{Material, PreparedScene, Scene, Triangle};
 use candela_core::Vec3;
 use candela_cpu::CpuDevice;
 use candela_wgpu::{MergedKernel, WgpuDevice};
-use wgpu_common::{builtin, device, random_rays, read_rays, Rnd};
+use wgpu_common::{builtin, device, random_rays, read_rays, Rnd, TRAVERSALS};
 
 fn compare(name: &str, cpu: &[Hit], gpu: &[Hit]) {
     let mut bad = 0;
@@ -50,15 +50,7 @@ fn check_all(name: &str, gpu: &mut WgpuDevice, scene: &PreparedScene, rays: &[Ra
         .trace(rays, &mut cpu, TraversalMode::Merged)
         .unwrap();
     gpu.load_scene(scene).unwrap();
-    for (label, mode, kernel) in [
-        ("merged", TraversalMode::Merged, MergedKernel::PerRay),
-        (
-            "persistent",
-            TraversalMode::Merged,
-            MergedKernel::Persistent,
-        ),
-        ("split", TraversalMode::Split, MergedKernel::PerRay),
-    ] {
+    for (label, mode, kernel) in TRAVERSALS {
         gpu.set_merged_kernel(kernel);
         let mut hits = vec![Hit::MISS; rays.len()];
         gpu.trace(rays, &mut hits, mode).unwrap();
@@ -185,15 +177,7 @@ fn gpu_occlusion_equals_cpu_any_hit() {
         .collect();
     assert!(want > 1000 && want < rays.len() - 1000, "{want} blocked");
     gpu.load_scene(&scene).unwrap();
-    for (label, mode, kernel) in [
-        ("merged", TraversalMode::Merged, MergedKernel::PerRay),
-        (
-            "persistent",
-            TraversalMode::Merged,
-            MergedKernel::Persistent,
-        ),
-        ("split", TraversalMode::Split, MergedKernel::PerRay),
-    ] {
+    for (label, mode, kernel) in TRAVERSALS {
         gpu.set_merged_kernel(kernel);
         let mut hits = vec![Hit::MISS; rays.len()];
         gpu.occlusion(&rays, &mut hits, mode).unwrap();

@@ -25,7 +25,7 @@ use candela_core::metrics;
 use candela_core::scene::PreparedScene;
 use candela_core::Vec3;
 use candela_examples::ray_sets::{primary_rays, secondary_rays, SecondaryRays};
-use candela_wgpu::{MergedKernel, WgpuDevice};
+use candela_wgpu::{KernelTime, MergedKernel, WgpuDevice};
 
 struct Args {
     scenes: PathBuf,
@@ -93,6 +93,14 @@ fn time_to(points: &[(f64, f64)], target: f64) -> Option<f64> {
         .first()
         .filter(|(_, e)| *e <= target)
         .map(|(t, _)| *t)
+}
+
+/// The profiler's totals, most GPU time first, with their sum in seconds.
+fn by_gpu_time(
+    mut times: Vec<(&'static str, KernelTime)>,
+) -> (f64, Vec<(&'static str, KernelTime)>) {
+    times.sort_by(|x, y| y.1.seconds.total_cmp(&x.1.seconds));
+    (times.iter().map(|(_, t)| t.seconds).sum(), times)
 }
 
 /// Samples/s of fixed-spp pt renders at depth 8 and 32 for the bounce-loop variants, then one
@@ -173,16 +181,13 @@ fn throughput(
             ..settings(8)
         };
         driver::render(dev, scene, &s, &mut SilentHost).map_err(|e| e.to_string())?;
-        let times = dev.kernel_times();
+        let (total, sorted) = by_gpu_time(dev.kernel_times());
         dev.set_profiling(false).map_err(|e| e.to_string())?;
-        let total: f64 = times.iter().map(|(_, t)| t.seconds).sum();
         let mut prof = format!(
             "{name:<15} GPU time by kernel, depth 8, {} spp, {:.1} ms:",
             spp.min(16),
             total * 1e3
         );
-        let mut sorted = times.clone();
-        sorted.sort_by(|x, y| y.1.seconds.total_cmp(&x.1.seconds));
         for (k, t) in &sorted {
             let _ = write!(prof, " {k} {:.1}%", 100.0 * t.seconds / total);
             let _ = writeln!(
@@ -226,8 +231,7 @@ fn lookup_cost(
     }
     let (_, st) =
         driver::render(dev, scene, &s, &mut driver::ClockHost::new()).map_err(|e| e.to_string())?;
-    let times = dev.kernel_times();
-    let total: f64 = times.iter().map(|(_, t)| t.seconds).sum();
+    let (total, sorted) = by_gpu_time(dev.kernel_times());
     let mut prof = format!(
         "{name:<15} hybrid 4 spp (profiled, so slower): {} records, cache {:.2} s, {} hits / {} misses; GPU time by kernel {:.1} ms:",
         st.cache_points,
@@ -236,8 +240,6 @@ fn lookup_cost(
         st.cache_misses,
         total * 1e3
     );
-    let mut sorted = times.clone();
-    sorted.sort_by(|x, y| y.1.seconds.total_cmp(&x.1.seconds));
     for (k, t) in sorted.iter().take(8) {
         let _ = write!(prof, " {k} {:.1}%", 100.0 * t.seconds / total);
     }

@@ -5,10 +5,23 @@
 #![allow(dead_code)]
 
 use candela_core::accel::KdParams;
+use candela_core::device::TraversalMode;
 use candela_core::geometry::Ray;
 use candela_core::scene::PreparedScene;
 use candela_core::Vec3;
-use candela_wgpu::WgpuDevice;
+use candela_wgpu::{MergedKernel, WgpuDevice};
+
+/// Every traversal kernel a test runs on the GPU: merged per ray (the default, indirect bounce
+/// loop), merged persistent threads, and the split leaf-list kernels.
+pub const TRAVERSALS: [(&str, TraversalMode, MergedKernel); 3] = [
+    ("merged", TraversalMode::Merged, MergedKernel::PerRay),
+    (
+        "persistent",
+        TraversalMode::Merged,
+        MergedKernel::Persistent,
+    ),
+    ("split", TraversalMode::Split, MergedKernel::PerRay),
+];
 
 /// The wgpu device, or `None` (with a notice) when no adapter exists outside CI.
 pub fn device() -> Option<WgpuDevice> {
