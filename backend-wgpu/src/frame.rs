@@ -130,7 +130,8 @@ impl FrameBuffers {
     ) -> Result<(), WgpuError> {
         let mut groups = HashMap::new();
         gpu.scoped(|| {
-            for k in Kernel::ALL {
+            let fused = Kernel::FUSED.into_iter().filter(|&k| programs.has(k));
+            for k in Kernel::ALL.into_iter().chain(fused) {
                 for parity in 0..2 {
                     let entries: Vec<wgpu::BindGroupEntry> = k
                         .bindings()

@@ -134,6 +134,8 @@ pub struct WgpuDevice {
     hybrid: hybrid::Hybrid,
     /// Bounces recorded per submission by `run_bounces`.
     bounce_chunk: u32,
+    /// `run_bounces` shades with the fused `bounce_tail` kernel where it is compiled.
+    fused_tail: bool,
     /// How the kernels are compiled (runtime checks, mailbox).
     options: KernelOptions,
     profiler: Option<Profiler>,
@@ -214,6 +216,7 @@ impl WgpuDevice {
             rays: 0,
             invalid: 0,
             bounce_chunk: 4,
+            fused_tail: true,
             options: KernelOptions::default(),
             profiler: None,
             hybrid: hybrid::Hybrid::default(),
@@ -275,6 +278,24 @@ impl WgpuDevice {
         self.bounce_chunk = bounces;
     }
 
+    /// Whether the indirect bounce loop runs stages 4–6 and the compaction as one kernel
+    /// (`bounce_tail`, default on) or as the five separate kernels (kept for comparison). Both
+    /// give the same image bit for bit; the fused kernel needs 10 storage buffers per stage,
+    /// and a device allowing fewer always runs the separate kernels.
+    pub fn set_fused_tail(&mut self, on: bool) {
+        self.fused_tail = on;
+    }
+
+    /// Whether [`Device::run_bounces`] runs the fused `bounce_tail` kernel in pt mode (on, and
+    /// compiled for the current scene: the device allows its storage buffers).
+    pub fn uses_fused_tail(&self) -> bool {
+        self.fused_tail
+            && self
+                .programs
+                .as_ref()
+                .is_some_and(|p| p.has(Kernel::BounceTail))
+    }
+
     /// Compiles the kernels without wgpu's shader runtime checks (injected bounds checks and
     /// loop bounding) from the next frame on; [`WgpuDevice::enable_runtime_checks`] undoes it.
     /// For measuring what the checks cost (BENCHMARKS.md).
@@ -304,6 +325,11 @@ impl WgpuDevice {
     /// How the kernels are compiled.
     pub fn kernel_options(&self) -> KernelOptions {
         self.options
+    }
+
+    /// The device's limits.
+    pub fn limits(&self) -> &wgpu::Limits {
+        &self.gpu.limits
     }
 
     /// The adapter's description.
@@ -515,6 +541,16 @@ impl WgpuDevice {
 
     /// Writes indirect arguments covering `n` lanes (an upper bound of the live lanes: the
     /// kernels check the exact count).
+    /// One bounce of the indirect loop with stages 4–6 and the compaction fused
+    /// (`bounce_tail` appends the surviving lanes; `compact_finish` publishes their count).
+    const BOUNCE_FUSED: [Op; 5] = [
+        Op::RunIndirect(Kernel::TraverseIntersect, dispatch::LANES),
+        Op::Clear(ctrl::NEXT),
+        Op::RunIndirect(Kernel::BounceTail, dispatch::LANES),
+        Op::Run(Kernel::CompactFinish, 1),
+        Op::Flip,
+    ];
+
     fn write_dispatch_args(&self, n: u32) -> Result<(), WgpuError> {
         let f = self.frame_ref("dispatch args")?;
         let mut words = [0u32; dispatch::WORDS];
@@ -724,17 +760,23 @@ impl WgpuDevice {
         bounces: u32,
         shade: Kernel,
     ) -> Result<(), WgpuError> {
+        // The fused tail is the pt shade stage's; the hybrid shade keeps the separate kernels.
+        let fused = shade == Kernel::Shade && self.uses_fused_tail();
         let mut done = 0;
         let mut previous = None;
         while done < bounces {
             let k = self.bounce_chunk.min(bounces - done);
-            let ops: Vec<Op> = (0..k)
-                .flat_map(|_| WgpuDevice::BOUNCE_INDIRECT)
-                .map(|op| match op {
-                    Op::RunIndirect(Kernel::Shade, at) => Op::RunIndirect(shade, at),
-                    op => op,
-                })
-                .collect();
+            let ops: Vec<Op> = if fused {
+                (0..k).flat_map(|_| WgpuDevice::BOUNCE_FUSED).collect()
+            } else {
+                (0..k)
+                    .flat_map(|_| WgpuDevice::BOUNCE_INDIRECT)
+                    .map(|op| match op {
+                        Op::RunIndirect(Kernel::Shade, at) => Op::RunIndirect(shade, at),
+                        op => op,
+                    })
+                    .collect()
+            };
             self.submit("bounces", &ops)?;
             done += k;
             let probe = self.probe_alive()?;

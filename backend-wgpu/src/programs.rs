@@ -50,7 +50,8 @@ pub struct Programs {
 }
 
 impl Programs {
-    /// Compiles every kernel of [`Kernel::ALL`] (the hybrid mode's are added on demand with
+    /// Compiles every kernel of [`Kernel::ALL`], those of [`Kernel::FUSED`] the device's
+    /// storage-buffer limit allows, (the hybrid mode's are added on demand with
     /// [`Programs::add`]) with `options` (runtime checks are off only after
     /// `WgpuDevice::disable_runtime_checks`).
     pub fn new(
@@ -66,6 +67,12 @@ impl Programs {
             programs: HashMap::new(),
         };
         p.add(gpu, &Kernel::ALL)?;
+        let allowed = gpu.limits.max_storage_buffers_per_shader_stage as usize;
+        let fused: Vec<Kernel> = Kernel::FUSED
+            .into_iter()
+            .filter(|k| k.storage_bindings() <= allowed)
+            .collect();
+        p.add(gpu, &fused)?;
         Ok(p)
     }
 
@@ -162,8 +169,8 @@ impl Programs {
 
     /// The program of `k`.
     pub fn get(&self, k: Kernel) -> &Program {
-        // `new` inserts every kernel of `Kernel::ALL`; the hybrid ones are added (`add`) before
-        // anything dispatches them.
+        // `new` inserts every kernel of `Kernel::ALL`; the fused ones are dispatched only after
+        // `has`, the hybrid ones are added (`add`) before anything dispatches them.
         &self.programs[&k]
     }
 }

@@ -1,7 +1,13 @@
 //! The scene on the GPU: triangle vertices, the packed `scene_u` words (kd nodes, leaf
 //! triangle lists, triangle materials, emitters) and `scene_f` vec4s (materials, shading
 //! normals), described by a [`SceneInfo`] uniform. Three storage bindings in all.
+//!
+//! The vertex buffer holds every triangle by id (`tri_count` entries, for shading and light
+//! sampling), then a copy of the vertices of every leaf reference in leaf order, the triangle id
+//! in `p0.w` ([`leaf_vertices`]): traversal reads a leaf's triangles straight from there instead
+//! of first loading their ids, one dependent load fewer per triangle test.
 
+use candela_core::geometry::TriVerts;
 use candela_core::scene::PreparedScene;
 use candela_shaders::SceneInfo;
 
@@ -10,7 +16,7 @@ use crate::gpu::Gpu;
 
 /// The uploaded scene.
 pub struct SceneBuffers {
-    /// `array<TriVerts>`.
+    /// `array<TriVerts>`: by id, then in leaf order ([`leaf_vertices`]).
     pub tris: wgpu::Buffer,
     /// `array<u32>`.
     pub scene_u: wgpu::Buffer,
@@ -82,16 +88,36 @@ pub fn pack(scene: &PreparedScene) -> (SceneInfo, Vec<u32>, Vec<[f32; 4]>) {
     (info, u, f)
 }
 
+/// The vertex buffer's contents: `scene.tris` by id, then one copy per leaf reference in leaf
+/// order with the triangle id's bits in `p0.w` (out-of-range ids are copied as a degenerate
+/// triangle with the id kept, so traversal's range check still skips them).
+pub fn leaf_vertices(scene: &PreparedScene) -> Vec<TriVerts> {
+    let leaf_tris = &scene.tree.leaf_tris;
+    let mut v = Vec::with_capacity(scene.tris.len() + leaf_tris.len());
+    v.extend_from_slice(&scene.tris);
+    for &id in leaf_tris {
+        let mut t = scene.tris.get(id as usize).copied().unwrap_or(TriVerts {
+            p0: [0.0; 4],
+            p1: [0.0; 4],
+            p2: [0.0; 4],
+        });
+        t.p0[3] = f32::from_bits(id);
+        v.push(t);
+    }
+    v
+}
+
 impl SceneBuffers {
     /// Uploads `scene`, refusing it with [`WgpuError::Limit`] when a packed array exceeds the
     /// adapter's binding or buffer size.
     pub fn upload(gpu: &Gpu, scene: &PreparedScene) -> Result<SceneBuffers, WgpuError> {
         let (info, u, f) = pack(scene);
-        gpu.check_binding("triangle buffer", (scene.tris.len() * 48) as u64)?;
+        let verts = leaf_vertices(scene);
+        gpu.check_binding("triangle buffer", (verts.len() * 48) as u64)?;
         gpu.check_binding("kd-tree/material-index buffer", (u.len() * 4) as u64)?;
         gpu.check_binding("material/normal buffer", (f.len() * 16) as u64)?;
         gpu.scoped(|| {
-            let tris = gpu.storage_init("tris", bytemuck::cast_slice(&scene.tris))?;
+            let tris = gpu.storage_init("tris", bytemuck::cast_slice(&verts))?;
             let scene_u = gpu.storage_init("scene_u", bytemuck::cast_slice(&u))?;
             let scene_f = gpu.storage_init("scene_f", bytemuck::cast_slice(&f))?;
             let info_buf = gpu.uniform("scene_info", std::mem::size_of::<SceneInfo>() as u64);

@@ -23,7 +23,8 @@
 //! | `irradiance.wgsl` | hybrid mode only ([`HYBRID_SHARED`]): the irradiance-cache lookup (hash grid, weights, selection) |
 //!
 //! Stage files: `generate`, `compact`, `trace_merged`, `trace_persistent`, `traverse`,
-//! `intersect`, `shadow`, `shade`, `materials`, `save`, and `hybrid` (the hybrid mode's G-buffer,
+//! `intersect`, `shadow`, `shade`, `materials`, `save`, `bounce` (stages 4–6 fused with the
+//! compaction, [`Kernel::FUSED`]), and `hybrid` (the hybrid mode's G-buffer,
 //! gather, cached-shading and probe kernels, [`Kernel::HYBRID`]).
 
 pub mod records;
@@ -95,6 +96,8 @@ wgsl! {
     MATERIALS = "materials";
     /// Stage 7.
     SAVE = "save";
+    /// Stages 4–6 fused, with the compacting append (the indirect bounce loop).
+    BOUNCE = "bounce";
     /// Hybrid mode: the irradiance-cache lookup (shared by the hybrid kernels only).
     IRRADIANCE = "irradiance";
     /// Hybrid mode: G-buffer, gather, shading with the cache, lookup probe.
@@ -118,6 +121,7 @@ pub const STAGES: &[Module] = &[
     SHADE,
     MATERIALS,
     SAVE,
+    BOUNCE,
     HYBRID,
 ];
 
@@ -198,6 +202,8 @@ pub enum Kernel {
     SaveFlush,
     /// Stage 7: accumulate and reduce per tile.
     Save,
+    /// Stages 4–6 fused, appending the surviving lanes (compaction without the scan kernels).
+    BounceTail,
     /// Hybrid mode: one G-buffer texel per pixel of a batch.
     GBuffer,
     /// Hybrid mode: the gather paths of a batch (`integrator::generate_gather`).
@@ -246,6 +252,10 @@ impl Kernel {
         Kernel::CacheProbe,
     ];
 
+    /// Kernels compiled only where the device allows their 10 storage buffers (more than
+    /// WebGPU's default limit of 8); without them the bounce loop runs the separate stages.
+    pub const FUSED: [Kernel; 1] = [Kernel::BounceTail];
+
     /// Whether the kernel is one of [`Kernel::HYBRID`].
     pub fn is_hybrid(self) -> bool {
         Kernel::HYBRID.contains(&self)
@@ -279,6 +289,7 @@ impl Kernel {
             Kernel::Materials => "materials",
             Kernel::SaveFlush => "save_flush",
             Kernel::Save => "save",
+            Kernel::BounceTail => "bounce_tail",
             Kernel::GBuffer => "gbuffer",
             Kernel::GatherGenerate => "gather_generate",
             Kernel::GatherFirstHit => "gather_first_hit",
@@ -304,6 +315,7 @@ impl Kernel {
             Kernel::Shade => SHADE,
             Kernel::Materials => MATERIALS,
             Kernel::SaveFlush | Kernel::Save => SAVE,
+            Kernel::BounceTail => BOUNCE,
             Kernel::GBuffer
             | Kernel::GatherGenerate
             | Kernel::GatherFirstHit
@@ -334,6 +346,7 @@ impl Kernel {
             Kernel::Materials => &[0, 2, 3, 4, 5, 6, 10, 11, 12],
             Kernel::SaveFlush => &[3, 9, 11],
             Kernel::Save => &[0, 3, 7, 8, 9],
+            Kernel::BounceTail => &[0, 2, 3, 4, 5, 6, 9, 10, 11, 12, 16, 17],
             Kernel::GBuffer => &[0, 1, 2, 4, 5, 6, 20, 21],
             Kernel::GatherGenerate => &[0, 10, 11, 20, 22],
             Kernel::GatherFirstHit => &[3, 11, 12, 23],

@@ -11,7 +11,11 @@ use candela_shaders::{
 
 #[test]
 fn kernel_binding_lists_are_exact() {
-    for k in Kernel::ALL.into_iter().chain(Kernel::HYBRID) {
+    for k in Kernel::ALL
+        .into_iter()
+        .chain(Kernel::FUSED)
+        .chain(Kernel::HYBRID)
+    {
         let src = source(k.module(), DEFAULT_STACK);
         let module = naga::front::wgsl::parse_str(&src).unwrap();
         let info = naga::valid::Validator::new(
@@ -39,7 +43,12 @@ fn kernel_binding_lists_are_exact() {
             .filter(|b| !UNIFORM_BINDINGS.contains(b))
             .count();
         assert_eq!(storage, k.storage_bindings(), "{k:?}");
-        let limit = if k == Kernel::ShadeHybrid { 10 } else { 8 };
+        // Beyond WebGPU's default of 8 only where the device is checked first.
+        let limit = if k == Kernel::ShadeHybrid || Kernel::FUSED.contains(&k) {
+            10
+        } else {
+            8
+        };
         assert!(storage <= limit, "{k:?} binds {storage} storage buffers");
         assert_eq!(
             k.is_hybrid(),

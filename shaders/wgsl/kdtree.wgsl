@@ -128,15 +128,19 @@ fn test_leaf(r: TravRay, node: KdNode, best: ptr<function, Hit>, t_best: ptr<fun
         return false;
     }
     var found = false;
+    // The leaf's triangles in leaf order, after the tri_count entries by id, each with its id
+    // in p0.w (backend-wgpu's scene::leaf_vertices).
+    let verts = scene_info.tri_count + first;
     for (var j = 0u; j < count; j++) {
-        let id = scene_u[scene_info.leaf_base + first + j];
+        let tri = tris[verts + j];
+        let id = bitcast<u32>(tri.p0.w);
         if KD_MAILBOX && mailbox_seen(mb, id) {
             continue;
         }
         if id >= scene_info.tri_count {
             continue;
         }
-        let h = intersect_triangle(r.pre, tris[id], r.t_min, *t_best);
+        let h = intersect_triangle(r.pre, tri, r.t_min, *t_best);
         if h.ok {
             if h.t < *t_best || id < (*best).triangle {
                 *best = Hit(h.t, id, h.u, h.v);

@@ -116,9 +116,11 @@ fn gpu_render_matches_mitsuba_reference() {
     }
 }
 
-/// The indirect-dispatch bounce loop (chunks of 1, 3 and 4 bounces per submission) runs the
-/// same kernels on the same lanes as the stage-by-stage loop that reads the lane count back
-/// before every bounce, so the images, pass counts and ray counts are bit-identical.
+/// The indirect-dispatch bounce loop (chunks of 1, 3 and 4 bounces per submission, with stages
+/// 4–6 fused into `bounce_tail` or as separate kernels) does the same arithmetic on the same
+/// paths as the stage-by-stage loop that reads the lane count back before every bounce, so the
+/// images, pass counts and ray counts are bit-identical (the fused kernel's lane order differs
+/// between workgroups, but every path writes its result by id).
 #[test]
 fn indirect_bounce_loop_matches_stepwise_loop_bit_for_bit() {
     let Some(mut gpu) = device() else { return };
@@ -132,16 +134,18 @@ fn indirect_bounce_loop_matches_stepwise_loop_bit_for_bit() {
     };
     gpu.set_bounce_chunk(0);
     let (step_img, step_stats) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
-    for chunk in [1, 3, 4] {
-        gpu.set_bounce_chunk(chunk);
-        let (img, stats) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
-        assert_eq!(stats.rays, step_stats.rays, "chunk {chunk}: rays");
-        assert_eq!(stats.passes, step_stats.passes, "chunk {chunk}: passes");
-        assert!(
-            img.pixels == step_img.pixels,
-            "chunk {chunk}: images differ"
-        );
+    for fused in [true, false] {
+        gpu.set_fused_tail(fused);
+        for chunk in [1, 3, 4] {
+            gpu.set_bounce_chunk(chunk);
+            let (img, stats) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
+            let case = format!("fused {fused}, chunk {chunk}");
+            assert_eq!(stats.rays, step_stats.rays, "{case}: rays");
+            assert_eq!(stats.passes, step_stats.passes, "{case}: passes");
+            assert!(img.pixels == step_img.pixels, "{case}: images differ");
+        }
     }
+    gpu.set_fused_tail(true);
 }
 
 /// Kernel profiling: every kernel of a pt render is timed once per dispatch, with positive GPU
@@ -157,35 +161,53 @@ fn kernel_profiler_times_every_stage_or_refuses_clearly() {
         return;
     }
     let s = settings(2, 5, TraversalMode::Merged);
-    let (_, stats) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
-    let times = gpu.kernel_times();
-    gpu.set_profiling(false).unwrap();
-    for (k, t) in &times {
-        eprintln!(
-            "{k:>32}: {:>4} dispatches, {:.3} ms",
-            t.dispatches,
-            t.seconds * 1e3
-        );
-    }
-    let get = |name: &str| {
-        times
-            .iter()
-            .find(|(k, _)| *k == name)
-            .map(|(_, t)| *t)
-            .unwrap_or_else(|| panic!("{name} not timed: {times:?}"))
-    };
-    for name in [
-        "generate",
-        "traverse_intersect",
+    // Separate stages, then fused (where the device allows `bounce_tail`'s 10 storage buffers,
+    // as lavapipe and the discrete GPUs do).
+    let separate: &[&str] = &[
         "shadow",
         "shade",
         "materials",
         "compact_scan",
-        "save",
-    ] {
-        let t = get(name);
-        assert!(t.dispatches >= stats.passes as u64, "{name}: {t:?}");
-        assert!(t.seconds.is_finite() && t.seconds >= 0.0, "{name}: {t:?}");
+        "compact_scatter",
+    ];
+    for fused in [false, true] {
+        gpu.set_fused_tail(fused);
+        gpu.reset_kernel_times();
+        let (_, stats) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
+        let times = gpu.kernel_times();
+        for (k, t) in &times {
+            eprintln!(
+                "fused {fused}: {k:>32}: {:>4} dispatches, {:.3} ms",
+                t.dispatches,
+                t.seconds * 1e3
+            );
+        }
+        let find = |name: &str| times.iter().find(|(k, _)| *k == name).map(|(_, t)| *t);
+        let get = |name: &str| find(name).unwrap_or_else(|| panic!("{name} not timed: {times:?}"));
+        let fused_used = fused && gpu.uses_fused_tail();
+        if fused && gpu.limits().max_storage_buffers_per_shader_stage >= 10 {
+            assert!(fused_used, "bounce_tail not compiled");
+        }
+        let stages: &[&str] = if fused_used {
+            &["bounce_tail"]
+        } else {
+            separate
+        };
+        for name in ["generate", "traverse_intersect", "compact_finish", "save"]
+            .iter()
+            .chain(stages)
+        {
+            let t = get(name);
+            assert!(t.dispatches >= stats.passes as u64, "{name}: {t:?}");
+            assert!(t.seconds.is_finite() && t.seconds >= 0.0, "{name}: {t:?}");
+        }
+        if fused_used {
+            // (The compaction after ray generation still runs the scan kernels.)
+            for name in ["shadow", "shade", "materials"] {
+                assert!(find(name).is_none(), "fused loop ran {name}");
+            }
+        }
+        assert!(get("traverse_intersect").seconds > 0.0);
     }
-    assert!(get("traverse_intersect").seconds > 0.0);
+    gpu.set_profiling(false).unwrap();
 }

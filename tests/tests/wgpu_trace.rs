@@ -194,3 +194,21 @@ fn gpu_occlusion_equals_cpu_any_hit() {
     gpu.set_merged_kernel(MergedKernel::PerRay);
     check_all("after occlusion", &mut gpu, &scene, &rays);
 }
+
+/// The GPU vertex buffer (no GPU needed): every triangle by id, then one copy per leaf
+/// reference in leaf order carrying its triangle id in `p0.w`, which traversal reads instead
+/// of the leaf's id list.
+#[test]
+fn leaf_ordered_vertices_copy_every_leaf_reference() {
+    let scene = builtin();
+    let v = candela_wgpu::scene::leaf_vertices(&scene);
+    let n = scene.tris.len();
+    assert_eq!(v.len(), n + scene.tree.leaf_tris.len());
+    assert!(v[..n] == scene.tris[..], "by-id part differs");
+    for (j, (&id, t)) in scene.tree.leaf_tris.iter().zip(&v[n..]).enumerate() {
+        let src = scene.tris[id as usize];
+        assert_eq!(t.p0[3].to_bits(), id, "reference {j}: id");
+        assert_eq!(t.p0[..3], src.p0[..3], "reference {j}: p0");
+        assert_eq!((t.p1, t.p2), (src.p1, src.p2), "reference {j}: p1, p2");
+    }
+}

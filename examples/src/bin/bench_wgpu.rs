@@ -129,12 +129,12 @@ fn throughput(
     };
     let mut line = format!("{name:<15}");
     for depth in [8u32, 32] {
-        for variant in ["step", "indirect", "unchecked", "mailbox"] {
+        for variant in ["step", "separate", "fused", "unchecked"] {
             match variant {
                 "step" => dev.set_bounce_chunk(0),
                 _ => dev.set_bounce_chunk(4),
             }
-            dev.set_mailbox(variant == "mailbox");
+            dev.set_fused_tail(variant != "separate");
             if variant == "unchecked" {
                 // SAFETY: the scene comes straight from PreparedScene::new.
                 #[allow(unsafe_code)]
@@ -170,7 +170,7 @@ fn throughput(
         }
     }
     dev.enable_runtime_checks();
-    dev.set_mailbox(false);
+    dev.set_fused_tail(true);
     dev.set_bounce_chunk(4);
     table.push(line);
     // Where the GPU time goes (timestamps around every compute pass).
@@ -448,7 +448,7 @@ fn run() -> Result<(), String> {
             r[15]
         );
     }
-    println!("pt throughput at {}x{}, M samples/s (variants: step = lane count read back every bounce; indirect = 4 bounces per submission, indirect dispatch; unchecked = indirect without shader runtime checks; mailbox = indirect with the traversal mailbox)", a.width, a.height);
+    println!("pt throughput at {}x{}, M samples/s (variants: step = lane count read back every bounce; separate = 4 bounces per submission, indirect dispatch, stages 4-6 and the compaction as 5 kernels; fused = the same with them fused into bounce_tail, the default; unchecked = fused without shader runtime checks)", a.width, a.height);
     for r in &tp_table {
         println!("{r}");
     }

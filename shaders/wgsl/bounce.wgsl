@@ -1,0 +1,140 @@
+// Stages 4–6 fused for the indirect bounce loop (pt mode, the GPU twin of the CPU device's
+// fused `run_bounces`): shadow, shade and materials of one lane in one thread from one surface
+// point, then the surviving lanes are appended to the other half of the ping-pong buffers — in
+// lane order within the workgroup (a 64-wide scan), one atomic per workgroup for its base.
+// Workgroups land in the order they finish; no result depends on it, since every path writes
+// its radiance by path id. The arithmetic is `shadow`, `shade` and `materials`' own, so the
+// image is bit for bit that of the stage-by-stage loop.
+
+var<workgroup> tail_scan: array<u32, WG>;
+var<workgroup> tail_base: u32;
+var<workgroup> tail_shadow: atomic<u32>;
+
+// Inclusive Hillis–Steele scan of `v` over the workgroup.
+fn tail_inclusive_scan(lid: u32, v: u32) -> u32 {
+    tail_scan[lid] = v;
+    workgroupBarrier();
+    for (var off = 1u; off < WG; off = off * 2u) {
+        var add = 0u;
+        if lid >= off {
+            add = tail_scan[lid - off];
+        }
+        workgroupBarrier();
+        tail_scan[lid] = tail_scan[lid] + add;
+        workgroupBarrier();
+    }
+    return tail_scan[lid];
+}
+
+struct TailOut {
+    keep: bool,
+    path: PathState,
+    ray: Ray,
+    traced: u32,
+}
+
+// Shadow, shade and materials of one live lane; `keep` says whether the path continues with
+// `ray`, otherwise `path.radiance` is final.
+fn bounce_lane(path_in: PathState, ray: Ray, hit: Hit) -> TailOut {
+    var path = path_in;
+    var out = TailOut(false, path, ray, 0u);
+    if hit.triangle == NO_HIT {
+        return out;
+    }
+    let v = make_vertex(ray, hit);
+    // Stage 4: the light samples, traced for occlusion.
+    var mask = 0u;
+    if does_nee(path, v.material) {
+        let n = min(frame.shadow_rays, 32u);
+        for (var k = 0u; k < n; k++) {
+            let s = nee_sample(path.rng_key, path.bounce, k, v);
+            if s.ok {
+                out.traced += 1u;
+                if kd_trace(s.ray, true).triangle == NO_HIT {
+                    mask = mask | (1u << k);
+                }
+            }
+        }
+    }
+    // Stage 5: emission and direct light.
+    let l = add_emission(path.radiance, path, ray, hit, v);
+    path.radiance = add_direct(l, path, v, mask, false);
+    out.path = path;
+    // Stage 6: the continuation ray, or termination.
+    if path.bounce + 1u >= frame.max_depth || (path.flags & PATH_CACHED) != 0u {
+        return out;
+    }
+    let key = path.rng_key;
+    let b = path.bounce;
+    let u = vec3<f32>(rng_get(key, b, DIM_BSDF0), rng_get(key, b, DIM_BSDF1), rng_get(key, b, DIM_BSDF2));
+    let bs = bsdf_sample(v.material, v.wo, u);
+    if !bs.ok {
+        return out;
+    }
+    let wi = normalize3(to_world(v.frame, bs.wi));
+    var beta = path.throughput * bs.weight;
+    let eta = path.eta * bs.eta;
+    if path.bounce + 1u >= frame.rr_depth {
+        let q = fmin(max_element(beta) * eta * eta, 0.95);
+        if !(q > 0.0) || rng_get(key, b, DIM_ROULETTE) >= q {
+            return out;
+        }
+        beta = beta / q;
+    }
+    if !(max_element(beta) > 0.0) || !is_finite3(beta) {
+        return out;
+    }
+    let side = select(-v.sp.ng, v.sp.ng, dot3(wi, v.sp.ng) >= 0.0);
+    out.ray = Ray(offset_ray_origin(v.sp.p, side), 0.0, wi, f_inf());
+    path.throughput = beta;
+    path.eta = eta;
+    path.bsdf_pdf = bs.pdf;
+    path.flags = select(PATH_ALIVE, PATH_ALIVE | PATH_SPECULAR, bs.delta);
+    path.bounce += 1u;
+    out.path = path;
+    out.keep = true;
+    return out;
+}
+
+// CTRL_NEXT must be 0 before the first workgroup runs; `compact_finish` publishes it.
+@compute @workgroup_size(WG)
+fn bounce_tail(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+               @builtin(local_invocation_index) lid: u32) {
+    let i = lane_index(gid, nwg, WG);
+    if lid == 0u {
+        atomicStore(&tail_shadow, 0u);
+    }
+    var out: TailOut;
+    out.keep = false;
+    out.traced = 0u;
+    let live = i < lane_count();
+    if live {
+        let path = paths[i];
+        out.path = path;
+        if (path.flags & PATH_ALIVE) != 0u {
+            out = bounce_lane(path, rays[i], hits[i]);
+        }
+    }
+    let flag = select(0u, 1u, out.keep);
+    let inclusive = tail_inclusive_scan(lid, flag);
+    if lid == WG - 1u && inclusive > 0u {
+        tail_base = atomicAdd(&ctrl[CTRL_NEXT], inclusive);
+    }
+    if out.traced > 0u {
+        atomicAdd(&tail_shadow, out.traced);
+    }
+    workgroupBarrier();
+    if out.keep {
+        let dst = tail_base + inclusive - 1u;
+        paths_out[dst] = out.path;
+        rays_out[dst] = out.ray;
+    } else if live && out.path.id < arrayLength(&results) {
+        results[out.path.id] = vec4<f32>(out.path.radiance, 0.0);
+    }
+    if lid == 0u {
+        let t = atomicLoad(&tail_shadow);
+        if t > 0u {
+            atomicAdd(&ctrl[CTRL_SHADOW], t);
+        }
+    }
+}
