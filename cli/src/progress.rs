@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-use candela_core::driver::{Control, Host, Image, PassReport};
+use candela_core::driver::{CacheReport, Control, Host, Image, PassReport};
 
 /// The CLI's host: a wall clock, a progress line, and Ctrl-C.
 pub struct CliHost {
@@ -53,6 +53,12 @@ impl Host for CliHost {
         self.start.elapsed().as_secs_f64()
     }
 
+    fn on_cache(&mut self, r: &CacheReport, cache_s: f64) {
+        if !self.quiet {
+            eprintln!("{}", cache_line(r, cache_s));
+        }
+    }
+
     fn on_pass(&mut self, r: &PassReport, _snapshot: &mut dyn FnMut() -> Option<Image>) -> Control {
         if !self.quiet {
             let mrays = r.rays as f64 / r.elapsed_s.max(1e-9) / 1e6;
@@ -74,4 +80,20 @@ impl Host for CliHost {
             Control::Continue
         }
     }
+}
+
+/// The progress line after the cache phase: its records and where its time went.
+pub fn cache_line(r: &CacheReport, cache_s: f64) -> String {
+    format!(
+        "cache: {} points ({} from coverage passes), {:.3} s: gbuffer {:.3} s, placement {:.3} s, gather {:.3} s, records {:.3} s, coverage {:.3} s, upload {:.3} s",
+        r.points,
+        r.coverage_points,
+        cache_s,
+        r.gbuffer_s,
+        r.placement_s,
+        r.gather_s,
+        r.records_s,
+        r.coverage_s,
+        r.upload_s
+    )
 }

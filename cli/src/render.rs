@@ -118,6 +118,12 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
             ("time_s", Value::Num(total.elapsed().as_secs_f64())),
             ("build_s", Value::Num(setup.build_s)),
             ("cache_s", Value::Num(stats.cache_s)),
+            ("cache_gbuffer_s", Value::Num(stats.cache_gbuffer_s)),
+            ("cache_placement_s", Value::Num(stats.cache_placement_s)),
+            ("cache_gather_s", Value::Num(stats.cache_gather_s)),
+            ("cache_records_s", Value::Num(stats.cache_records_s)),
+            ("cache_coverage_s", Value::Num(stats.cache_coverage_s)),
+            ("cache_upload_s", Value::Num(stats.cache_upload_s)),
             ("render_s", Value::Num(stats.render_s)),
             ("rays", Value::Num(stats.rays as f64)),
             (

@@ -10,7 +10,7 @@ pub mod cache_phase;
 use alloc::vec;
 use alloc::vec::Vec;
 
-pub use cache_phase::{build_cache, CacheReport, CacheSettings};
+pub use cache_phase::{build_cache, build_cache_timed, CacheReport, CacheSettings};
 
 use crate::convergence::error::pixel_relmse_estimate;
 use crate::convergence::{FilmPixel, Schedule, ScheduleSettings, TileRecord};
@@ -151,6 +151,11 @@ pub trait Host {
         let _ = (report, snapshot);
         Control::Continue
     }
+    /// Called once after the cache phase of a hybrid render, before the first pass, with what
+    /// it built and its step times (measured with [`Host::now`]).
+    fn on_cache(&mut self, report: &CacheReport, cache_s: f64) {
+        let _ = (report, cache_s);
+    }
 }
 
 /// A host with no clock and no callback.
@@ -186,6 +191,19 @@ pub struct RenderStats {
     pub stop: StopReason,
     /// Seconds spent building the irradiance cache (0 in pt mode), included in `render_s`.
     pub cache_s: f64,
+    /// Of `cache_s`: seconds rendering and reading back the G-buffer.
+    pub cache_gbuffer_s: f64,
+    /// Of `cache_s`: seconds of the first pass's quadtree placement.
+    pub cache_placement_s: f64,
+    /// Of `cache_s`: seconds tracing gather rays (first pass and coverage passes).
+    pub cache_gather_s: f64,
+    /// Of `cache_s`: seconds building records, clamping neighbours and building the lookup
+    /// structures (all passes).
+    pub cache_records_s: f64,
+    /// Of `cache_s`: seconds of the coverage passes' CPU placement.
+    pub cache_coverage_s: f64,
+    /// Of `cache_s`: seconds uploading the cache to the device.
+    pub cache_upload_s: f64,
     /// Records in the irradiance cache.
     pub cache_points: usize,
     /// Cache lookups that found records.
@@ -252,18 +270,20 @@ pub fn render<D: Device, H: Host>(
     let mut frame = frame_params(scene, settings, &grid);
     let camera = scene.camera.frame(grid.width, grid.height);
     device.begin_frame(&frame, &camera, grid.slot_count())?;
-    let (mut cache_s, mut cache_points) = (0.0, 0);
+    let (mut cache_s, mut cache) = (0.0, CacheReport::default());
     if settings.mode == RenderMode::Hybrid {
         let t0 = host.now();
-        let (_, report) = build_cache(
+        let (_, report) = build_cache_timed(
             device,
             grid.width,
             grid.height,
             settings.seed,
             &settings.cache,
+            host,
         )?;
         cache_s = host.now() - t0;
-        cache_points = report.points;
+        cache = report;
+        host.on_cache(&cache, cache_s);
     }
     let tmax = (device.info().max_paths / t2).max(1);
     let mut schedule = Schedule::new(
@@ -343,7 +363,13 @@ pub fn render<D: Device, H: Host>(
         invalid_samples: invalid,
         stop,
         cache_s,
-        cache_points,
+        cache_gbuffer_s: cache.gbuffer_s,
+        cache_placement_s: cache.placement_s,
+        cache_gather_s: cache.gather_s,
+        cache_records_s: cache.records_s,
+        cache_coverage_s: cache.coverage_s,
+        cache_upload_s: cache.upload_s,
+        cache_points: cache.points,
         cache_hits: totals.cache_hits,
         cache_misses: totals.cache_misses,
     };
