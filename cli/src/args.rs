@@ -129,6 +129,13 @@ pub struct RenderArgs {
     /// Hybrid mode: gather strata per cache record, MxN (M·N rays, a multiple of 32) [default: 8x16].
     #[arg(long = "gather-strata", value_parser = parse_strata, default_value = "8x16")]
     pub gather_strata: (u32, u32),
+    /// Hybrid mode: target relative standard error of a cache record's irradiance; records whose
+    /// first gather estimates more are gathered again (0 = one gather per record).
+    #[arg(long = "gather-error", value_parser = parse_gather_error, default_value = "0.03")]
+    pub gather_error: f32,
+    /// Hybrid mode: gathers per record at most (the first included), 1–64.
+    #[arg(long = "gather-rounds", default_value = "8", value_parser = clap::value_parser!(u32).range(1..=64), allow_negative_numbers = true)]
+    pub gather_rounds: u32,
     /// Tile edge in pixels.
     #[arg(long = "tile-size", default_value = "16", value_parser = parse_tile, allow_negative_numbers = true)]
     pub tile_size: u32,
@@ -252,6 +259,15 @@ fn parse_spp(s: &str) -> Result<u32, String> {
 }
 
 /// `MxN` gather strata: both at least 1, `M·N` a whole number of 32-ray warps, at most 4096 rays.
+fn parse_gather_error(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if v.is_finite() && (0.0..=1.0).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "'{s}' is not a relative error between 0 (off) and 1"
+        )),
+    }
+}
+
 fn parse_strata(s: &str) -> Result<(u32, u32), String> {
     let (m, n) = s
         .trim()
@@ -340,6 +356,13 @@ pub struct BenchArgs {
     /// Hybrid mode: gather strata per cache record, MxN (M·N rays, a multiple of 32) [default: 8x16].
     #[arg(long = "gather-strata", value_parser = parse_strata, default_value = "8x16")]
     pub gather_strata: (u32, u32),
+    /// Hybrid mode: target relative standard error of a cache record's irradiance; records whose
+    /// first gather estimates more are gathered again (0 = one gather per record).
+    #[arg(long = "gather-error", value_parser = parse_gather_error, default_value = "0.03")]
+    pub gather_error: f32,
+    /// Hybrid mode: gathers per record at most (the first included), 1–64.
+    #[arg(long = "gather-rounds", default_value = "8", value_parser = clap::value_parser!(u32).range(1..=64), allow_negative_numbers = true)]
+    pub gather_rounds: u32,
     /// Time limit per point, seconds.
     #[arg(long = "time-limit", value_parser = parse_pos, allow_negative_numbers = true)]
     pub time_limit: Option<f32>,

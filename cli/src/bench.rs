@@ -17,6 +17,7 @@ use candela_core::device::Device;
 use candela_core::driver::{
     self, CacheSettings, ClockHost, RenderMode, RenderSettings, StopReason,
 };
+use candela_core::irradiance::RefineParams;
 use candela_core::metrics;
 
 use crate::args::{BenchArgs, Mode};
@@ -109,6 +110,10 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
                     .unwrap_or(if a.mode == Mode::Hybrid { 4 } else { 1 }),
                 cache: CacheSettings {
                     strata: a.gather_strata,
+                    refine: RefineParams {
+                        tolerance: a.gather_error,
+                        max_rounds: a.gather_rounds,
+                    },
                     ..CacheSettings::default()
                 },
                 mode: match a.mode {

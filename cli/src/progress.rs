@@ -85,9 +85,11 @@ impl Host for CliHost {
 /// The progress line after the cache phase: its records and where its time went.
 pub fn cache_line(r: &CacheReport, cache_s: f64) -> String {
     format!(
-        "cache: {} points ({} from coverage passes), {:.3} s: gbuffer {:.3} s, placement {:.3} s, gather {:.3} s, records {:.3} s, coverage {:.3} s, upload {:.3} s",
+        "cache: {} points ({} from coverage passes, {} gathered again), {:.1} rays per point, {:.3} s: gbuffer {:.3} s, placement {:.3} s, gather {:.3} s, records {:.3} s, coverage {:.3} s, upload {:.3} s",
         r.points,
         r.coverage_points,
+        r.refined_points,
+        r.gather_rays as f64 / r.points.max(1) as f64,
         cache_s,
         r.gbuffer_s,
         r.placement_s,

@@ -4,6 +4,7 @@ use std::path::Path;
 
 use candela_core::device::{Device, TraversalMode};
 use candela_core::driver::{self, CacheSettings, RenderMode, RenderSettings, StopReason};
+use candela_core::irradiance::RefineParams;
 use candela_core::tiles::TileSize;
 
 use crate::args::{Mode, RenderArgs, Traversal};
@@ -57,6 +58,10 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
             .unwrap_or(if a.mode == Mode::Hybrid { 4 } else { 1 }),
         cache: CacheSettings {
             strata: a.gather_strata,
+            refine: RefineParams {
+                tolerance: a.gather_error,
+                max_rounds: a.gather_rounds,
+            },
             ..CacheSettings::default()
         },
         mode: match a.mode {
@@ -137,6 +142,14 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
             ("error_estimate", Value::Num(stats.error_estimate)),
             ("max_tile_error", Value::Num(stats.max_tile_error as f64)),
             ("cache_points", Value::Num(stats.cache_points as f64)),
+            (
+                "cache_gather_rays",
+                Value::Num(stats.cache_gather_rays as f64),
+            ),
+            (
+                "cache_refined_points",
+                Value::Num(stats.cache_refined_points as f64),
+            ),
             ("cache_misses", Value::Num(stats.cache_misses as f64)),
             ("cache_hits", Value::Num(stats.cache_hits as f64)),
             ("invalid_samples", Value::Num(stats.invalid_samples as f64)),

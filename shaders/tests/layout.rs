@@ -237,6 +237,10 @@ fn wgsl_constants_match_rust() {
         hex(candela_shaders::HYBRID.source, "GATHER_SEED_SALT"),
         candela_core::integrator::cache_stages::GATHER_SEED_SALT
     );
+    assert_eq!(
+        hex(candela_shaders::HYBRID.source, "GATHER_STREAM_MIX"),
+        candela_core::integrator::cache_stages::GATHER_STREAM_MIX
+    );
     let irr = candela_shaders::IRRADIANCE.source;
     let line = irr
         .lines()

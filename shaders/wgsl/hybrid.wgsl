@@ -6,6 +6,8 @@
 
 // integrator::cache_stages::GATHER_SEED_SALT.
 const GATHER_SEED_SALT: u32 = 0x5BD1E995u;
+// integrator::cache_stages::GATHER_STREAM_MIX.
+const GATHER_STREAM_MIX: u32 = 0x9E3779B9u;
 
 // ---- G-buffer ----
 
@@ -87,7 +89,9 @@ fn gather_generate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_w
     let pi = g / hybrid.rays_per_point;
     let ri = g % hybrid.rays_per_point;
     let point = gather_points[pi - hybrid.point_base];
-    let key = rng_key(frame.seed ^ GATHER_SEED_SALT, pi, ri);
+    // integrator::cache_stages::gather_seed, with the point's gather stream (normal.w bits).
+    let stream = bitcast<u32>(point.normal.w);
+    let key = rng_key(frame.seed ^ GATHER_SEED_SALT ^ (stream * GATHER_STREAM_MIX), pi, ri);
     let n = normalize_or(point.normal.xyz, vec3<f32>(0.0, 0.0, 1.0));
     let dir = to_world(frame_new(n), strat_direction(ri, rng_get(key, 0u, 0u), rng_get(key, 0u, 1u)));
     let origin = offset_ray_origin(point.position.xyz, n);

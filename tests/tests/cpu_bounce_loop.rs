@@ -34,6 +34,7 @@ fn render(
     if mode == RenderMode::Hybrid {
         build_cache(
             &mut dev,
+            scene,
             settings.width,
             settings.height,
             settings.seed,

@@ -77,7 +77,8 @@ fn cpu_cache(scene: &PreparedScene, s: &RenderSettings) -> IrradianceCache {
     let mut cpu = CpuDevice::new(0);
     cpu.load_scene(scene).unwrap();
     begin(&mut cpu, scene, s);
-    let (cache, report) = build_cache(&mut cpu, s.width, s.height, s.seed, &s.cache).unwrap();
+    let (cache, report) =
+        build_cache(&mut cpu, scene, s.width, s.height, s.seed, &s.cache).unwrap();
     eprintln!(
         "cpu cache: {} records ({} from coverage passes)",
         report.points, report.coverage_points
@@ -155,10 +156,35 @@ fn gather_matches_the_cpu_gather() {
     let mut gbuf = vec![GBufferTexel::MISS; (W * H) as usize];
     cpu.gbuffer(&mut gbuf).unwrap();
     let all = place_points(&gbuf, W, H, &PlacementParams::default(), s.seed);
-    // Every third point keeps the test short while covering the whole image.
-    let points: Vec<_> = all.iter().step_by(3).copied().collect();
+    // Every third point keeps the test short while covering the whole image; each gets its own
+    // gather stream (as the cache phase numbers them), which both backends must apply alike.
+    let points: Vec<_> = all
+        .iter()
+        .step_by(3)
+        .enumerate()
+        .map(|(i, p)| p.with_gather_stream(5 + 8 * i as u32))
+        .collect();
     let strat = Stratification::new(8, 16).unwrap();
     let per = strat.rays() as usize;
+    // Another stream of the same points is another, independent gather.
+    {
+        let few: Vec<_> = points[..4].to_vec();
+        let other: Vec<_> = few.iter().map(|p| p.with_gather_stream(1 << 20)).collect();
+        let (mut a, mut b) = (
+            vec![GatherSample::default(); 4 * per],
+            vec![GatherSample::default(); 4 * per],
+        );
+        cpu.gather(&few, &strat, &mut a).unwrap();
+        cpu.gather(&other, &strat, &mut b).unwrap();
+        // (Rays that escape give (0, inf) in both: only hits count.)
+        let hits = a.iter().filter(|x| x.r().is_finite()).count();
+        let same = a
+            .iter()
+            .zip(&b)
+            .filter(|(x, y)| x.r().is_finite() && x == y)
+            .count();
+        assert!(hits > 0 && same * 10 < hits, "{same} of {hits} hits repeat");
+    }
     let n = points.len() * per;
     let mut cs = vec![GatherSample::default(); n];
     let mut gs = vec![GatherSample::default(); n];

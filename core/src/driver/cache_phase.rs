@@ -1,16 +1,21 @@
 //! The hybrid mode's cache phase (PAPER §5.2, ALGORITHMS §9): G-buffer → quadtree placement →
-//! gather → records → neighbour clamping → lookup structures → coverage passes → upload.
+//! gather (with more rounds where a gather's own error estimate asks for them) → records →
+//! neighbour clamping → lookup structures → coverage passes → upload.
 
 use alloc::vec;
 use alloc::vec::Vec;
 
 use super::{Host, SilentHost};
-use crate::device::Device;
+use crate::device::{Device, TraversalMode};
+use crate::geometry::Hit;
+use crate::integrator::cache_stages::direct_probe;
 use crate::irradiance::{
-    build_record_with, clamp_neighbours, coverage_pass, place_points, CachePoint, CacheRecord,
-    GBufferTexel, GatherSample, InterpParams, IrradianceCache, LookupKind, PlacementParams,
-    RecordParams, Stratification,
+    build_record_with, clamp_neighbours, coverage_pass, place_points, relative_standard_error,
+    CachePoint, CacheRecord, GBufferTexel, GatherSample, InterpParams, IrradianceCache, LookupKind,
+    PlacementParams, RecordParams, RefineParams, RoundMerge, Stratification,
 };
+use crate::scene::lights::luminance;
+use crate::scene::PreparedScene;
 
 /// Irradiance-cache parameters of a hybrid render.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -27,6 +32,8 @@ pub struct CacheSettings {
     pub lookup: LookupKind,
     /// Coverage passes after the first gather (0–2).
     pub coverage_passes: u32,
+    /// More gather rounds where a record's own error estimate asks for them.
+    pub refine: RefineParams,
 }
 
 impl Default for CacheSettings {
@@ -38,6 +45,7 @@ impl Default for CacheSettings {
             interp: InterpParams::default(),
             lookup: LookupKind::HashGrid,
             coverage_passes: 2,
+            refine: RefineParams::default(),
         }
     }
 }
@@ -53,8 +61,11 @@ pub struct CacheReport {
     pub points: usize,
     /// Records added by the coverage passes.
     pub coverage_points: usize,
-    /// Gather rays traced.
+    /// Rays traced for the cache: every gather round, and the direct-light probes that weigh
+    /// the first round's noise.
     pub gather_rays: u64,
+    /// Points gathered in more than one round ([`RefineParams`]).
+    pub refined_points: usize,
     /// Seconds rendering and reading back the G-buffer (`Device::gbuffer`).
     pub gbuffer_s: f64,
     /// Seconds of the first pass's quadtree placement ([`place_points`]).
@@ -85,29 +96,147 @@ impl CacheReport {
     }
 }
 
-/// Gathers `points`, adding the device time to `report.gather_s` and the record building to
-/// `report.records_s`.
+/// Gather samples per `Device::gather` call at most (4 Mi rays: enough paths to fill a large
+/// GPU, 64 MiB of samples).
+const GATHER_BATCH_SAMPLES: usize = 1 << 22;
+
+/// Light samples per point of the direct-light probe that weighs a record's noise.
+const DIRECT_PROBE_SAMPLES: u32 = 8;
+
+/// Luminance of the direct irradiance at each of `points`, from [`DIRECT_PROBE_SAMPLES`] light
+/// samples each ([`direct_probe`]) traced through the device; also the number of rays.
+fn direct_luminance<D: Device>(
+    device: &mut D,
+    scene: &PreparedScene,
+    seed: u32,
+    points: &[CachePoint],
+) -> Result<(Vec<f32>, u64), D::Error> {
+    let mut rays = Vec::new();
+    let mut gains = Vec::new();
+    for (i, p) in points.iter().enumerate() {
+        for k in 0..DIRECT_PROBE_SAMPLES {
+            if let Some((ray, e)) = direct_probe(scene, seed, p, i as u32, k) {
+                rays.push(ray);
+                gains.push((i, luminance(e)));
+            }
+        }
+    }
+    let mut hits = vec![Hit::MISS; rays.len()];
+    if !rays.is_empty() {
+        device.trace(&rays, &mut hits, TraversalMode::Merged)?;
+    }
+    let mut out = vec![0.0f32; points.len()];
+    for (h, &(i, y)) in hits.iter().zip(&gains) {
+        if !h.is_hit() {
+            out[i] += y;
+        }
+    }
+    for y in &mut out {
+        *y /= DIRECT_PROBE_SAMPLES as f32;
+    }
+    Ok((out, rays.len() as u64))
+}
+
+/// The gather rounds a point needs: its first round's relative standard error, scaled by the
+/// share of indirect light in the point's whole irradiance (direct `y_direct` + indirect, in
+/// luminance), since that is the error the record passes on to the pixels it covers.
+fn rounds_needed(
+    refine: &RefineParams,
+    strat: &Stratification,
+    first: &[GatherSample],
+    y_direct: f32,
+) -> u32 {
+    let y_ind = core::f32::consts::PI * first.iter().map(|g| luminance(g.l())).sum::<f32>()
+        / first.len().max(1) as f32;
+    let share = if y_ind > 0.0 {
+        y_ind / (y_ind + y_direct.max(0.0))
+    } else {
+        0.0
+    };
+    refine.rounds_for(relative_standard_error(first, strat) * share)
+}
+
+/// What [`gather_records`] needs besides the points.
+struct GatherJob<'a> {
+    scene: &'a PreparedScene,
+    seed: u32,
+    strat: &'a Stratification,
+    settings: &'a CacheSettings,
+}
+
+/// Gathers `points` (their random streams numbered from `*next_stream`), with more rounds
+/// where a point's first-round error estimate, weighed against its direct light, is above the
+/// refinement tolerance, and builds their records. Adds the device time (and the merging of
+/// rounds) to `report.gather_s`, the record building to `report.records_s`.
 fn gather_records<D: Device, H: Host + ?Sized>(
     device: &mut D,
     host: &H,
     points: &[CachePoint],
-    strat: &Stratification,
-    rp: &RecordParams,
+    job: &GatherJob<'_>,
+    next_stream: &mut u32,
     report: &mut CacheReport,
 ) -> Result<Vec<CacheRecord>, D::Error> {
-    let t0 = host.now();
+    let (strat, s) = (job.strat, job.settings);
     let rays = strat.rays() as usize;
-    let mut samples = vec![GatherSample::default(); points.len() * rays];
-    device.gather(points, strat, &mut samples)?;
-    let t1 = host.now();
-    let records = points
-        .iter()
-        .zip(samples.chunks_exact(rays))
-        .map(|(p, s)| build_record_with(p, strat, s, rp))
-        .collect();
-    let t2 = host.now();
-    report.gather_s += t1 - t0;
-    report.records_s += t2 - t1;
+    let batch = (GATHER_BATCH_SAMPLES / rays).max(1);
+    let max_rounds = s.refine.max_rounds.max(1);
+    let mut records = Vec::with_capacity(points.len());
+    for chunk in points.chunks(batch) {
+        let t0 = host.now();
+        // Point i of the chunk draws streams base + i·max_rounds + round.
+        let base = *next_stream;
+        *next_stream = base.wrapping_add((chunk.len() as u32).wrapping_mul(max_rounds));
+        let stream = |i: usize, round: u32| base.wrapping_add(i as u32 * max_rounds + round);
+        let first: Vec<CachePoint> = chunk
+            .iter()
+            .enumerate()
+            .map(|(i, p)| p.with_gather_stream(stream(i, 0)))
+            .collect();
+        let mut samples = vec![GatherSample::default(); chunk.len() * rays];
+        device.gather(&first, strat, &mut samples)?;
+        report.gather_rays += samples.len() as u64;
+        let mut merges: Vec<RoundMerge> = samples.chunks_exact(rays).map(RoundMerge::new).collect();
+        // Further rounds where the first one's own error estimate asks for them.
+        let need: Vec<u32> = if s.refine.max_rounds > 1 && s.refine.tolerance > 0.0 {
+            let (direct, probe_rays) = direct_luminance(device, job.scene, job.seed, &first)?;
+            report.gather_rays += probe_rays;
+            samples
+                .chunks_exact(rays)
+                .zip(&direct)
+                .map(|(g, &y)| rounds_needed(&s.refine, strat, g, y))
+                .collect()
+        } else {
+            vec![1; chunk.len()]
+        };
+        report.refined_points += need.iter().filter(|&&k| k > 1).count();
+        let extra: Vec<(usize, u32)> = need
+            .iter()
+            .enumerate()
+            .flat_map(|(i, &k)| (1..k).map(move |r| (i, r)))
+            .collect();
+        for sub in extra.chunks(batch) {
+            let pts: Vec<CachePoint> = sub
+                .iter()
+                .map(|&(i, r)| chunk[i].with_gather_stream(stream(i, r)))
+                .collect();
+            let mut more = vec![GatherSample::default(); pts.len() * rays];
+            device.gather(&pts, strat, &mut more)?;
+            report.gather_rays += more.len() as u64;
+            for (&(i, _), round) in sub.iter().zip(more.chunks_exact(rays)) {
+                merges[i].add(round);
+            }
+        }
+        let t1 = host.now();
+        records.extend(
+            chunk
+                .iter()
+                .zip(&merges)
+                .map(|(p, m)| build_record_with(p, strat, &m.finish(), &s.record)),
+        );
+        let t2 = host.now();
+        report.gather_s += t1 - t0;
+        report.records_s += t2 - t1;
+    }
     Ok(records)
 }
 
@@ -117,17 +246,19 @@ fn gather_records<D: Device, H: Host + ?Sized>(
 /// The report's step times are 0: this is [`build_cache_timed`] with [`SilentHost`]'s clock.
 pub fn build_cache<D: Device>(
     device: &mut D,
+    scene: &PreparedScene,
     width: u32,
     height: u32,
     seed: u32,
     s: &CacheSettings,
 ) -> Result<(IrradianceCache, CacheReport), D::Error> {
-    build_cache_timed(device, width, height, seed, s, &SilentHost)
+    build_cache_timed(device, scene, width, height, seed, s, &SilentHost)
 }
 
 /// [`build_cache`], timing each step with `host`'s clock (see [`CacheReport`]'s `*_s` fields).
 pub fn build_cache_timed<D: Device, H: Host + ?Sized>(
     device: &mut D,
+    scene: &PreparedScene,
     width: u32,
     height: u32,
     seed: u32,
@@ -145,14 +276,20 @@ pub fn build_cache_timed<D: Device, H: Host + ?Sized>(
         .unwrap_or_else(|| Stratification::new(8, 16).expect("8 x 16 = 128 rays is valid"));
     let points = place_points(&gbuf, width, height, &s.placement, seed);
     report.placement_s = host.now() - t1;
-    let mut records = gather_records(device, host, &points, &strat, &s.record, &mut report)?;
+    let job = GatherJob {
+        scene,
+        seed,
+        strat: &strat,
+        settings: s,
+    };
+    let mut next_stream = 0u32;
+    let mut records = gather_records(device, host, &points, &job, &mut next_stream, &mut report)?;
     let t0 = host.now();
     clamp_neighbours(&mut records);
     let mut cache = IrradianceCache::new(records, s.interp);
     cache.kind = s.lookup;
     report.records_s += host.now() - t0;
     report.points = points.len();
-    report.gather_rays = points.len() as u64 * strat.rays() as u64;
     for _ in 0..s.coverage_passes.min(2) {
         let t0 = host.now();
         let extra = coverage_pass(&cache, &gbuf, width, height, &s.placement);
@@ -160,12 +297,11 @@ pub fn build_cache_timed<D: Device, H: Host + ?Sized>(
         if extra.is_empty() {
             break;
         }
-        let more = gather_records(device, host, &extra, &strat, &s.record, &mut report)?;
+        let more = gather_records(device, host, &extra, &job, &mut next_stream, &mut report)?;
         let t0 = host.now();
         cache.extend(&more);
         report.records_s += host.now() - t0;
         report.coverage_points += extra.len();
-        report.gather_rays += extra.len() as u64 * strat.rays() as u64;
     }
     report.points = cache.records.len();
     let t0 = host.now();

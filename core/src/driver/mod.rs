@@ -206,6 +206,10 @@ pub struct RenderStats {
     pub cache_upload_s: f64,
     /// Records in the irradiance cache.
     pub cache_points: usize,
+    /// Gather rays traced for the cache (every round of every record).
+    pub cache_gather_rays: u64,
+    /// Records gathered in more than one round (their first gather was too noisy).
+    pub cache_refined_points: usize,
     /// Cache lookups that found records.
     pub cache_hits: u64,
     /// Cache lookups that found none and fell back to path tracing.
@@ -275,6 +279,7 @@ pub fn render<D: Device, H: Host>(
         let t0 = host.now();
         let (_, report) = build_cache_timed(
             device,
+            scene,
             grid.width,
             grid.height,
             settings.seed,
@@ -370,6 +375,8 @@ pub fn render<D: Device, H: Host>(
         cache_coverage_s: cache.coverage_s,
         cache_upload_s: cache.upload_s,
         cache_points: cache.points,
+        cache_gather_rays: cache.gather_rays,
+        cache_refined_points: cache.refined_points,
         cache_hits: totals.cache_hits,
         cache_misses: totals.cache_misses,
     };

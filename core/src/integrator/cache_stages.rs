@@ -10,6 +10,62 @@ use crate::scene::{CameraFrame, MaterialKind, PreparedScene};
 
 /// Salt that keeps gather-ray random streams apart from camera paths.
 pub const GATHER_SEED_SALT: u32 = 0x5BD1_E995;
+/// Multiplier that spreads gather streams ([`CachePoint::gather_stream`]) over the seed
+/// (stream 0 keeps the plain salted seed).
+pub const GATHER_STREAM_MIX: u32 = 0x9E37_79B9;
+
+/// The random seed of gather stream `stream` in a frame of seed `seed`.
+#[inline]
+pub fn gather_seed(seed: u32, stream: u32) -> u32 {
+    seed ^ GATHER_SEED_SALT ^ stream.wrapping_mul(GATHER_STREAM_MIX)
+}
+
+/// Salt of the direct-light probe's random streams ([`direct_probe`]).
+pub const DIRECT_PROBE_SALT: u32 = 0x27D4_EB2F;
+
+/// Light sample `k` of the direct-light probe at cache point `point` (index `point_index` of
+/// its batch, gather stream `point.gather_stream()`): the shadow ray toward the sample and the
+/// irradiance it adds at the point if unoccluded, `L_e · cosθ_y · cosθ_x / (|x−y|² · p_A)`.
+/// `None` when the sample cannot contribute (no lights, either side facing away, a degenerate
+/// distance). The cache phase uses the probe's mean only to judge how much a record's
+/// indirect noise matters against the point's whole irradiance.
+pub fn direct_probe(
+    scene: &PreparedScene,
+    seed: u32,
+    point: &CachePoint,
+    point_index: u32,
+    k: u32,
+) -> Option<(Ray, Vec3)> {
+    let rng = PathRng::new(
+        gather_seed(seed, point.gather_stream()) ^ DIRECT_PROBE_SALT,
+        point_index,
+        0,
+    );
+    let u = [
+        rng.get(0, 3 * k),
+        rng.get(0, 3 * k + 1),
+        rng.get(0, 3 * k + 2),
+    ];
+    let ls = scene
+        .lights
+        .sample(&scene.tris, &scene.tri_material, &scene.materials, u)?;
+    let n = point.n().normalize_or(Vec3::Z);
+    let to = ls.point - point.p();
+    let dist2 = to.length_squared();
+    if !(dist2 > 0.0) || !dist2.is_finite() {
+        return None;
+    }
+    let wi = to / crate::math::sqrt(dist2);
+    let (cos_x, cos_y) = (wi.dot(n), -ls.normal.dot(wi));
+    if cos_x <= 0.0 || cos_y <= 0.0 || !(ls.pdf_area > 0.0) {
+        return None;
+    }
+    let le = scene.materials[scene.tri_material[ls.triangle as usize] as usize].emission();
+    let origin = offset_ray_origin(point.p(), n);
+    let target = offset_ray_origin(ls.point, ls.normal);
+    let ray = Ray::new(origin, target - origin, 0.0, crate::math::next_down(1.0));
+    Some((ray, le * (cos_x * cos_y / (dist2 * ls.pdf_area))))
+}
 
 /// The pinhole ray through the centre of pixel `(x, y)` at shutter open (lens centre).
 pub fn gbuffer_ray(cam: &CameraFrame, x: u32, y: u32) -> Ray {
@@ -51,7 +107,9 @@ pub fn texel_from_hit(
 /// The path of gather ray `ray_index` of cache point `point_index`: a cosine-weighted ray in
 /// stratum `ray_index` of `strat` (throughput 1: the cosine/π pdf cancels, so
 /// `E = π · mean L`). Its bounce counter starts at 1 (the point itself is a depth-0 vertex) and
-/// its first hit does not count emission ([`PATH_GATHER_FIRST`]). `id` is the result slot.
+/// its first hit does not count emission ([`PATH_GATHER_FIRST`]). `id` is the result slot. The
+/// random numbers are keyed by the frame seed and the point's gather stream ([`gather_seed`]),
+/// the point's index in the call and the ray index.
 pub fn generate_gather(
     seed: u32,
     point: &CachePoint,
@@ -60,7 +118,11 @@ pub fn generate_gather(
     ray_index: u32,
     id: u32,
 ) -> (PathState, Ray) {
-    let rng = PathRng::new(seed ^ GATHER_SEED_SALT, point_index, ray_index);
+    let rng = PathRng::new(
+        gather_seed(seed, point.gather_stream()),
+        point_index,
+        ray_index,
+    );
     let n = point.n().normalize_or(Vec3::Z);
     let dir = strat.world_direction(n, ray_index, rng.get(0, 0), rng.get(0, 1));
     let origin = offset_ray_origin(point.p(), n);

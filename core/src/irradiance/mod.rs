@@ -8,6 +8,7 @@
 //! | 1 | device | G-buffer: first camera hit through every pixel centre | [`GBufferTexel`] |
 //! | 2 | core | screen-space quadtree (Wang et al. 2009) + jittered extras | [`place_points`] |
 //! | 3 | device | `M·N = 32·k` gather rays per point, coherent strata per warp | [`Stratification`], [`jitter`], [`GatherSample`] |
+//! | 3b | core + device | more rounds where a gather's own error estimate is above the tolerance | [`RefineParams`], [`RoundMerge`] |
 //! | 4 | core | irradiance, radius, rotational and translational gradients | [`build_record`] |
 //! | 5 | core | neighbour clamping (Křivánek et al. 2006) | [`clamp_neighbours`] |
 //! | 6 | core | lookup structures over the records | [`IrradianceCache::new`] ([`Octree`], [`HashGrid`]) |
@@ -43,6 +44,7 @@ mod interpolate;
 mod octree;
 mod placement;
 mod record;
+mod refine;
 mod stratify;
 
 pub use analytic::AnalyticScene;
@@ -63,6 +65,7 @@ pub use placement::{
 pub use record::{
     build_record, build_record_with, CacheRecord, GatherSample, RadiusEstimate, RecordParams,
 };
+pub use refine::{merge_rounds, relative_standard_error, RefineParams, RoundMerge};
 pub use stratify::{jitter, Stratification, WARP};
 
 /// `sqrt(1 − cos 10°)`: the normal term of the Tabellion–Lamorlette weight reaches 1 at 10°.

@@ -43,7 +43,8 @@ pub const POINT_COVERAGE: u32 = 2;
 pub struct CachePoint {
     /// xyz: world position (the texel's). w: pixel footprint (world units).
     pub position: [f32; 4],
-    /// xyz: unit normal (the texel's, facing the camera). w: 0 (reserved).
+    /// xyz: unit normal (the texel's, facing the camera). w: the bits of the gather's random
+    /// stream ([`CachePoint::gather_stream`]; 0 unless set).
     pub normal: [f32; 4],
     /// `[x, y, y·W + x, kind]` with kind one of `POINT_QUADTREE`, `POINT_EXTRA`,
     /// `POINT_COVERAGE`.
@@ -68,6 +69,20 @@ impl CachePoint {
     #[inline]
     pub fn n(&self) -> Vec3 {
         Vec3::new(self.normal[0], self.normal[1], self.normal[2])
+    }
+    /// The random stream of this point's gather (0 unless set): the cache phase numbers every
+    /// (point, round) pair of a frame uniquely, so repeated rounds of one point and gathers of
+    /// different points never share random numbers
+    /// ([`crate::integrator::cache_stages::gather_seed`]).
+    #[inline]
+    pub fn gather_stream(&self) -> u32 {
+        self.normal[3].to_bits()
+    }
+    /// The same point, gathered with random stream `s`.
+    #[inline]
+    pub fn with_gather_stream(mut self, s: u32) -> CachePoint {
+        self.normal[3] = f32::from_bits(s);
+        self
     }
     /// Pixel footprint.
     #[inline]

@@ -1,0 +1,255 @@
+//! Error-driven gather refinement: a record's irradiance carries the noise of its gather, and
+//! that noise is frozen into every pixel the record covers (the per-pixel odd/even estimate
+//! cannot see it). After the first round of `M·N` rays, each point's relative standard error
+//! is estimated from its own samples; points above the tolerance are gathered again, in
+//! independent rounds of the same stratification (each with its own random stream,
+//! [`super::CachePoint::with_gather_stream`]),
+//! until the predicted error meets the tolerance or the round cap is reached. The rounds are
+//! merged stratum by stratum before the record is built, so irradiance, gradients and radius
+//! all see every ray.
+//!
+//! Rounds needed: the error falls as `1/√k` with `k` rounds, so `k = ⌈(se₁/τ)²⌉`. A scene with
+//! weak, smooth indirect light (a lit Cornell box) needs one round almost everywhere; a closed
+//! room of bright diffuse walls lit by small lamps needs several where its indirect light is
+//! all there is (contact shadows, ceilings).
+
+use alloc::vec::Vec;
+
+use super::record::GatherSample;
+use super::stratify::Stratification;
+
+/// When to gather again.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RefineParams {
+    /// Target relative standard error `τ` of a record's irradiance (luminance). 0 turns
+    /// refinement off (one round everywhere).
+    pub tolerance: f32,
+    /// Rounds per point at most (the first included), ≥ 1.
+    pub max_rounds: u32,
+}
+
+impl Default for RefineParams {
+    fn default() -> Self {
+        RefineParams {
+            tolerance: 0.03,
+            max_rounds: 8,
+        }
+    }
+}
+
+impl RefineParams {
+    /// One round everywhere.
+    pub const OFF: RefineParams = RefineParams {
+        tolerance: 0.0,
+        max_rounds: 1,
+    };
+
+    /// Rounds a point needs, the first included, given the relative standard error `se` of its
+    /// first round: `⌈(se/τ)²⌉` clamped to `1..=max_rounds` (a non-finite `se`, all light in
+    /// one ray of a black mean, takes the cap).
+    pub fn rounds_for(&self, se: f32) -> u32 {
+        let cap = self.max_rounds.max(1);
+        if !(self.tolerance > 0.0) || cap == 1 {
+            return 1;
+        }
+        if !se.is_finite() {
+            return cap;
+        }
+        let k = libm::ceilf((se / self.tolerance) * (se / self.tolerance));
+        if k >= cap as f32 {
+            cap
+        } else {
+            (k as u32).max(1)
+        }
+    }
+}
+
+/// Rec. 709 luminance of a sample's radiance.
+#[inline]
+fn luminance(s: &GatherSample) -> f64 {
+    0.2126 * s.radiance[0] as f64 + 0.7152 * s.radiance[1] as f64 + 0.0722 * s.radiance[2] as f64
+}
+
+/// Relative standard error of the irradiance estimate `E = π · mean L` of one gather, sample
+/// `i` being ray `i` of `strat`: the collapsed-strata estimator (Cochran, *Sampling
+/// Techniques*, §5A.12), which pairs azimuthal neighbours `(j, 2k)`, `(j, 2k+1)` and takes
+/// `V(mean) = Σ_pairs (L_a − L_b)² / n²` over the luminance, so that the variance the
+/// stratification removes is not counted (an i.i.d. estimate would ask a smoothly lit gather
+/// for several times the rays it needs). 0 for an all-black gather, `+inf` for a black mean
+/// with nonzero samples (impossible with non-negative radiance) or a sample count that does not
+/// match `strat`.
+pub fn relative_standard_error(samples: &[GatherSample], strat: &Stratification) -> f32 {
+    let n = samples.len();
+    let (m_rings, n_sectors) = (strat.m as usize, strat.n as usize);
+    if n < 2 || n != m_rings * n_sectors || n_sectors % 2 != 0 {
+        return f32::INFINITY;
+    }
+    let mut y = alloc::vec![0.0f64; n];
+    for (i, s) in samples.iter().enumerate() {
+        let (j, k) = strat.stratum(i as u32);
+        y[j as usize * n_sectors + k as usize] = luminance(s);
+    }
+    let mean = y.iter().sum::<f64>() / n as f64;
+    let var = y
+        .chunks_exact(2)
+        .map(|p| (p[0] - p[1]) * (p[0] - p[1]))
+        .sum::<f64>()
+        / (n * n) as f64;
+    if var == 0.0 {
+        return 0.0;
+    }
+    if !(mean > 0.0) {
+        return f32::INFINITY;
+    }
+    (libm::sqrt(var) / mean) as f32
+}
+
+/// Running merge of independent rounds of one point's gather (same stratification), ray by
+/// ray: the radiance is the mean, the hit distance the harmonic mean (`K / Σ 1/r`, so the
+/// `1/r` terms of the translational gradient keep their expectation; `+inf` only if every
+/// round missed). Holds one round's worth of samples whatever the number of rounds.
+#[derive(Clone, Debug)]
+pub struct RoundMerge {
+    /// Per ray: rgb Σ L, w Σ 1/r.
+    sums: Vec<[f32; 4]>,
+    rounds: u32,
+}
+
+impl RoundMerge {
+    /// Starts from the first round.
+    pub fn new(first: &[GatherSample]) -> RoundMerge {
+        let mut m = RoundMerge {
+            sums: alloc::vec![[0.0; 4]; first.len()],
+            rounds: 0,
+        };
+        m.add(first);
+        m
+    }
+
+    /// Adds a round (as long as the first).
+    pub fn add(&mut self, round: &[GatherSample]) {
+        debug_assert_eq!(round.len(), self.sums.len());
+        for (acc, s) in self.sums.iter_mut().zip(round) {
+            for (a, l) in acc.iter_mut().zip(&s.radiance[..3]) {
+                *a += l;
+            }
+            let d = s.radiance[3];
+            // A NaN or negative distance counts as a miss, as in build_record_with.
+            if d >= 0.0 {
+                acc[3] += 1.0 / d.max(1e-12);
+            }
+        }
+        self.rounds += 1;
+    }
+
+    /// Rounds merged so far.
+    pub fn rounds(&self) -> u32 {
+        self.rounds
+    }
+
+    /// The merged samples.
+    pub fn finish(&self) -> Vec<GatherSample> {
+        let k = self.rounds.max(1) as f32;
+        self.sums
+            .iter()
+            .map(|a| GatherSample {
+                radiance: [
+                    a[0] / k,
+                    a[1] / k,
+                    a[2] / k,
+                    if a[3] > 0.0 { k / a[3] } else { f32::INFINITY },
+                ],
+            })
+            .collect()
+    }
+}
+
+/// [`RoundMerge`] over `rounds` at once; one round comes back unchanged.
+pub fn merge_rounds(rounds: &[&[GatherSample]]) -> Vec<GatherSample> {
+    match rounds {
+        [] => Vec::new(),
+        [one] => one.to_vec(),
+        [first, rest @ ..] => {
+            let mut m = RoundMerge::new(first);
+            for r in rest {
+                m.add(r);
+            }
+            m.finish()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    fn samples(values: &[f32], r: f32) -> Vec<GatherSample> {
+        values
+            .iter()
+            .map(|&v| GatherSample::new(Vec3::splat(v), r))
+            .collect()
+    }
+
+    #[test]
+    fn stratified_standard_error_pairs_azimuthal_neighbours() {
+        // 2 rings × 2 sectors: pairs (ring 0: a, b), (ring 1: c, d) by stratum.
+        let strat = Stratification::new(2, 16).unwrap();
+        let n = 32usize;
+        let mut v = alloc::vec![0.0f32; n];
+        for (i, vi) in v.iter_mut().enumerate() {
+            let (j, k) = strat.stratum(i as u32);
+            // Sector pairs differ by 1 in ring 0 and by 3 in ring 1, around a mean of 10.
+            let sign = if k % 2 == 0 { -0.5 } else { 0.5 };
+            *vi = 10.0 + sign * if j == 0 { 1.0 } else { 3.0 };
+        }
+        let se = relative_standard_error(&samples(&v, 1.0), &strat);
+        // 8 pairs of difference 1 and 8 of difference 3: Σ = 8 + 72 = 80; sqrt(80)/32/10.
+        let want = 80.0f32.sqrt() / 32.0 / 10.0;
+        assert!((se - want).abs() < 1e-6, "{se} vs {want}");
+        // A smooth ramp across the rings has no pair differences: the stratification removes
+        // it, where an i.i.d. estimate would not.
+        let ramp: Vec<f32> = (0..n)
+            .map(|i| 1.0 + strat.stratum(i as u32).0 as f32)
+            .collect();
+        assert_eq!(relative_standard_error(&samples(&ramp, 1.0), &strat), 0.0);
+        assert_eq!(
+            relative_standard_error(&samples(&[0.0; 32], 1.0), &strat),
+            0.0
+        );
+        assert!(relative_standard_error(&samples(&[1.0; 8], 1.0), &strat).is_infinite());
+    }
+
+    #[test]
+    fn rounds_follow_the_inverse_square_law_and_the_cap() {
+        let p = RefineParams {
+            tolerance: 0.02,
+            max_rounds: 8,
+        };
+        assert_eq!(p.rounds_for(0.0), 1);
+        assert_eq!(p.rounds_for(0.02), 1);
+        assert_eq!(p.rounds_for(0.021), 2);
+        assert_eq!(p.rounds_for(0.04), 4);
+        assert_eq!(p.rounds_for(0.05), 7); // 6.25 → 7
+        assert_eq!(p.rounds_for(0.3), 8);
+        assert_eq!(p.rounds_for(f32::INFINITY), 8);
+        assert_eq!(p.rounds_for(f32::NAN), 8);
+        assert_eq!(RefineParams::OFF.rounds_for(10.0), 1);
+    }
+
+    #[test]
+    fn merging_averages_radiance_and_takes_the_harmonic_mean_distance() {
+        let a = samples(&[1.0, 4.0], 1.0);
+        let mut b = samples(&[3.0, 0.0], 3.0);
+        b[1].radiance[3] = f32::INFINITY; // a miss
+        let m = merge_rounds(&[&a, &b]);
+        assert_eq!(m[0].l(), Vec3::splat(2.0));
+        assert!((m[0].r() - 1.5).abs() < 1e-6); // 2 / (1 + 1/3)
+        assert_eq!(m[1].l(), Vec3::splat(2.0));
+        assert!((m[1].r() - 2.0).abs() < 1e-6); // 2 / (1 + 0)
+        let misses = samples(&[1.0], f32::INFINITY);
+        assert!(merge_rounds(&[&misses, &misses])[0].r().is_infinite());
+        assert_eq!(merge_rounds(&[&a]), a);
+        assert!(merge_rounds(&[]).is_empty());
+    }
+}

@@ -1,0 +1,165 @@
+//! Error-driven gather refinement (`irradiance::refine`, the cache phase's extra rounds) on the
+//! CPU backend and the built-in scene:
+//!
+//! * the stratified error estimate of one 128-ray gather predicts that gather's actual error
+//!   against a 4096-ray gather of the same point (RMS over the points, within a factor of 2);
+//! * merging `k` independent rounds cuts the actual error about as `1/√k`;
+//! * the cache phase gathers again exactly where its tolerance asks, and not at all when
+//!   refinement is off.
+
+use candela_core::device::Device;
+use candela_core::driver::{build_cache, frame_params, RenderMode, RenderSettings};
+use candela_core::irradiance::{
+    place_points, relative_standard_error, CachePoint, GBufferTexel, GatherSample,
+    PlacementParams, RefineParams, RoundMerge, Stratification,
+};
+use candela_core::scene::lights::luminance;
+use candela_core::scene::PreparedScene;
+use candela_core::tiles::TileGrid;
+use candela_cpu::CpuDevice;
+
+const W: u32 = 64;
+const H: u32 = 48;
+
+fn settings(refine: RefineParams) -> RenderSettings {
+    let mut s = RenderSettings {
+        width: W,
+        height: H,
+        seed: 3,
+        mode: RenderMode::Hybrid,
+        ..RenderSettings::default()
+    };
+    s.cache.refine = refine;
+    s
+}
+
+fn scene() -> PreparedScene {
+    let loaded = candela_io::builtin_scene();
+    PreparedScene::new(&loaded.scene, &Default::default()).expect("built-in scene")
+}
+
+fn begin(dev: &mut CpuDevice, scene: &PreparedScene, s: &RenderSettings) {
+    let grid = TileGrid::new(s.width, s.height, s.tile_size);
+    let frame = frame_params(scene, s, &grid);
+    let camera = scene.camera.frame(grid.width, grid.height);
+    dev.load_scene(scene).unwrap();
+    dev.begin_frame(&frame, &camera, grid.slot_count()).unwrap();
+}
+
+/// Luminance of `E = π · mean L` of one gather.
+fn e_lum(g: &[GatherSample]) -> f64 {
+    std::f64::consts::PI * g.iter().map(|s| luminance(s.l()) as f64).sum::<f64>() / g.len() as f64
+}
+
+/// `rounds` independent 128-ray gathers of each point, by point.
+fn gathers(
+    dev: &mut CpuDevice,
+    points: &[CachePoint],
+    strat: &Stratification,
+    rounds: u32,
+    stream0: u32,
+) -> Vec<Vec<Vec<GatherSample>>> {
+    let per = strat.rays() as usize;
+    let mut out = vec![Vec::new(); points.len()];
+    for r in 0..rounds {
+        let pts: Vec<_> = points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| p.with_gather_stream(stream0 + (i as u32) * 64 + r))
+            .collect();
+        let mut s = vec![GatherSample::default(); pts.len() * per];
+        dev.gather(&pts, strat, &mut s).unwrap();
+        for (i, g) in s.chunks_exact(per).enumerate() {
+            out[i].push(g.to_vec());
+        }
+    }
+    out
+}
+
+#[test]
+fn stratified_estimate_predicts_the_gather_error_and_rounds_reduce_it() {
+    let scene = scene();
+    let s = settings(RefineParams::OFF);
+    let mut dev = CpuDevice::new(0);
+    begin(&mut dev, &scene, &s);
+    let mut gbuf = vec![GBufferTexel::MISS; (W * H) as usize];
+    dev.gbuffer(&mut gbuf).unwrap();
+    let points: Vec<_> = place_points(&gbuf, W, H, &PlacementParams::default(), 1)
+        .into_iter()
+        .step_by(4)
+        .take(40)
+        .collect();
+    assert!(points.len() >= 20, "{} points", points.len());
+    let strat = Stratification::new(8, 16).unwrap();
+    // Truth: 32 rounds (4096 rays) per point, from streams no test round uses.
+    let truth: Vec<f64> = gathers(&mut dev, &points, &strat, 32, 1 << 16)
+        .iter()
+        .map(|rounds| {
+            let refs: Vec<&[GatherSample]> = rounds.iter().map(|g| g.as_slice()).collect();
+            let mut m = RoundMerge::new(refs[0]);
+            for g in &refs[1..] {
+                m.add(g);
+            }
+            e_lum(&m.finish())
+        })
+        .collect();
+    let test = gathers(&mut dev, &points, &strat, 4, 0);
+    let (mut pred2, mut act1, mut act4) = (0.0f64, 0.0f64, 0.0f64);
+    for ((rounds, &t), _) in test.iter().zip(&truth).zip(&points) {
+        assert!(t > 0.0);
+        let one = &rounds[0];
+        let se = relative_standard_error(one, &strat) as f64;
+        pred2 += se * se;
+        act1 += ((e_lum(one) - t) / t).powi(2);
+        let mut m = RoundMerge::new(&rounds[0]);
+        for g in &rounds[1..] {
+            m.add(g);
+        }
+        assert_eq!(m.rounds(), 4);
+        act4 += ((e_lum(&m.finish()) - t) / t).powi(2);
+    }
+    let n = points.len() as f64;
+    let (pred, a1, a4) = ((pred2 / n).sqrt(), (act1 / n).sqrt(), (act4 / n).sqrt());
+    eprintln!(
+        "{} points: predicted RMS relative error {pred:.4}, actual {a1:.4} (1 round), {a4:.4} (4 rounds)",
+        points.len()
+    );
+    // The truth has its own error (1/√32 of a round's), small against these.
+    assert!(
+        pred > 0.5 * a1 && pred < 2.0 * a1,
+        "estimate {pred} vs actual {a1}"
+    );
+    // 1/√4 = 0.5 in expectation; 40 points leave some spread.
+    assert!(a4 < 0.7 * a1 && a4 > 0.3 * a1, "4 rounds: {a4} vs {a1}");
+}
+
+#[test]
+fn cache_phase_gathers_again_only_where_the_tolerance_asks() {
+    let scene = scene();
+    let build = |refine: RefineParams| {
+        let s = settings(refine);
+        let mut dev = CpuDevice::new(0);
+        begin(&mut dev, &scene, &s);
+        build_cache(&mut dev, &scene, W, H, s.seed, &s.cache).unwrap().1
+    };
+    let off = build(RefineParams::OFF);
+    assert_eq!(off.refined_points, 0);
+    assert_eq!(off.gather_rays, off.points as u64 * 128, "off: one round");
+    let strict = build(RefineParams {
+        tolerance: 0.005,
+        max_rounds: 3,
+    });
+    let loose = build(RefineParams {
+        tolerance: 0.5,
+        max_rounds: 3,
+    });
+    eprintln!(
+        "off {} points; strict {} points, {} refined, {} rays; loose {} refined",
+        off.points, strict.points, strict.refined_points, strict.gather_rays, loose.refined_points
+    );
+    assert!(strict.refined_points * 2 > strict.points, "{strict:?}");
+    // At most 3 rounds per point, plus the direct-light probes (8 rays per point at most).
+    assert!(strict.gather_rays <= strict.points as u64 * (3 * 128 + 8));
+    assert!(strict.gather_rays > off.gather_rays);
+    assert!(loose.refined_points * 10 < loose.points, "{loose:?}");
+}
