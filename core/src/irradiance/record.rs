@@ -6,6 +6,7 @@
 //! limit, translational-gradient damping).
 
 use alloc::vec;
+use alloc::vec::Vec;
 
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
@@ -200,6 +201,124 @@ pub fn build_record(
     )
 }
 
+/// The per-ring and per-sector constants of [`build_record_in`]: everything in a record's
+/// computation that depends only on the [`Stratification`] and on
+/// [`RecordParams::min_elevation_deg`], not on the point or its gather. Build it once per
+/// `(Stratification, RecordParams)` and share it (immutably, across threads too) by every record
+/// of a frame; [`build_record_in`] with a basis gives bit for bit the records
+/// [`build_record_with`] gives.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordBasis {
+    strat: Stratification,
+    /// `rp.min_elevation_deg` the basis was built for (its bits; checked by [`build_record_in`]).
+    min_elevation_bits: u32,
+    /// Stratum `j·N + k` → the ray index whose sample lands there (the inverse of
+    /// [`Stratification::stratum`]).
+    ray_of: Vec<u32>,
+    /// Per ring `j`.
+    rings: Vec<RingBasis>,
+    /// Per sector `k`.
+    sectors: Vec<SectorBasis>,
+}
+
+/// Constants of ring `j` (see [`build_record_with`] for the formulas).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct RingBasis {
+    /// `⟨tan θ⟩_j`, the stratum mean of `tan θ`.
+    tan_mean: f32,
+    /// `(2π/N) sin θ_j⁻ cos² θ_j⁻` (0 for `j = 0`, which has no lower neighbour).
+    polar_coef: f32,
+    /// `cos θ_j (cos θ_j⁻ − cos θ_j⁺)`.
+    azim_num: f32,
+    /// `sin θ_j`.
+    sin_c: f32,
+    /// Whether the ring centre is at least `min_elevation_deg` above the horizon.
+    elevated: bool,
+}
+
+/// Constants of sector `k`, in the local frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct SectorBasis {
+    /// `u_k` at `φ_k = 2π(k+½)/N`.
+    u: Vec3,
+    /// `t_k = z × u_k`.
+    t: Vec3,
+    /// `v_k⁻` at `2πk/N + 90°`.
+    v: Vec3,
+    /// The previous sector, `(k − 1) mod N`.
+    prev: usize,
+}
+
+impl RecordBasis {
+    /// The constants of `strat` and `rp.min_elevation_deg` (the other fields of `rp` do not
+    /// matter here). Costs about what one [`build_record_with`] call spends on them.
+    pub fn new(strat: &Stratification, rp: &RecordParams) -> RecordBasis {
+        let (m, n) = (strat.m as usize, strat.n as usize);
+        let mut ray_of = vec![0u32; m * n];
+        for ray in 0..strat.rays() {
+            let (j, k) = strat.stratum(ray);
+            ray_of[j as usize * n + k as usize] = ray;
+        }
+
+        let sin2 = |x: f32| x / m as f32; // sin² of the polar angle at ring coordinate x
+                                          // Mean of tan θ over ring j under the cosine density (s = sin²θ is uniform there):
+                                          // `M·(G((j+1)/M) − G(j/M))`, `G(s) = ∫ sqrt(s/(1−s)) ds = asin √s − sqrt(s(1−s))`. The
+                                          // centre value `tan θ_j` of ALGORITHMS §9 underestimates the grazing ring (79.8° vs a mean
+                                          // of ~82.8° for M = 16), which the wall test below shows as a 14 % low ∇_r.
+        let g_int = |s: f32| math::asin(math::sqrt(s)) - math::sqrt((s * (1.0 - s)).max(0.0));
+        let tau_n = core::f32::consts::TAU / n as f32;
+        let sin_elev = math::sin(rp.min_elevation_deg.to_radians());
+        let rings = (0..m)
+            .map(|j| {
+                let s2c = sin2(j as f32 + 0.5);
+                let sin_c = math::sqrt(s2c);
+                let cos_c = math::sqrt(1.0 - s2c);
+                let polar_coef = if j >= 1 {
+                    let s2m = sin2(j as f32);
+                    tau_n * math::sqrt(s2m) * (1.0 - s2m)
+                } else {
+                    0.0
+                };
+                let cos_lo = math::sqrt(1.0 - sin2(j as f32));
+                let cos_hi = math::sqrt((1.0 - sin2(j as f32 + 1.0)).max(0.0));
+                RingBasis {
+                    tan_mean: m as f32 * (g_int(sin2(j as f32 + 1.0)) - g_int(sin2(j as f32))),
+                    polar_coef,
+                    azim_num: cos_c * (cos_lo - cos_hi),
+                    sin_c,
+                    elevated: cos_c >= sin_elev,
+                }
+            })
+            .collect();
+        let sectors = (0..n)
+            .map(|k| {
+                let phi = tau_n * (k as f32 + 0.5);
+                let (sp, cp) = (math::sin(phi), math::cos(phi));
+                let phi_b = tau_n * k as f32;
+                SectorBasis {
+                    u: Vec3::new(cp, sp, 0.0),
+                    t: Vec3::new(-sp, cp, 0.0),
+                    v: Vec3::new(-math::sin(phi_b), math::cos(phi_b), 0.0),
+                    prev: (k + n - 1) % n,
+                }
+            })
+            .collect();
+        RecordBasis {
+            strat: *strat,
+            min_elevation_bits: rp.min_elevation_deg.to_bits(),
+            ray_of,
+            rings,
+            sectors,
+        }
+    }
+
+    /// The stratification the basis was built for.
+    #[inline]
+    pub fn strat(&self) -> &Stratification {
+        &self.strat
+    }
+}
+
 /// [`build_record`] with every option.
 ///
 /// * `E = π/(M·N) · Σ L_jk`.
@@ -211,88 +330,91 @@ pub fn build_record(
 /// with `θ_j⁻ = asin sqrt(j/M)`, `θ_j⁺ = asin sqrt((j+1)/M)`, `θ_j = asin sqrt((j+½)/M)`,
 /// `u_k` at azimuth `φ_k = 2π(k+½)/N`, `v_k⁻` at `2πk/N + 90°` (ALGORITHMS §9). A sector
 /// boundary between two misses does not move (`1/∞ = 0`).
+///
+/// Builds a [`RecordBasis`] every call; to build many records with one stratification, make the
+/// basis once and call [`build_record_in`] (same results, bit for bit).
 pub fn build_record_with(
     point: &CachePoint,
     strat: &Stratification,
     samples: &[GatherSample],
     rp: &RecordParams,
 ) -> CacheRecord {
+    build_record_in(&RecordBasis::new(strat, rp), point, samples, rp)
+}
+
+/// The hit distance of a sample as the record uses it: a zero distance would divide by zero, a
+/// NaN or negative one is treated as a miss.
+#[inline(always)]
+fn hit_distance(s: &GatherSample) -> f32 {
+    if s.r() >= 0.0 {
+        s.r().max(1e-12)
+    } else {
+        f32::INFINITY
+    }
+}
+
+/// [`build_record_with`] on a precomputed basis: `samples[i]` is ray index `i` of
+/// `basis.strat()`. Allocates nothing.
+///
+/// Panics unless `samples` has one sample per ray and `rp.min_elevation_deg` is the one the basis
+/// was built for.
+pub fn build_record_in(
+    basis: &RecordBasis,
+    point: &CachePoint,
+    samples: &[GatherSample],
+    rp: &RecordParams,
+) -> CacheRecord {
+    let strat = basis.strat();
     let (m, n) = (strat.m as usize, strat.n as usize);
     assert_eq!(
         samples.len(),
         m * n,
         "one gather sample per ray of the stratification"
     );
+    assert_eq!(
+        rp.min_elevation_deg.to_bits(),
+        basis.min_elevation_bits,
+        "the record basis was built for another min_elevation_deg"
+    );
     let normal = point.n().normalize();
     let frame = Frame::new(normal);
     let fp = point.footprint();
 
     // Strata in (j, k) order.
-    let mut l = vec![Vec3::ZERO; m * n];
-    let mut r = vec![f32::INFINITY; m * n];
-    for (i, s) in samples.iter().enumerate() {
-        let (j, k) = strat.stratum(i as u32);
-        let at = j as usize * n + k as usize;
-        l[at] = s.l();
-        // A zero distance would divide by zero below; a NaN one is treated as a miss.
-        r[at] = if s.r() >= 0.0 {
-            s.r().max(1e-12)
-        } else {
-            f32::INFINITY
-        };
-    }
+    let ray_of = &basis.ray_of[..m * n];
+    let at = |jk: usize| &samples[ray_of[jk] as usize];
+    let l = |jk: usize| at(jk).l();
+    let r = |jk: usize| hit_distance(at(jk));
 
     let inv_mn = 1.0 / (m * n) as f32;
     let pi = core::f32::consts::PI;
     let mut sum = Vec3::ZERO;
-    for v in &l {
-        sum += *v;
+    for jk in 0..m * n {
+        sum += l(jk);
     }
     let e = sum * (pi * inv_mn);
 
-    // Per-ring constants.
-    let sin2 = |x: f32| x / m as f32; // sin² of the polar angle at ring coordinate x
-                                      // Mean of tan θ over ring j under the cosine density (s = sin²θ is uniform there):
-                                      // `M·(G((j+1)/M) − G(j/M))`, `G(s) = ∫ sqrt(s/(1−s)) ds = asin √s − sqrt(s(1−s))`. The
-                                      // centre value `tan θ_j` of ALGORITHMS §9 underestimates the grazing ring (79.8° vs a mean
-                                      // of ~82.8° for M = 16), which the wall test below shows as a 14 % low ∇_r.
-    let g_int = |s: f32| math::asin(math::sqrt(s)) - math::sqrt((s * (1.0 - s)).max(0.0));
-    let tan_mean: alloc::vec::Vec<f32> = (0..m)
-        .map(|j| m as f32 * (g_int(sin2(j as f32 + 1.0)) - g_int(sin2(j as f32))))
-        .collect();
+    let rings = &basis.rings[..m];
     let mut rot = [Vec3::ZERO; 3];
     let mut trans = [Vec3::ZERO; 3];
-    let tau_n = core::f32::consts::TAU / n as f32;
-    for k in 0..n {
-        let phi = tau_n * (k as f32 + 0.5);
-        let (sp, cp) = (math::sin(phi), math::cos(phi));
-        let u_k = Vec3::new(cp, sp, 0.0);
-        let t_k = Vec3::new(-sp, cp, 0.0); // z × u_k
-        let phi_b = tau_n * k as f32;
-        let v_k = Vec3::new(-math::sin(phi_b), math::cos(phi_b), 0.0);
-        let km1 = (k + n - 1) % n;
+    for (k, sec) in basis.sectors[..n].iter().enumerate() {
+        let km1 = sec.prev;
         let mut rot_sum = Vec3::ZERO;
         let mut polar = Vec3::ZERO;
         let mut azim = Vec3::ZERO;
-        for j in 0..m {
-            let s2c = sin2(j as f32 + 0.5);
-            let sin_c = math::sqrt(s2c);
-            let cos_c = math::sqrt(1.0 - s2c);
-            rot_sum += l[j * n + k] * tan_mean[j];
+        for (j, ring) in rings.iter().enumerate() {
+            let (l_jk, r_jk) = (l(j * n + k), r(j * n + k));
+            rot_sum += l_jk * ring.tan_mean;
             if j >= 1 {
-                let s2m = sin2(j as f32);
-                let coef = tau_n * math::sqrt(s2m) * (1.0 - s2m);
-                let d = r[j * n + k].min(r[(j - 1) * n + k]);
-                polar += (l[j * n + k] - l[(j - 1) * n + k]) * (coef / d);
+                let d = r_jk.min(r((j - 1) * n + k));
+                polar += (l_jk - l((j - 1) * n + k)) * (ring.polar_coef / d);
             }
-            let cos_lo = math::sqrt(1.0 - sin2(j as f32));
-            let cos_hi = math::sqrt((1.0 - sin2(j as f32 + 1.0)).max(0.0));
-            let d = r[j * n + k].min(r[j * n + km1]);
-            azim += (l[j * n + k] - l[j * n + km1]) * (cos_c * (cos_lo - cos_hi) / (sin_c * d));
+            let d = r_jk.min(r(j * n + km1));
+            azim += (l_jk - l(j * n + km1)) * (ring.azim_num / (ring.sin_c * d));
         }
         for c in 0..3 {
-            rot[c] += t_k * rot_sum[c];
-            trans[c] += u_k * polar[c] + v_k * azim[c];
+            rot[c] += sec.t * rot_sum[c];
+            trans[c] += sec.u * polar[c] + sec.v * azim[c];
         }
     }
     for g in &mut rot {
@@ -303,15 +425,13 @@ pub fn build_record_with(
     }
 
     // Radius estimate.
-    let sin_elev = math::sin(rp.min_elevation_deg.to_radians());
     let mut r_min_hit = f32::INFINITY;
     let mut inv_sum = 0.0f32;
-    for j in 0..m {
-        let cos_c = math::sqrt(1.0 - sin2(j as f32 + 0.5));
+    for (j, ring) in rings.iter().enumerate() {
         for k in 0..n {
-            let d = r[j * n + k];
+            let d = r(j * n + k);
             inv_sum += 1.0 / d;
-            if cos_c >= sin_elev {
+            if ring.elevated {
                 r_min_hit = r_min_hit.min(d);
             }
         }
@@ -623,5 +743,217 @@ mod tests {
         let expect = c.rot_grad[2][3] / 0.2;
         assert!((ratio - expect).abs() < 1e-4, "{ratio} vs {expect}");
         assert!(c.radius() >= 0.2 - 1e-6);
+    }
+
+    /// The implementation before [`RecordBasis`] (every constant recomputed per record), kept
+    /// verbatim as the reference [`build_record_in`] must reproduce bit for bit.
+    fn reference_build_record(
+        point: &CachePoint,
+        strat: &Stratification,
+        samples: &[GatherSample],
+        rp: &RecordParams,
+    ) -> CacheRecord {
+        let (m, n) = (strat.m as usize, strat.n as usize);
+        assert_eq!(
+            samples.len(),
+            m * n,
+            "one gather sample per ray of the stratification"
+        );
+        let normal = point.n().normalize();
+        let frame = Frame::new(normal);
+        let fp = point.footprint();
+
+        // Strata in (j, k) order.
+        let mut l = vec![Vec3::ZERO; m * n];
+        let mut r = vec![f32::INFINITY; m * n];
+        for (i, s) in samples.iter().enumerate() {
+            let (j, k) = strat.stratum(i as u32);
+            let at = j as usize * n + k as usize;
+            l[at] = s.l();
+            // A zero distance would divide by zero below; a NaN one is treated as a miss.
+            r[at] = if s.r() >= 0.0 {
+                s.r().max(1e-12)
+            } else {
+                f32::INFINITY
+            };
+        }
+
+        let inv_mn = 1.0 / (m * n) as f32;
+        let pi = core::f32::consts::PI;
+        let mut sum = Vec3::ZERO;
+        for v in &l {
+            sum += *v;
+        }
+        let e = sum * (pi * inv_mn);
+
+        // Per-ring constants.
+        let sin2 = |x: f32| x / m as f32; // sin² of the polar angle at ring coordinate x
+                                          // Mean of tan θ over ring j under the cosine density (s = sin²θ is uniform there):
+                                          // `M·(G((j+1)/M) − G(j/M))`, `G(s) = ∫ sqrt(s/(1−s)) ds = asin √s − sqrt(s(1−s))`. The
+                                          // centre value `tan θ_j` of ALGORITHMS §9 underestimates the grazing ring (79.8° vs a mean
+                                          // of ~82.8° for M = 16), which the wall test below shows as a 14 % low ∇_r.
+        let g_int = |s: f32| math::asin(math::sqrt(s)) - math::sqrt((s * (1.0 - s)).max(0.0));
+        let tan_mean: alloc::vec::Vec<f32> = (0..m)
+            .map(|j| m as f32 * (g_int(sin2(j as f32 + 1.0)) - g_int(sin2(j as f32))))
+            .collect();
+        let mut rot = [Vec3::ZERO; 3];
+        let mut trans = [Vec3::ZERO; 3];
+        let tau_n = core::f32::consts::TAU / n as f32;
+        for k in 0..n {
+            let phi = tau_n * (k as f32 + 0.5);
+            let (sp, cp) = (math::sin(phi), math::cos(phi));
+            let u_k = Vec3::new(cp, sp, 0.0);
+            let t_k = Vec3::new(-sp, cp, 0.0); // z × u_k
+            let phi_b = tau_n * k as f32;
+            let v_k = Vec3::new(-math::sin(phi_b), math::cos(phi_b), 0.0);
+            let km1 = (k + n - 1) % n;
+            let mut rot_sum = Vec3::ZERO;
+            let mut polar = Vec3::ZERO;
+            let mut azim = Vec3::ZERO;
+            for j in 0..m {
+                let s2c = sin2(j as f32 + 0.5);
+                let sin_c = math::sqrt(s2c);
+                let cos_c = math::sqrt(1.0 - s2c);
+                rot_sum += l[j * n + k] * tan_mean[j];
+                if j >= 1 {
+                    let s2m = sin2(j as f32);
+                    let coef = tau_n * math::sqrt(s2m) * (1.0 - s2m);
+                    let d = r[j * n + k].min(r[(j - 1) * n + k]);
+                    polar += (l[j * n + k] - l[(j - 1) * n + k]) * (coef / d);
+                }
+                let cos_lo = math::sqrt(1.0 - sin2(j as f32));
+                let cos_hi = math::sqrt((1.0 - sin2(j as f32 + 1.0)).max(0.0));
+                let d = r[j * n + k].min(r[j * n + km1]);
+                azim += (l[j * n + k] - l[j * n + km1]) * (cos_c * (cos_lo - cos_hi) / (sin_c * d));
+            }
+            for c in 0..3 {
+                rot[c] += t_k * rot_sum[c];
+                trans[c] += u_k * polar[c] + v_k * azim[c];
+            }
+        }
+        for g in &mut rot {
+            *g = frame.to_world(*g * (pi * inv_mn));
+        }
+        for g in &mut trans {
+            *g = frame.to_world(*g);
+        }
+
+        // Radius estimate.
+        let sin_elev = math::sin(rp.min_elevation_deg.to_radians());
+        let mut r_min_hit = f32::INFINITY;
+        let mut inv_sum = 0.0f32;
+        for j in 0..m {
+            let cos_c = math::sqrt(1.0 - sin2(j as f32 + 0.5));
+            for k in 0..n {
+                let d = r[j * n + k];
+                inv_sum += 1.0 / d;
+                if cos_c >= sin_elev {
+                    r_min_hit = r_min_hit.min(d);
+                }
+            }
+        }
+        let r_lo = rp.r_min * fp;
+        let r_hi = rp.r_max * fp;
+        let mut r_est = match rp.estimate {
+            RadiusEstimate::MinDistance => r_min_hit,
+            RadiusEstimate::HarmonicMean => (m * n) as f32 / inv_sum,
+        };
+        if !(r_est < f32::INFINITY) {
+            r_est = r_hi; // every ray missed
+        }
+        if rp.damp_translation && r_lo > 0.0 {
+            let s = (r_min_hit / r_lo).min(1.0);
+            for g in &mut trans {
+                *g *= s;
+            }
+        }
+        if rp.gradient_limit {
+            for c in 0..3 {
+                let g = trans[c].length();
+                if g > 0.0 {
+                    r_est = r_est.min(e[c].max(0.0) / g);
+                }
+            }
+        }
+        let radius = r_est.clamp(r_lo, r_hi.max(r_lo));
+
+        let mut rec = CacheRecord {
+            position: [
+                point.position[0],
+                point.position[1],
+                point.position[2],
+                radius,
+            ],
+            normal: [normal.x, normal.y, normal.z, r_est],
+            irradiance: [e.x, e.y, e.z, r_lo],
+            rot_grad: [[0.0; 4]; 3],
+            trans_grad: [[0.0; 4]; 3],
+        };
+        for c in 0..3 {
+            rec.set_gradients(c, rot[c], trans[c]);
+        }
+        rec.rot_grad[0][3] = r_hi;
+        rec.rot_grad[1][3] = fp;
+        rec.rot_grad[2][3] = r_min_hit;
+        rec
+    }
+
+    #[test]
+    fn irradiance_record_basis_is_bit_identical() {
+        use crate::sampling::rng::{pcg_hash, to_unit_float};
+        let mut state = 0x5EED_u32;
+        let mut next = move || {
+            state = pcg_hash(state);
+            to_unit_float(state)
+        };
+        let bits = |r: &CacheRecord| {
+            bytemuck::cast_slice::<CacheRecord, u32>(core::slice::from_ref(r)).to_vec()
+        };
+        for (m, n) in [(16, 32), (8, 32), (3, 32), (12, 8), (1, 32)] {
+            let strat = Stratification::new(m, n).unwrap();
+            for rp in [
+                RecordParams::default(),
+                RecordParams {
+                    r_min: 0.5,
+                    r_max: 1e4,
+                    estimate: RadiusEstimate::HarmonicMean,
+                    min_elevation_deg: 25.0,
+                    gradient_limit: false,
+                    damp_translation: false,
+                },
+                RecordParams {
+                    min_elevation_deg: 0.0,
+                    ..RecordParams::default()
+                },
+            ] {
+                let basis = RecordBasis::new(&strat, &rp);
+                assert_eq!(basis.strat(), &strat);
+                for case in 0..12 {
+                    let nrm = Vec3::new(next() - 0.5, next() - 0.5, next() - 0.5) * 3.0;
+                    let p = Vec3::new(next(), next(), next()) * 10.0 - 5.0;
+                    let pt = point(p, nrm, 1e-3 + next() * 0.05);
+                    let samples: Vec<_> = (0..strat.rays())
+                        .map(|_| {
+                            let l = Vec3::new(next(), next(), next()) * 4.0;
+                            let u = next();
+                            let r = match case {
+                                0 => f32::INFINITY, // all misses
+                                _ if u < 0.2 => f32::INFINITY,
+                                _ if u < 0.23 => f32::NAN,
+                                _ if u < 0.25 => 0.0,
+                                _ if u < 0.26 => -1.0,
+                                _ => 1e-3 + next() * 5.0,
+                            };
+                            GatherSample::new(l, r)
+                        })
+                        .collect();
+                    let want = reference_build_record(&pt, &strat, &samples, &rp);
+                    let with = build_record_with(&pt, &strat, &samples, &rp);
+                    let shared = build_record_in(&basis, &pt, &samples, &rp);
+                    assert_eq!(bits(&with), bits(&want), "{m}×{n} case {case}: {rp:?}");
+                    assert_eq!(bits(&shared), bits(&want), "{m}×{n} case {case}: {rp:?}");
+                }
+            }
+        }
     }
 }
