@@ -129,8 +129,9 @@ pub struct RenderArgs {
     /// Hybrid mode: gather strata per cache record, MxN (M·N rays, a multiple of 32) [default: 8x16].
     #[arg(long = "gather-strata", value_parser = parse_strata, default_value = "8x16")]
     pub gather_strata: (u32, u32),
-    /// Hybrid mode: target relative standard error of a cache record's irradiance; records whose
-    /// first gather estimates more are gathered again (0 = one gather per record).
+    /// Hybrid mode: target RMS relative error of the cache records' irradiance (weighed by each
+    /// point's share of indirect light); the noisiest records are gathered again until it is
+    /// met (0 = one gather per record).
     #[arg(long = "gather-error", value_parser = parse_gather_error, default_value = "0.03")]
     pub gather_error: f32,
     /// Hybrid mode: gathers per record at most (the first included), 1–64.
@@ -356,8 +357,9 @@ pub struct BenchArgs {
     /// Hybrid mode: gather strata per cache record, MxN (M·N rays, a multiple of 32) [default: 8x16].
     #[arg(long = "gather-strata", value_parser = parse_strata, default_value = "8x16")]
     pub gather_strata: (u32, u32),
-    /// Hybrid mode: target relative standard error of a cache record's irradiance; records whose
-    /// first gather estimates more are gathered again (0 = one gather per record).
+    /// Hybrid mode: target RMS relative error of the cache records' irradiance (weighed by each
+    /// point's share of indirect light); the noisiest records are gathered again until it is
+    /// met (0 = one gather per record).
     #[arg(long = "gather-error", value_parser = parse_gather_error, default_value = "0.03")]
     pub gather_error: f32,
     /// Hybrid mode: gathers per record at most (the first included), 1–64.

@@ -84,8 +84,15 @@ impl Host for CliHost {
 
 /// The progress line after the cache phase: its records and where its time went.
 pub fn cache_line(r: &CacheReport, cache_s: f64) -> String {
+    let error = r.record_error().map_or(String::new(), |(first, last)| {
+        format!(
+            ", record error {:.1} % -> {:.1} % RMS",
+            100.0 * first,
+            100.0 * last
+        )
+    });
     format!(
-        "cache: {} points ({} from coverage passes, {} gathered again), {:.1} rays per point, {:.3} s: gbuffer {:.3} s, placement {:.3} s, gather {:.3} s, records {:.3} s, coverage {:.3} s, upload {:.3} s",
+        "cache: {} points ({} from coverage passes, {} gathered again), {:.1} rays per point{error}, {:.3} s: gbuffer {:.3} s, placement {:.3} s, gather {:.3} s, records {:.3} s, coverage {:.3} s, upload {:.3} s",
         r.points,
         r.coverage_points,
         r.refined_points,

@@ -10,8 +10,8 @@
 use candela_core::device::Device;
 use candela_core::driver::{build_cache, frame_params, RenderMode, RenderSettings};
 use candela_core::irradiance::{
-    place_points, relative_standard_error, CachePoint, GBufferTexel, GatherSample,
-    PlacementParams, RefineParams, RoundMerge, Stratification,
+    place_points, relative_standard_error, CachePoint, GBufferTexel, GatherSample, PlacementParams,
+    RefineParams, RoundMerge, Stratification,
 };
 use candela_core::scene::lights::luminance;
 use candela_core::scene::PreparedScene;
@@ -140,7 +140,9 @@ fn cache_phase_gathers_again_only_where_the_tolerance_asks() {
         let s = settings(refine);
         let mut dev = CpuDevice::new(0);
         begin(&mut dev, &scene, &s);
-        build_cache(&mut dev, &scene, W, H, s.seed, &s.cache).unwrap().1
+        build_cache(&mut dev, &scene, W, H, s.seed, &s.cache)
+            .unwrap()
+            .1
     };
     let off = build(RefineParams::OFF);
     assert_eq!(off.refined_points, 0);

@@ -10,9 +10,9 @@ use crate::device::{Device, TraversalMode};
 use crate::geometry::Hit;
 use crate::integrator::cache_stages::direct_probe;
 use crate::irradiance::{
-    build_record_with, clamp_neighbours, coverage_pass, place_points, relative_standard_error,
+    build_record_in, clamp_neighbours, coverage_pass, place_points, relative_standard_error,
     CachePoint, CacheRecord, GBufferTexel, GatherSample, InterpParams, IrradianceCache, LookupKind,
-    PlacementParams, RecordParams, RefineParams, RoundMerge, Stratification,
+    PlacementParams, RecordBasis, RecordParams, RefineParams, RoundMerge, Stratification,
 };
 use crate::scene::lights::luminance;
 use crate::scene::PreparedScene;
@@ -66,6 +66,12 @@ pub struct CacheReport {
     pub gather_rays: u64,
     /// Points gathered in more than one round ([`RefineParams`]).
     pub refined_points: usize,
+    /// Σ over the refinement's points of the squared weighed first-round error estimate.
+    pub error_first_sq: f64,
+    /// The same after the extra rounds (`se²/k`).
+    pub error_final_sq: f64,
+    /// Points in those sums (0 with refinement off).
+    pub error_points: usize,
     /// Seconds rendering and reading back the G-buffer (`Device::gbuffer`).
     pub gbuffer_s: f64,
     /// Seconds of the first pass's quadtree placement ([`place_points`]).
@@ -85,6 +91,18 @@ pub struct CacheReport {
 }
 
 impl CacheReport {
+    /// RMS weighed relative error of the records' irradiance after their first round and after
+    /// refinement (estimates; `None` with refinement off).
+    pub fn record_error(&self) -> Option<(f64, f64)> {
+        (self.error_points > 0).then(|| {
+            let n = self.error_points as f64;
+            (
+                libm::sqrt(self.error_first_sq / n),
+                libm::sqrt(self.error_final_sq / n),
+            )
+        })
+    }
+
     /// The sum of the sub-step times (at most the whole phase's time).
     pub fn steps_s(&self) -> f64 {
         self.gbuffer_s
@@ -137,15 +155,10 @@ fn direct_luminance<D: Device>(
     Ok((out, rays.len() as u64))
 }
 
-/// The gather rounds a point needs: its first round's relative standard error, scaled by the
-/// share of indirect light in the point's whole irradiance (direct `y_direct` + indirect, in
-/// luminance), since that is the error the record passes on to the pixels it covers.
-fn rounds_needed(
-    refine: &RefineParams,
-    strat: &Stratification,
-    first: &[GatherSample],
-    y_direct: f32,
-) -> u32 {
+/// The error a point's first round passes on to the pixels it covers: its relative standard
+/// error, scaled by the share of indirect light in the point's whole irradiance (direct
+/// `y_direct` + indirect, in luminance).
+fn weighed_error(strat: &Stratification, first: &[GatherSample], y_direct: f32) -> f32 {
     let y_ind = core::f32::consts::PI * first.iter().map(|g| luminance(g.l())).sum::<f32>()
         / first.len().max(1) as f32;
     let share = if y_ind > 0.0 {
@@ -153,7 +166,7 @@ fn rounds_needed(
     } else {
         0.0
     };
-    refine.rounds_for(relative_standard_error(first, strat) * share)
+    relative_standard_error(first, strat) * share
 }
 
 /// What [`gather_records`] needs besides the points.
@@ -181,6 +194,7 @@ fn gather_records<D: Device, H: Host + ?Sized>(
     let batch = (GATHER_BATCH_SAMPLES / rays).max(1);
     let max_rounds = s.refine.max_rounds.max(1);
     let mut records = Vec::with_capacity(points.len());
+    let basis = RecordBasis::new(strat, &s.record);
     for chunk in points.chunks(batch) {
         let t0 = host.now();
         // Point i of the chunk draws streams base + i·max_rounds + round.
@@ -200,11 +214,20 @@ fn gather_records<D: Device, H: Host + ?Sized>(
         let need: Vec<u32> = if s.refine.max_rounds > 1 && s.refine.tolerance > 0.0 {
             let (direct, probe_rays) = direct_luminance(device, job.scene, job.seed, &first)?;
             report.gather_rays += probe_rays;
-            samples
+            let se: Vec<f32> = samples
                 .chunks_exact(rays)
                 .zip(&direct)
-                .map(|(g, &y)| rounds_needed(&s.refine, strat, g, y))
-                .collect()
+                .map(|(g, &y)| weighed_error(strat, g, y))
+                .collect();
+            let need = s.refine.allocate(&se);
+            for (e, &k) in se.iter().zip(&need) {
+                if e.is_finite() {
+                    report.error_first_sq += (*e as f64) * (*e as f64);
+                    report.error_final_sq += (*e as f64) * (*e as f64) / k as f64;
+                    report.error_points += 1;
+                }
+            }
+            need
         } else {
             vec![1; chunk.len()]
         };
@@ -231,7 +254,7 @@ fn gather_records<D: Device, H: Host + ?Sized>(
             chunk
                 .iter()
                 .zip(&merges)
-                .map(|(p, m)| build_record_with(p, strat, &m.finish(), &s.record)),
+                .map(|(p, m)| build_record_in(&basis, p, &m.finish(), &s.record)),
         );
         let t2 = host.now();
         report.gather_s += t1 - t0;

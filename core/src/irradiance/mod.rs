@@ -63,7 +63,8 @@ pub use placement::{
     place_points, CachePoint, PlacementParams, POINT_COVERAGE, POINT_EXTRA, POINT_QUADTREE,
 };
 pub use record::{
-    build_record, build_record_with, CacheRecord, GatherSample, RadiusEstimate, RecordParams,
+    build_record, build_record_in, build_record_with, CacheRecord, GatherSample, RadiusEstimate,
+    RecordBasis, RecordParams,
 };
 pub use refine::{merge_rounds, relative_standard_error, RefineParams, RoundMerge};
 pub use stratify::{jitter, Stratification, WARP};

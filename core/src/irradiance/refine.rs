@@ -4,14 +4,15 @@
 //! is estimated from its own samples; points above the tolerance are gathered again, in
 //! independent rounds of the same stratification (each with its own random stream,
 //! [`super::CachePoint::with_gather_stream`]),
-//! until the predicted error meets the tolerance or the round cap is reached. The rounds are
+//! as many rounds as meet the tolerance at the least cost, within the round cap. The rounds are
 //! merged stratum by stratum before the record is built, so irradiance, gradients and radius
 //! all see every ray.
 //!
-//! Rounds needed: the error falls as `1/√k` with `k` rounds, so `k = ⌈(se₁/τ)²⌉`. A scene with
-//! weak, smooth indirect light (a lit Cornell box) needs one round almost everywhere; a closed
-//! room of bright diffuse walls lit by small lamps needs several where its indirect light is
-//! all there is (contact shadows, ceilings).
+//! Rounds: a point's error falls as `1/√k` with `k` rounds; [`RefineParams::allocate`] gives
+//! the batch the fewest rounds that bring its RMS error to the tolerance. A scene with weak,
+//! smooth indirect light (a lit Cornell box) needs one round almost everywhere; a closed room of
+//! bright diffuse walls lit by small lamps needs several where its indirect light is all there
+//! is (contact shadows, ceilings).
 
 use alloc::vec::Vec;
 
@@ -21,7 +22,8 @@ use super::stratify::Stratification;
 /// When to gather again.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RefineParams {
-    /// Target relative standard error `τ` of a record's irradiance (luminance). 0 turns
+    /// Target RMS relative standard error `τ` of the records' irradiance (luminance, weighed by
+    /// the indirect share of each point's light), over the records of a gather batch. 0 turns
     /// refinement off (one round everywhere).
     pub tolerance: f32,
     /// Rounds per point at most (the first included), ≥ 1.
@@ -29,6 +31,8 @@ pub struct RefineParams {
 }
 
 impl Default for RefineParams {
+    /// 3 % RMS, at most 8 rounds (BENCHMARKS §6: what the conference room needs to keep its
+    /// frozen cache noise near 1e-4 relMSE; a lit Cornell box pays ~35 % more gather rays).
     fn default() -> Self {
         RefineParams {
             tolerance: 0.03,
@@ -44,23 +48,62 @@ impl RefineParams {
         max_rounds: 1,
     };
 
-    /// Rounds a point needs, the first included, given the relative standard error `se` of its
-    /// first round: `⌈(se/τ)²⌉` clamped to `1..=max_rounds` (a non-finite `se`, all light in
-    /// one ray of a black mean, takes the cap).
-    pub fn rounds_for(&self, se: f32) -> u32 {
+    /// Rounds per point, the first included, given the relative standard errors `se` of the
+    /// points' first rounds: the fewest rounds in all that bring the mean of `se²/k` down to
+    /// `τ²`. Minimising `Σ k` under that constraint gives `k ∝ se` (a Lagrange multiplier
+    /// argument), so `k_i = ⌈clamp(c·se_i, 1, max_rounds)⌉` with the smallest `c` that meets
+    /// the target (found by bisection; if even the cap everywhere cannot, every point gets the
+    /// rounds the cap allows it). A batch already under the target gets one round everywhere:
+    /// a scene whose cache noise does not show spends nothing. A non-finite `se` counts as the
+    /// largest finite one.
+    pub fn allocate(&self, se: &[f32]) -> Vec<u32> {
         let cap = self.max_rounds.max(1);
-        if !(self.tolerance > 0.0) || cap == 1 {
-            return 1;
+        let n = se.len();
+        if !(self.tolerance > 0.0) || cap == 1 || n == 0 {
+            return alloc::vec![1; n];
         }
-        if !se.is_finite() {
-            return cap;
+        let finite_max = se
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .fold(0.0f32, f32::max);
+        let se: Vec<f64> = se
+            .iter()
+            .map(|&v| if v.is_finite() { v.max(0.0) } else { finite_max } as f64)
+            .collect();
+        let target = (self.tolerance as f64) * (self.tolerance as f64);
+        let rounds = |c: f64| {
+            se.iter()
+                .map(move |&v| libm::ceil((c * v).clamp(1.0, cap as f64)))
+        };
+        let mean_err = |c: f64| {
+            se.iter()
+                .zip(rounds(c))
+                .map(|(v, k)| v * v / k)
+                .sum::<f64>()
+                / n as f64
+        };
+        if mean_err(0.0) <= target {
+            return alloc::vec![1; n];
         }
-        let k = libm::ceilf((se / self.tolerance) * (se / self.tolerance));
-        if k >= cap as f32 {
-            cap
-        } else {
-            (k as u32).max(1)
+        // mean_err falls as c grows; above c_hi every point is at the cap.
+        let smallest = se
+            .iter()
+            .copied()
+            .filter(|&v| v > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        let (mut lo, mut hi) = (0.0f64, cap as f64 / smallest.max(1e-30));
+        if mean_err(hi) <= target {
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if mean_err(mid) <= target {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
         }
+        rounds(hi).map(|k| k as u32).collect()
     }
 }
 
@@ -182,6 +225,7 @@ pub fn merge_rounds(rounds: &[&[GatherSample]]) -> Vec<GatherSample> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use alloc::vec;
     use glam::Vec3;
 
     fn samples(values: &[f32], r: f32) -> Vec<GatherSample> {
@@ -196,7 +240,7 @@ mod tests {
         // 2 rings × 2 sectors: pairs (ring 0: a, b), (ring 1: c, d) by stratum.
         let strat = Stratification::new(2, 16).unwrap();
         let n = 32usize;
-        let mut v = alloc::vec![0.0f32; n];
+        let mut v = vec![0.0f32; n];
         for (i, vi) in v.iter_mut().enumerate() {
             let (j, k) = strat.stratum(i as u32);
             // Sector pairs differ by 1 in ring 0 and by 3 in ring 1, around a mean of 10.
@@ -220,21 +264,44 @@ mod tests {
         assert!(relative_standard_error(&samples(&[1.0; 8], 1.0), &strat).is_infinite());
     }
 
+    fn mean_err(se: &[f32], k: &[u32]) -> f32 {
+        se.iter()
+            .zip(k)
+            .map(|(s, &k)| s * s / k as f32)
+            .sum::<f32>()
+            / se.len() as f32
+    }
+
     #[test]
-    fn rounds_follow_the_inverse_square_law_and_the_cap() {
+    fn allocation_meets_the_target_with_rounds_proportional_to_the_error() {
         let p = RefineParams {
             tolerance: 0.02,
             max_rounds: 8,
         };
-        assert_eq!(p.rounds_for(0.0), 1);
-        assert_eq!(p.rounds_for(0.02), 1);
-        assert_eq!(p.rounds_for(0.021), 2);
-        assert_eq!(p.rounds_for(0.04), 4);
-        assert_eq!(p.rounds_for(0.05), 7); // 6.25 → 7
-        assert_eq!(p.rounds_for(0.3), 8);
-        assert_eq!(p.rounds_for(f32::INFINITY), 8);
-        assert_eq!(p.rounds_for(f32::NAN), 8);
-        assert_eq!(RefineParams::OFF.rounds_for(10.0), 1);
+        // Already under the target: one round everywhere, even for the noisier points.
+        let calm = [0.01f32, 0.03, 0.005, 0.015];
+        assert!(mean_err(&calm, &[1; 4]) <= 0.0004);
+        assert_eq!(p.allocate(&calm), vec![1; 4]);
+        // Uniformly twice the target: four rounds each.
+        assert_eq!(p.allocate(&[0.04; 5]), vec![4; 5]);
+        // Mixed: the target is met, noisier points get more rounds, none beyond the cap.
+        let mixed = [0.01f32, 0.02, 0.04, 0.08, 0.06, 0.0, 0.03];
+        let k = p.allocate(&mixed);
+        assert!(mean_err(&mixed, &k) <= 0.0004 * 1.0001, "{k:?}");
+        assert!(k.iter().all(|&r| (1..=8).contains(&r)));
+        assert!(
+            k[3] >= k[4] && k[4] >= k[2] && k[2] >= k[1] && k[1] >= k[0],
+            "{k:?}"
+        );
+        assert_eq!(k[5], 1);
+        // Unreachable: everything at the cap.
+        assert_eq!(p.allocate(&[0.5; 3]), vec![8; 3]);
+        // Non-finite estimates count as the largest finite one.
+        let k = p.allocate(&[f32::INFINITY, 0.08, f32::NAN]);
+        assert_eq!(k[0], k[1]);
+        assert_eq!(k[2], k[1]);
+        assert_eq!(RefineParams::OFF.allocate(&[10.0, 1.0]), vec![1, 1]);
+        assert!(p.allocate(&[]).is_empty());
     }
 
     #[test]
