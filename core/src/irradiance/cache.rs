@@ -83,13 +83,51 @@ impl IrradianceCache {
         self.structure(self.kind)
             .coverage(&self.records, x, n, &self.params)
     }
+
+    /// Whether `(x, n)` is covered, `Σw ≥ w_min`: exactly `self.coverage(x, n) >= w_min` (and,
+    /// for `w_min > 0`, exactly `self.lookup(x, n).is_some()`), but computed from the weights
+    /// alone, over the same candidates, stopping as soon as the answer is certain
+    /// ([`CacheLookup::covers`]).
+    pub fn covers(&self, x: Vec3, n: Vec3) -> bool {
+        self.structure(self.kind)
+            .covers(&self.records, x, n, &self.params)
+    }
+
+    /// [`IrradianceCache::covers`] with a hint carried from query to query: start with
+    /// `u32::MAX`; the answer never depends on it ([`CacheLookup::covers_hinted`]). Neighbouring
+    /// queries (adjacent pixels) are usually covered by the record the previous one found.
+    pub fn covers_hinted(&self, x: Vec3, n: Vec3, hint: &mut u32) -> bool {
+        self.structure(self.kind)
+            .covers_hinted(&self.records, x, n, &self.params, hint)
+    }
 }
 
-/// The coverage pass: evaluates `Σw` at every valid pixel of the G-buffer and returns new points
-/// where `Σw < w_min`, at most one per `coverage_block_px²` block: the uncovered pixel nearest
-/// the block centre, preferring pixels away from discontinuities (a thin feature made only of
-/// flagged pixels still gets one). Gather the points, build their records, clamp,
+/// A block size `(bw, bh)` and its [`block_order`].
+type BlockOrder = ((u32, u32), Vec<(u32, u32)>);
+
+/// Pixel offsets of a `bw × bh` block in the order the coverage pass tries them: by squared
+/// distance to the block centre `(bw/2, bh/2)`, ties in row-major order.
+fn block_order(bw: u32, bh: u32) -> Vec<(u32, u32)> {
+    let (cx, cy) = (bw / 2, bh / 2);
+    let mut order: Vec<(u32, u32)> = (0..bh).flat_map(|y| (0..bw).map(move |x| (x, y))).collect();
+    order.sort_by_key(|&(x, y)| {
+        let d2 = (x.abs_diff(cx) as u64).pow(2) + (y.abs_diff(cy) as u64).pow(2);
+        (d2, y, x)
+    });
+    order
+}
+
+/// The coverage pass: finds the pixels of the G-buffer where `Σw < w_min` and returns new points
+/// there, at most one per `coverage_block_px²` block: the uncovered pixel nearest the block
+/// centre (ties: row-major order), preferring pixels away from discontinuities (a thin feature
+/// made only of flagged pixels still gets one). Gather the points, build their records, clamp,
 /// [`IrradianceCache::extend`], and repeat at most twice (ALGORITHMS §9). Deterministic.
+///
+/// Each block tries its unflagged pixels in that order, then its flagged ones, and stops at the
+/// first uncovered one, so a pixel is tested at most once and a block that gets a point usually
+/// tests only a few; the test is [`IrradianceCache::covers_hinted`] (weights only, early exit,
+/// the previous pixel's best record tried first). The points are exactly those of scanning every
+/// pixel with [`IrradianceCache::coverage`].
 pub fn coverage_pass(
     cache: &IrradianceCache,
     gbuf: &[GBufferTexel],
@@ -99,31 +137,33 @@ pub fn coverage_pass(
 ) -> Vec<CachePoint> {
     let edges = p.edge_map(gbuf, width, height);
     let b = p.coverage_block_px.max(1);
+    // Visit orders per block size (at most four: full, right column, bottom row, corner).
+    let mut orders: Vec<BlockOrder> = Vec::new();
     let mut out = Vec::new();
+    let mut hint = u32::MAX;
     for by in (0..height).step_by(b as usize) {
         for bx in (0..width).step_by(b as usize) {
-            let (x1, y1) = ((bx + b).min(width), (by + b).min(height));
-            let (cx, cy) = (bx + (x1 - bx) / 2, by + (y1 - by) / 2);
-            // (flagged, squared distance, x, y): the smallest wins.
-            let mut best: Option<(bool, u32, u32, u32)> = None;
-            for y in by..y1 {
-                for x in bx..x1 {
-                    let t = &gbuf[(y * width + x) as usize];
-                    if !t.valid() || cache.coverage(t.p(), t.n()) >= cache.params.w_min {
-                        continue;
-                    }
-                    let cand = (
-                        edges.at(x, y) != EDGE_NONE,
-                        x.abs_diff(cx).pow(2) + y.abs_diff(cy).pow(2),
-                        x,
-                        y,
-                    );
-                    if best.is_none_or(|b| (cand.0, cand.1) < (b.0, b.1)) {
-                        best = Some(cand);
-                    }
+            let dims = ((bx + b).min(width) - bx, (by + b).min(height) - by);
+            let k = match orders.iter().position(|o| o.0 == dims) {
+                Some(k) => k,
+                None => {
+                    orders.push((dims, block_order(dims.0, dims.1)));
+                    orders.len() - 1
                 }
-            }
-            if let Some((_, _, x, y)) = best {
+            };
+            let order = &orders[k].1;
+            let mut uncovered = |flagged: bool| {
+                order
+                    .iter()
+                    .map(|&(dx, dy)| (bx + dx, by + dy))
+                    .find(|&(x, y)| {
+                        let t = &gbuf[(y * width + x) as usize];
+                        (edges.at(x, y) != EDGE_NONE) == flagged
+                            && t.valid()
+                            && !cache.covers_hinted(t.p(), t.n(), &mut hint)
+                    })
+            };
+            if let Some((x, y)) = uncovered(false).or_else(|| uncovered(true)) {
                 out.push(CachePoint::from_texel(
                     &gbuf[(y * width + x) as usize],
                     x,
@@ -144,7 +184,231 @@ mod tests {
     use super::super::placement::place_points;
     use super::super::record::build_record;
     use super::super::stratify::Stratification;
+    use super::super::test_util::random_set;
     use super::*;
+    use crate::sampling::rng::{pcg_hash, to_unit_float};
+
+    const KINDS: [LookupKind; 3] = [
+        LookupKind::BruteForce,
+        LookupKind::Octree,
+        LookupKind::HashGrid,
+    ];
+
+    /// The coverage pass as it was before [`IrradianceCache::covers`]: every valid pixel of a block
+    /// gets a full interpolation's `Σw`, the smallest `(flagged, distance²)` wins (first in
+    /// row-major order on ties). The oracle of [`coverage_pass`].
+    fn coverage_pass_reference(
+        cache: &IrradianceCache,
+        gbuf: &[GBufferTexel],
+        width: u32,
+        height: u32,
+        p: &PlacementParams,
+    ) -> Vec<CachePoint> {
+        let edges = p.edge_map(gbuf, width, height);
+        let b = p.coverage_block_px.max(1);
+        let mut out = Vec::new();
+        for by in (0..height).step_by(b as usize) {
+            for bx in (0..width).step_by(b as usize) {
+                let (x1, y1) = ((bx + b).min(width), (by + b).min(height));
+                let (cx, cy) = (bx + (x1 - bx) / 2, by + (y1 - by) / 2);
+                let mut best: Option<(bool, u32, u32, u32)> = None;
+                for y in by..y1 {
+                    for x in bx..x1 {
+                        let t = &gbuf[(y * width + x) as usize];
+                        if !t.valid() {
+                            continue;
+                        }
+                        // `Σw` as the old `coverage` computed it: the full interpolation.
+                        let (sw, _) = cache.structure(cache.kind).interpolate(
+                            &cache.records,
+                            t.p(),
+                            t.n(),
+                            &cache.params,
+                        );
+                        if sw >= cache.params.w_min {
+                            continue;
+                        }
+                        let cand = (
+                            edges.at(x, y) != EDGE_NONE,
+                            x.abs_diff(cx).pow(2) + y.abs_diff(cy).pow(2),
+                            x,
+                            y,
+                        );
+                        if best.is_none_or(|b| (cand.0, cand.1) < (b.0, b.1)) {
+                            best = Some(cand);
+                        }
+                    }
+                }
+                if let Some((_, _, x, y)) = best {
+                    out.push(CachePoint::from_texel(
+                        &gbuf[(y * width + x) as usize],
+                        x,
+                        y,
+                        width,
+                        POINT_COVERAGE,
+                    ));
+                }
+            }
+        }
+        out
+    }
+
+    /// `covers` is the lookup's hit/miss for every structure, at random queries, with the
+    /// record cap binding or not, and with `w_min` set exactly at (and one ULP around) the
+    /// query's own weight sum, where an early exit on a differently ordered sum would go wrong.
+    #[test]
+    fn irradiance_covers_matches_lookup() {
+        let recs = random_set(3000, 5);
+        let mut s = 1234u32;
+        let mut r = || {
+            s = pcg_hash(s);
+            to_unit_float(s)
+        };
+        let (mut hits, mut misses, mut edge) = (0u32, 0u32, 0u32);
+        for kappa in [1.0f32, 2.0] {
+            let base = InterpParams {
+                kappa,
+                ..InterpParams::default()
+            };
+            let mut cache = IrradianceCache::new(recs.clone(), base);
+            // Hints carried from query to query, per structure and parameter set.
+            let mut carried = [[u32::MAX; 7]; 3];
+            let (mut prev_x, mut prev_n) = (Vec3::ZERO, Vec3::Z);
+            for q in 0..1500usize {
+                let x = Vec3::new(r() * 4.2 - 0.1, r() * 4.2 - 0.1, r() * 0.2);
+                let x = match q % 3 {
+                    0 => x,
+                    1 => Vec3::new(x.z, x.x, x.y),
+                    _ => Vec3::new(x.x, x.z, x.y),
+                };
+                // Normals up to ~12° off the planes' (the normal term cuts off at 10°).
+                let tilt = Vec3::new(r() - 0.5, r() - 0.5, r() - 0.5) * 0.4;
+                let n = ([Vec3::Z, Vec3::X, Vec3::Y][q % 3] + tilt).normalize();
+                // Every other query next to the previous one, where the carried hint is good.
+                let (x, n) = if q % 2 == 1 {
+                    let dx = (x - Vec3::splat(2.0)) * 0.01;
+                    (prev_x + dx, (prev_n + tilt * 0.02).normalize())
+                } else {
+                    (x, n)
+                };
+                (prev_x, prev_n) = (x, n);
+                let random_hint = (r() * 3000.0) as u32;
+                for max_records in [32u32, 4, 1, 64] {
+                    let mut ps =
+                        [0.2f32, 0.05, 0.6, 1.5, 4.0, 1e-30, 0.0].map(|w_min| InterpParams {
+                            max_records,
+                            w_min,
+                            ..base
+                        });
+                    let sw = BruteForce.coverage(&recs, x, n, &ps[0]);
+                    if sw > 0.0 {
+                        // Knife edges: w_min = Σw (a hit) and one ULP above (a miss) / below.
+                        for (k, bits) in [sw.to_bits(), sw.to_bits() + 1, sw.to_bits() - 1]
+                            .into_iter()
+                            .enumerate()
+                        {
+                            ps[4 + k].w_min = f32::from_bits(bits);
+                        }
+                    }
+                    for (j, p) in ps.iter().enumerate() {
+                        let want = BruteForce.coverage(&recs, x, n, p) >= p.w_min;
+                        if p.w_min > 0.0 {
+                            assert_eq!(want, BruteForce.lookup(&recs, x, n, p).is_some());
+                        }
+                        for (k, kind) in KINDS.into_iter().enumerate() {
+                            let st = cache.structure(kind);
+                            let got = st.covers(&cache.records, x, n, p);
+                            assert_eq!(got, want, "{kind:?} query {q} at {x} {n}, {p:?}, Σw {sw}");
+                            for mut h in [random_hint, 3000, u32::MAX] {
+                                let c = st.covers_hinted(&cache.records, x, n, p, &mut h);
+                                assert_eq!(c, want, "{kind:?} query {q}, {p:?}, hint");
+                            }
+                            if max_records == 32 {
+                                let h = &mut carried[k][j];
+                                let c = st.covers_hinted(&cache.records, x, n, p, h);
+                                assert_eq!(c, want, "{kind:?} query {q}, {p:?}, carried hint");
+                            }
+                            if p.w_min > 0.0 {
+                                let l = cache.structure(kind).lookup(&cache.records, x, n, p);
+                                assert_eq!(got, l.is_some());
+                            }
+                        }
+                        hits += want as u32;
+                        misses += !want as u32;
+                        edge += (p.w_min == sw) as u32;
+                    }
+                }
+                // The cache's own dispatch.
+                for kind in KINDS {
+                    cache.kind = kind;
+                    assert_eq!(
+                        cache.covers(x, n),
+                        cache.coverage(x, n) >= cache.params.w_min
+                    );
+                    assert_eq!(cache.covers(x, n), cache.lookup(x, n).is_some());
+                }
+            }
+        }
+        assert!(
+            hits > 10_000 && misses > 10_000 && edge > 2_000,
+            "{hits} {misses} {edge}"
+        );
+    }
+
+    /// A cache over the records of `pts` (all of them, or every third for a patchy one).
+    fn cornell_cache(scene: &AnalyticScene, pts: &[CachePoint], patchy: bool) -> IrradianceCache {
+        let ip = InterpParams::default();
+        let (r_min, r_max) = ip.radius_bounds(3.0, 20.0);
+        let strat = Stratification::default();
+        let mut recs: Vec<CacheRecord> = pts
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !patchy || i % 3 == 0)
+            .map(|(i, pt)| {
+                let s = scene.gather(pt, &strat, 1, i as u32);
+                build_record(pt, &strat, &s, r_min, r_max)
+            })
+            .collect();
+        clamp_neighbours(&mut recs);
+        IrradianceCache::new(recs, ip)
+    }
+
+    /// The coverage pass picks exactly the points of the full scan, for every structure, block
+    /// size (including partial blocks at the image border) and a dense and a patchy cache.
+    #[test]
+    fn irradiance_coverage_pass_matches_full_scan() {
+        let scene = AnalyticScene::cornell();
+        let (w, h) = (101u32, 77u32);
+        let g = scene.gbuffer(w, h);
+        let pts = place_points(&g, w, h, &PlacementParams::default(), 1);
+        let mut total = 0;
+        for patchy in [false, true] {
+            let mut cache = cornell_cache(&scene, &pts, patchy);
+            for block in [1u32, 3, 4, 8] {
+                let pp = PlacementParams {
+                    coverage_block_px: block,
+                    ..PlacementParams::default()
+                };
+                for kind in KINDS {
+                    cache.kind = kind;
+                    let want = coverage_pass_reference(&cache, &g, w, h, &pp);
+                    assert_eq!(
+                        coverage_pass(&cache, &g, w, h, &pp),
+                        want,
+                        "{kind:?}, block {block}, patchy {patchy}"
+                    );
+                    total += want.len();
+                }
+                // A higher w_min: more blocks get a point.
+                cache.params.w_min = 0.7;
+                let want = coverage_pass_reference(&cache, &g, w, h, &pp);
+                assert_eq!(coverage_pass(&cache, &g, w, h, &pp), want);
+                total += want.len();
+                cache.params.w_min = InterpParams::default().w_min;
+            }
+        }
+        assert!(total > 1000, "{total}");
+    }
 
     #[test]
     fn irradiance_cache_pipeline_and_coverage_pass() {

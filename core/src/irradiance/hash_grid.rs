@@ -23,7 +23,7 @@ use alloc::vec::Vec;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
-use super::interpolate::{CacheLookup, InterpParams, Selection};
+use super::interpolate::{covers_with, CacheLookup, InterpParams, Selection};
 use super::record::CacheRecord;
 use crate::math;
 use crate::sampling::rng::pcg_hash;
@@ -207,6 +207,30 @@ impl HashGrid {
     pub fn bytes(&self) -> usize {
         core::mem::size_of::<HashGridHeader>() + self.cells.len() * 8 + self.refs.len() * 4
     }
+
+    /// Calls `f` with every record index a query at `x` visits (each at most once: one cell per
+    /// non-empty level, references of other levels skipped), until `f` returns `true`. Returns
+    /// whether it stopped early. Both [`CacheLookup::select`] and [`CacheLookup::covers`] walk
+    /// this.
+    #[inline]
+    pub fn candidates_until(&self, x: Vec3, mut f: impl FnMut(u32) -> bool) -> bool {
+        let h = &self.header;
+        let o = Vec3::new(h.origin[0], h.origin[1], h.origin[2]);
+        let (mask, mut levels) = (h.info[0], h.info[1]);
+        let inv_c0 = f32::from_bits(h.info[3]);
+        while levels != 0 {
+            let level = levels.trailing_zeros();
+            levels &= levels - 1;
+            let [ix, iy, iz] = cell_of(x, o, inv_c0 * level_scale(level));
+            let [first, count] = self.cells[bucket(ix, iy, iz, level, mask) as usize];
+            for &r in &self.refs[first as usize..(first + count) as usize] {
+                if r >> REF_LEVEL_SHIFT == level && f(r & REF_INDEX_MASK) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
 }
 
 impl CacheLookup for HashGrid {
@@ -218,25 +242,27 @@ impl CacheLookup for HashGrid {
         p: &InterpParams,
         sel: &mut Selection,
     ) {
-        let h = &self.header;
-        let o = Vec3::new(h.origin[0], h.origin[1], h.origin[2]);
-        let (mask, mut levels) = (h.info[0], h.info[1]);
-        let inv_c0 = f32::from_bits(h.info[3]);
-        while levels != 0 {
-            let level = levels.trailing_zeros();
-            levels &= levels - 1;
-            let [ix, iy, iz] = cell_of(x, o, inv_c0 * level_scale(level));
-            let [first, count] = self.cells[bucket(ix, iy, iz, level, mask) as usize];
-            for &r in &self.refs[first as usize..(first + count) as usize] {
-                if r >> REF_LEVEL_SHIFT == level {
-                    sel.consider(records, r & REF_INDEX_MASK, x, n, p);
-                }
-            }
-        }
+        self.candidates_until(x, |i| {
+            sel.consider(records, i, x, n, p);
+            false
+        });
     }
 
     fn references(&self) -> usize {
         self.refs.len()
+    }
+
+    fn covers_hinted(
+        &self,
+        records: &[CacheRecord],
+        x: Vec3,
+        n: Vec3,
+        p: &InterpParams,
+        hint: &mut u32,
+    ) -> bool {
+        covers_with(self, records, x, n, p, hint, |t| {
+            self.candidates_until(x, |i| t.consider(records, i, x, n, p))
+        })
     }
 }
 

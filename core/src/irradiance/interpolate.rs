@@ -226,6 +226,17 @@ impl Selection {
         }
     }
 
+    /// `Σ w_i` over the kept records, summed in index order: bit for bit the first value of
+    /// [`Selection::finish`], without evaluating any contribution. Ends the selection.
+    pub fn weight_sum(&mut self) -> f32 {
+        self.sort();
+        let mut sw = 0.0;
+        for &w in &self.w[..self.len] {
+            sw += w;
+        }
+        sw
+    }
+
     /// `(Σ w_i, Σ w_i·E_i(x, n))` over the kept records, summed in index order. Ends the
     /// selection.
     pub fn finish(
@@ -249,6 +260,130 @@ impl Selection {
             se += e * self.w[s];
         }
         (sw, se)
+    }
+}
+
+/// Relative margin around `w_min` inside which [`CoverageTest`] leaves the decision to the exact
+/// selection. It only has to exceed the rounding error of two float sums of at most
+/// [`MAX_RECORDS_CAP`] positive terms (`2·γ₆₃ ≈ 7.5e-6`); a wider band costs nothing measurable,
+/// because weight sums that close to `w_min` are rare.
+const COVER_MARGIN: f32 = 1e-4;
+
+/// The weight-only hit test behind [`CacheLookup::covers`]: it accumulates the weights of the
+/// offered records in visit order (no selection, no contributions) and answers as soon as the
+/// answer is certain.
+///
+/// The lookup's own test is `Σw ≥ w_min` over the `cap` largest weights, summed in record-index
+/// order. Let `V` be the positive weights seen so far. While `|V| ≤ cap`, the final selection
+/// dominates `V` term by term (its `i`-th largest weight is at least `V`'s `i`-th largest), so its
+/// exact sum is at least `V`'s. Both float sums (ours in visit order, the lookup's in index order)
+/// are within a relative `γ₆₃ < 4e-6` of the exact ones, so
+///
+/// * `Σ_visit ≥ w_min·(1 + 1e-4)` with `|V| ≤ cap` proves a hit (stop there);
+/// * after the last record, `|V| ≤ cap` means the selection is all of `V`, and
+///   `Σ_visit < w_min·(1 − 1e-4)` proves a miss.
+///
+/// Anything else (more than `cap` positive weights, a sum inside the margin, a `w_min` that is
+/// not a positive normal float) is left undecided for the exact selection. The decision is
+/// therefore the lookup's, bit for bit.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct CoverageTest {
+    sum: f32,
+    count: u32,
+    /// The largest weight seen and its record (`u32::MAX`: none).
+    best_w: f32,
+    best: u32,
+    cap: u32,
+    hi: f32,
+    lo: f32,
+    /// The bounds may be used (`w_min` is a positive, finite, normal float).
+    bounded: bool,
+}
+
+impl CoverageTest {
+    /// A test for `p.w_min` and `p.max_records` (clamped as [`Selection::new`] clamps it).
+    #[inline]
+    pub(crate) fn new(p: &InterpParams) -> CoverageTest {
+        let w_min = p.w_min;
+        CoverageTest {
+            sum: 0.0,
+            count: 0,
+            best_w: 0.0,
+            best: u32::MAX,
+            cap: p.max_records.clamp(1, MAX_RECORDS_CAP as u32),
+            hi: w_min * (1.0 + COVER_MARGIN),
+            lo: w_min * (1.0 - COVER_MARGIN),
+            bounded: (f32::MIN_POSITIVE..f32::MAX / 2.0).contains(&w_min),
+        }
+    }
+
+    /// Evaluates record `i`'s weight at `(x, n)` (exactly as [`Selection::consider`] does) and
+    /// returns `true` once `Σw ≥ w_min` is certain: the walk may stop.
+    #[inline]
+    pub(crate) fn consider(
+        &mut self,
+        records: &[CacheRecord],
+        i: u32,
+        x: Vec3,
+        n: Vec3,
+        p: &InterpParams,
+    ) -> bool {
+        let w = weight(&records[i as usize], x, n, p);
+        if w > 0.0 {
+            if w > self.best_w {
+                (self.best_w, self.best) = (w, i);
+            }
+            self.count += 1;
+            self.sum += w;
+            return self.bounded && self.count <= self.cap && self.sum >= self.hi;
+        }
+        false
+    }
+
+    /// After the walk (without an early stop): `Some(false)` for a certain miss, `None` when
+    /// only the exact selection can tell.
+    #[inline]
+    pub(crate) fn verdict(&self) -> Option<bool> {
+        if self.bounded && self.count <= self.cap && self.sum < self.lo {
+            Some(false)
+        } else {
+            None
+        }
+    }
+}
+
+/// [`CacheLookup::covers_hinted`] for a structure whose candidate walk is `walk`: `walk` offers
+/// records to the test until it returns `true` and reports whether it stopped early. Undecided
+/// cases fall back to `s.coverage(..) >= w_min`.
+///
+/// The hint first: if record `h` alone has `w_h ≥ w_min`, the lookup's sum is at least `w_h`
+/// (its selection keeps `h` or only records of weight `≥ w_h`, and a float sum of non-negative
+/// terms, in any order, is at least each of them), so it is a hit, exactly. This relies on the
+/// [`CacheLookup::select`] contract that every record with `w > 0` is offered.
+#[inline]
+pub(crate) fn covers_with<L: CacheLookup + ?Sized>(
+    s: &L,
+    records: &[CacheRecord],
+    x: Vec3,
+    n: Vec3,
+    p: &InterpParams,
+    hint: &mut u32,
+    walk: impl FnOnce(&mut CoverageTest) -> bool,
+) -> bool {
+    if let Some(rec) = records.get(*hint as usize) {
+        if weight(rec, x, n, p) >= p.w_min {
+            return true;
+        }
+    }
+    let mut t = CoverageTest::new(p);
+    let stopped = walk(&mut t);
+    *hint = t.best;
+    if stopped {
+        return true;
+    }
+    match t.verdict() {
+        Some(v) => v,
+        None => s.coverage(records, x, n, p) >= p.w_min,
     }
 }
 
@@ -288,11 +423,43 @@ pub trait CacheLookup {
         (sw > 0.0 && sw >= p.w_min).then_some(e)
     }
 
-    /// `Σw` at `(x, n)` (over the kept records): what the coverage pass tests.
+    /// `Σw` at `(x, n)` (over the kept records; bit for bit [`CacheLookup::interpolate`]'s first
+    /// value, without evaluating contributions).
     fn coverage(&self, records: &[CacheRecord], x: Vec3, n: Vec3, p: &InterpParams) -> f32 {
         let mut sel = Selection::new(p.max_records);
         self.select(records, x, n, p, &mut sel);
-        sel.finish(records, x, n, p).0
+        sel.weight_sum()
+    }
+
+    /// Whether `Σw ≥ w_min` at `(x, n)`: exactly `self.coverage(records, x, n, p) >= p.w_min`,
+    /// the coverage pass's test (for `w_min > 0` also exactly `self.lookup(..).is_some()`).
+    /// [`CacheLookup::covers_hinted`] without a hint.
+    fn covers(&self, records: &[CacheRecord], x: Vec3, n: Vec3, p: &InterpParams) -> bool {
+        let mut no_hint = u32::MAX;
+        self.covers_hinted(records, x, n, p, &mut no_hint)
+    }
+
+    /// [`CacheLookup::covers`] with a hint: `hint` names a record likely to cover `(x, n)` on
+    /// its own (any value is allowed; `u32::MAX` for none). The answer never depends on it. When
+    /// the structure is walked, `hint` becomes the record of largest weight there (`u32::MAX` if
+    /// none), a good hint for a neighbouring query.
+    ///
+    /// The structures in this module answer from the weights alone: the hinted record first,
+    /// then a walk over the same candidates [`CacheLookup::select`] offers that stops as soon as
+    /// the answer is certain (no selection, no interpolation, no allocation), falling back to
+    /// the exact selection only when the weight sum lies within a relative 1e-4 of `w_min` or
+    /// more than `max_records` records have `w > 0`. This default is the exact test and ignores
+    /// the hint.
+    fn covers_hinted(
+        &self,
+        records: &[CacheRecord],
+        x: Vec3,
+        n: Vec3,
+        p: &InterpParams,
+        hint: &mut u32,
+    ) -> bool {
+        let _ = hint;
+        self.coverage(records, x, n, p) >= p.w_min
     }
 }
 
@@ -315,6 +482,18 @@ impl CacheLookup for BruteForce {
     }
     fn references(&self) -> usize {
         0
+    }
+    fn covers_hinted(
+        &self,
+        records: &[CacheRecord],
+        x: Vec3,
+        n: Vec3,
+        p: &InterpParams,
+        hint: &mut u32,
+    ) -> bool {
+        covers_with(self, records, x, n, p, hint, |t| {
+            (0..records.len() as u32).any(|i| t.consider(records, i, x, n, p))
+        })
     }
 }
 

@@ -13,7 +13,7 @@ use alloc::vec::Vec;
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
-use super::interpolate::{CacheLookup, InterpParams, Selection};
+use super::interpolate::{covers_with, CacheLookup, InterpParams, Selection};
 use super::record::CacheRecord;
 
 /// Deepest level (the root is depth 0), as in PBRT's octree.
@@ -133,25 +133,37 @@ impl Octree {
     /// Calls `f` with the index of every node on the root-to-leaf path through `x`.
     #[inline]
     pub fn walk(&self, x: Vec3, mut f: impl FnMut(&OctreeNode)) {
+        self.walk_until(x, |nd| {
+            f(nd);
+            false
+        });
+    }
+
+    /// [`Octree::walk`] that stops as soon as `f` returns `true`; returns whether it stopped
+    /// early.
+    #[inline]
+    pub fn walk_until(&self, x: Vec3, mut f: impl FnMut(&OctreeNode) -> bool) -> bool {
         let mut lo = Vec3::new(self.bounds[0], self.bounds[1], self.bounds[2]);
         let mut side = self.bounds[3];
         let hi = lo + Vec3::splat(side);
         if !(x.cmpge(lo).all() && x.cmple(hi).all()) {
-            return;
+            return false;
         }
         let mut node = 0usize;
         loop {
             let nd = &self.nodes[node];
-            f(nd);
+            if f(nd) {
+                return true;
+            }
             if nd.child_mask == 0 {
-                return;
+                return false;
             }
             let half = side * 0.5;
             let c = (x.x >= lo.x + half) as u32
                 | ((x.y >= lo.y + half) as u32) << 1
                 | ((x.z >= lo.z + half) as u32) << 2;
             if nd.child_mask & (1 << c) == 0 {
-                return;
+                return false;
             }
             node = (nd.first_child + (nd.child_mask & ((1 << c) - 1)).count_ones()) as usize;
             lo = child_lo(lo, half, c);
@@ -245,6 +257,23 @@ impl CacheLookup for Octree {
 
     fn references(&self) -> usize {
         self.refs.len()
+    }
+
+    fn covers_hinted(
+        &self,
+        records: &[CacheRecord],
+        x: Vec3,
+        n: Vec3,
+        p: &InterpParams,
+        hint: &mut u32,
+    ) -> bool {
+        covers_with(self, records, x, n, p, hint, |t| {
+            self.walk_until(x, |nd| {
+                self.refs[nd.first_ref as usize..(nd.first_ref + nd.ref_count) as usize]
+                    .iter()
+                    .any(|&r| t.consider(records, r, x, n, p))
+            })
+        })
     }
 }
 
