@@ -207,13 +207,15 @@ fn wgsl_constants_match_rust() {
         v.trim_end_matches('u').parse().unwrap()
     };
     use candela_core::integrator::path::{
-        PATH_ALIVE, PATH_CACHED, PATH_GATHER_FIRST, PATH_SPECULAR,
+        GATHER_SHADOW_RAYS, PATH_ALIVE, PATH_CACHED, PATH_GATHER, PATH_GATHER_FIRST, PATH_SPECULAR,
     };
     use candela_shaders::records::ctrl;
     assert_eq!(konst("PATH_ALIVE"), PATH_ALIVE);
     assert_eq!(konst("PATH_SPECULAR"), PATH_SPECULAR);
     assert_eq!(konst("PATH_GATHER_FIRST"), PATH_GATHER_FIRST);
     assert_eq!(konst("PATH_CACHED"), PATH_CACHED);
+    assert_eq!(konst("PATH_GATHER"), PATH_GATHER);
+    assert_eq!(konst("GATHER_SHADOW_RAYS"), GATHER_SHADOW_RAYS);
     assert_eq!(konst("CTRL_ALIVE") as usize, ctrl::ALIVE);
     assert_eq!(konst("CTRL_NEXT") as usize, ctrl::NEXT);
     assert_eq!(konst("CTRL_PENDING") as usize, ctrl::PENDING);

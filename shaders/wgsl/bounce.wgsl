@@ -45,7 +45,7 @@ fn bounce_lane(path_in: PathState, ray: Ray, hit: Hit) -> TailOut {
     // Stage 4: the light samples, traced for occlusion.
     var mask = 0u;
     if does_nee(path, v.material) {
-        let n = min(frame.shadow_rays, 32u);
+        let n = min(path_shadow_rays(path), 32u);
         for (var k = 0u; k < n; k++) {
             let s = nee_sample(path.rng_key, path.bounce, k, v);
             if s.ok {
@@ -89,7 +89,8 @@ fn bounce_lane(path_in: PathState, ray: Ray, hit: Hit) -> TailOut {
     path.throughput = beta;
     path.eta = eta;
     path.bsdf_pdf = bs.pdf;
-    path.flags = select(PATH_ALIVE, PATH_ALIVE | PATH_SPECULAR, bs.delta);
+    // A gather path stays one (PATH_GATHER); every other flag is per vertex.
+    path.flags = (path.flags & PATH_GATHER) | select(PATH_ALIVE, PATH_ALIVE | PATH_SPECULAR, bs.delta);
     path.bounce += 1u;
     out.path = path;
     out.keep = true;

@@ -11,6 +11,9 @@ const PATH_ALIVE: u32 = 1u;
 const PATH_SPECULAR: u32 = 2u;
 const PATH_GATHER_FIRST: u32 = 4u;
 const PATH_CACHED: u32 = 8u;
+const PATH_GATHER: u32 = 16u;
+// integrator::path::GATHER_SHADOW_RAYS.
+const GATHER_SHADOW_RAYS: u32 = 1u;
 
 // ctrl words (candela_shaders::ctrl).
 const CTRL_ALIVE: u32 = 0u;

@@ -95,7 +95,7 @@ fn gather_generate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_w
     let n = normalize_or(point.normal.xyz, vec3<f32>(0.0, 0.0, 1.0));
     let dir = to_world(frame_new(n), strat_direction(ri, rng_get(key, 0u, 0u), rng_get(key, 0u, 1u)));
     let origin = offset_ray_origin(point.position.xyz, n);
-    paths[i] = PathState(vec3<f32>(1.0), key, vec3<f32>(0.0), pi, 1u, PATH_ALIVE | PATH_GATHER_FIRST,
+    paths[i] = PathState(vec3<f32>(1.0), key, vec3<f32>(0.0), pi, 1u, PATH_ALIVE | PATH_GATHER_FIRST | PATH_GATHER,
         fmax(dot3(dir, n), 0.0) * FRAC_1_PI, 1.0, 0.0, i, ri, pi);
     rays[i] = Ray(origin, 0.0, dir, f_inf());
 }

@@ -73,6 +73,11 @@ fn nee_sample(key: u32, bounce: u32, k: u32, v: Vertex) -> NeeSample {
     return NeeSample(true, ray, wi, le * (cos_y / (dist2 * pdf_area)), pdf_area * dist2 / cos_y);
 }
 
+// integrator::path::path_shadow_rays.
+fn path_shadow_rays(path: PathState) -> u32 {
+    return select(frame.shadow_rays, GATHER_SHADOW_RAYS, (path.flags & PATH_GATHER) != 0u);
+}
+
 fn does_nee(path: PathState, m: Material) -> bool {
     return path.bounce + 1u < frame.max_depth && !kind_is_delta(m.kind) && scene_info.emitter_count > 0u;
 }
@@ -100,7 +105,7 @@ fn add_emission(l_in: vec3<f32>, path: PathState, ray: Ray, hit: Hit, v: Vertex)
             if (path.flags & PATH_SPECULAR) == 0u {
                 let dist2 = hit.t * hit.t * dot3(d, d);
                 let p_light = light_pdf_area(le) * dist2 / cos_y;
-                w = power_heuristic(path.bsdf_pdf, f32(frame.shadow_rays) * p_light);
+                w = power_heuristic(path.bsdf_pdf, f32(path_shadow_rays(path)) * p_light);
             }
             l += path.throughput * le * w;
         }
@@ -114,8 +119,8 @@ fn add_emission(l_in: vec3<f32>, path: PathState, ray: Ray, hit: Hit, v: Vertex)
 fn add_direct(l_in: vec3<f32>, path: PathState, v: Vertex, mask: u32, full_weight: bool) -> vec3<f32> {
     var l = l_in;
     if mask != 0u && does_nee(path, v.material) {
-        let n = f32(frame.shadow_rays);
-        let count = min(frame.shadow_rays, 32u);
+        let n = f32(path_shadow_rays(path));
+        let count = min(path_shadow_rays(path), 32u);
         for (var k = 0u; k < count; k++) {
             if (mask & (1u << k)) == 0u {
                 continue;

@@ -51,7 +51,8 @@ fn materials(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgro
     path.throughput = beta;
     path.eta = eta;
     path.bsdf_pdf = bs.pdf;
-    path.flags = select(PATH_ALIVE, PATH_ALIVE | PATH_SPECULAR, bs.delta);
+    // A gather path stays one (PATH_GATHER); every other flag is per vertex.
+    path.flags = (path.flags & PATH_GATHER) | select(PATH_ALIVE, PATH_ALIVE | PATH_SPECULAR, bs.delta);
     path.bounce += 1u;
     paths[i] = path;
 }

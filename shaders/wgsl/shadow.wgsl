@@ -19,7 +19,7 @@ fn shadow(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
         if (path.flags & PATH_ALIVE) != 0u && hit.triangle != NO_HIT {
             let v = make_vertex(rays[i], hit);
             if does_nee(path, v.material) {
-                let n = min(frame.shadow_rays, 32u);
+                let n = min(path_shadow_rays(path), 32u);
                 for (var k = 0u; k < n; k++) {
                     let s = nee_sample(path.rng_key, path.bounce, k, v);
                     if s.ok {

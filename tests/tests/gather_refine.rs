@@ -165,3 +165,35 @@ fn cache_phase_gathers_again_only_where_the_tolerance_asks() {
     assert!(strict.gather_rays > off.gather_rays);
     assert!(loose.refined_points * 10 < loose.points, "{loose:?}");
 }
+
+/// Gather paths sample `GATHER_SHADOW_RAYS` lights per vertex whatever the frame's
+/// `shadow_rays` (the camera paths' count): the same points give the same samples and the same
+/// ray count with 1 and 4 shadow rays per camera vertex.
+#[test]
+fn gather_paths_ignore_the_frames_shadow_ray_count() {
+    let scene = scene();
+    let run = |shadow_rays: u32| {
+        let s = RenderSettings {
+            shadow_rays,
+            ..settings(RefineParams::OFF)
+        };
+        let mut dev = CpuDevice::new(0);
+        begin(&mut dev, &scene, &s);
+        let mut gbuf = vec![GBufferTexel::MISS; (W * H) as usize];
+        dev.gbuffer(&mut gbuf).unwrap();
+        let points: Vec<_> = place_points(&gbuf, W, H, &PlacementParams::default(), 1)
+            .into_iter()
+            .step_by(7)
+            .collect();
+        let strat = Stratification::new(8, 16).unwrap();
+        let before = dev.counters().unwrap().rays;
+        let mut out = vec![GatherSample::default(); points.len() * 128];
+        dev.gather(&points, &strat, &mut out).unwrap();
+        (out, dev.counters().unwrap().rays - before)
+    };
+    let (one, rays_one) = run(1);
+    let (four, rays_four) = run(4);
+    assert!(one.iter().any(|g| g.l().max_element() > 0.0), "no light gathered");
+    assert!(one == four, "gather samples depend on the frame's shadow rays");
+    assert_eq!(rays_one, rays_four);
+}

@@ -2,7 +2,7 @@
 
 use glam::Vec3;
 
-use super::path::{PathState, PATH_ALIVE, PATH_GATHER_FIRST};
+use super::path::{PathState, PATH_ALIVE, PATH_GATHER, PATH_GATHER_FIRST};
 use crate::geometry::{offset_ray_origin, Ray};
 use crate::irradiance::{footprint, CachePoint, GBufferTexel, Stratification};
 use crate::sampling::PathRng;
@@ -107,7 +107,8 @@ pub fn texel_from_hit(
 /// The path of gather ray `ray_index` of cache point `point_index`: a cosine-weighted ray in
 /// stratum `ray_index` of `strat` (throughput 1: the cosine/π pdf cancels, so
 /// `E = π · mean L`). Its bounce counter starts at 1 (the point itself is a depth-0 vertex) and
-/// its first hit does not count emission ([`PATH_GATHER_FIRST`]). `id` is the result slot. The
+/// its first hit does not count emission ([`PATH_GATHER_FIRST`]), and it samples one light per
+/// vertex ([`PATH_GATHER`]). `id` is the result slot. The
 /// random numbers are keyed by the frame seed and the point's gather stream ([`gather_seed`]),
 /// the point's index in the call and the ray index.
 pub fn generate_gather(
@@ -132,7 +133,7 @@ pub fn generate_gather(
         radiance: [0.0; 3],
         slot: point_index,
         bounce: 1,
-        flags: PATH_ALIVE | PATH_GATHER_FIRST,
+        flags: PATH_ALIVE | PATH_GATHER_FIRST | PATH_GATHER,
         bsdf_pdf: dir.dot(n).max(0.0) * core::f32::consts::FRAC_1_PI,
         eta: 1.0,
         time: 0.0,

@@ -14,6 +14,24 @@ pub const PATH_GATHER_FIRST: u32 = 4;
 /// Path flag (hybrid mode): the cache answered at this Lambertian vertex; the path ends after
 /// shading.
 pub const PATH_CACHED: u32 = 8;
+/// Path flag: an irradiance-cache gather path (kept at every bounce): it samples
+/// [`GATHER_SHADOW_RAYS`] lights per vertex, not the frame's `shadow_rays`.
+pub const PATH_GATHER: u32 = 16;
+/// Light samples per vertex of a gather path. One: a record averages `M·N` (and more, with
+/// refinement) gather paths, so extra light samples per vertex buy less than extra paths,
+/// and the camera paths' 4 (the paper's) would make the gather the cache phase's whole cost.
+pub const GATHER_SHADOW_RAYS: u32 = 1;
+
+/// Light samples per vertex of `path`: the frame's `shadow_rays`, or [`GATHER_SHADOW_RAYS`]
+/// for a gather path.
+#[inline]
+pub fn path_shadow_rays(frame: &FrameParams, path: &PathState) -> u32 {
+    if path.flags & PATH_GATHER != 0 {
+        GATHER_SHADOW_RAYS
+    } else {
+        frame.shadow_rays
+    }
+}
 
 /// [`FrameParams::mode`]: unidirectional path tracing with NEE and MIS.
 pub const MODE_PT: u32 = 0;

@@ -4,7 +4,8 @@
 use glam::Vec3;
 
 use super::path::{
-    FrameParams, PathState, MODE_HYBRID, PATH_ALIVE, PATH_CACHED, PATH_GATHER_FIRST, PATH_SPECULAR,
+    path_shadow_rays, FrameParams, PathState, MODE_HYBRID, PATH_ALIVE, PATH_CACHED, PATH_GATHER,
+    PATH_GATHER_FIRST, PATH_SPECULAR,
 };
 use crate::bsdf;
 use crate::convergence::{pixel_error, FilmPixel, TileRecord};
@@ -206,7 +207,7 @@ pub fn shadow_at(
     }
     let rng = PathRng::from_key(path.rng_key);
     let (mut mask, mut traced) = (0u32, 0u32);
-    for k in 0..frame.shadow_rays.min(32) {
+    for k in 0..path_shadow_rays(frame, path).min(32) {
         if let Some(s) = nee_sample(scene, &rng, path.bounce, k, v) {
             traced += 1;
             if !occluded(&s.ray) {
@@ -288,7 +289,10 @@ pub fn shade_at(
             } else {
                 let dist2 = hit.t * hit.t * d.length_squared();
                 let p_light = scene.lights.pdf_area(le) * dist2 / cos_y;
-                power_heuristic(path.bsdf_pdf, frame.shadow_rays as f32 * p_light)
+                power_heuristic(
+                    path.bsdf_pdf,
+                    path_shadow_rays(frame, path) as f32 * p_light,
+                )
             };
             l += beta * le * w;
         }
@@ -310,9 +314,10 @@ pub fn shade_at(
     }
     if mask != 0 && does_nee(frame, scene, path, material) {
         let rng = PathRng::from_key(path.rng_key);
-        let n = frame.shadow_rays as f32;
+        let count = path_shadow_rays(frame, path);
+        let n = count as f32;
         let full_weight = path.flags & PATH_CACHED != 0;
-        for k in 0..frame.shadow_rays.min(32) {
+        for k in 0..count.min(32) {
             if mask & (1 << k) == 0 {
                 continue;
             }
@@ -410,11 +415,13 @@ pub fn materials_at(
     path.throughput = beta.to_array();
     path.eta = eta;
     path.bsdf_pdf = bs.pdf;
-    path.flags = if bs.delta {
-        PATH_ALIVE | PATH_SPECULAR
-    } else {
-        PATH_ALIVE
-    };
+    // A gather path stays one (PATH_GATHER); every other flag is per vertex.
+    path.flags = (path.flags & PATH_GATHER)
+        | if bs.delta {
+            PATH_ALIVE | PATH_SPECULAR
+        } else {
+            PATH_ALIVE
+        };
     path.bounce += 1;
     true
 }
