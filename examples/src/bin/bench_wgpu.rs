@@ -10,7 +10,8 @@
 //! ```
 //! Defaults: `/work/shared/scenes`, `/work/shared/references`, `bench-wgpu-out`, 1024×768,
 //! 120 s of rendering per scene, 40 repetitions per ray kernel (fewer give GPU clocks no time
-//! to settle: 5 repetitions measured the conference rays 5x too slow). Headless; needs no Rust
+//! to settle: 5 repetitions measured the conference rays 5x too slow), timed five times (the
+//! median counts); the bounce-loop variants run three interleaved trials (median). Headless; needs no Rust
 //! toolchain at run time.
 
 use std::fmt::Write as _;
@@ -128,37 +129,53 @@ fn throughput(
         ..RenderSettings::default()
     };
     let mut line = format!("{name:<15}");
+    const VARIANTS: [&str; 4] = ["step", "separate", "fused", "unchecked"];
     for depth in [8u32, 32] {
-        for variant in ["step", "separate", "fused", "unchecked"] {
-            match variant {
-                "step" => dev.set_bounce_chunk(0),
-                _ => dev.set_bounce_chunk(4),
-            }
-            dev.set_fused_tail(variant != "separate");
-            if variant == "unchecked" {
-                // SAFETY: the scene comes straight from PreparedScene::new.
-                #[allow(unsafe_code)]
-                unsafe {
-                    dev.disable_runtime_checks()
+        // Three trials, the variants interleaved within each, so that a GPU clock change hits
+        // every variant alike; the median trial is reported.
+        let mut secs = [[0.0f64; 3]; VARIANTS.len()];
+        let mut rays = [0u64; VARIANTS.len()];
+        for trial in 0..3 {
+            for (vi, variant) in VARIANTS.iter().enumerate() {
+                match *variant {
+                    "step" => dev.set_bounce_chunk(0),
+                    _ => dev.set_bounce_chunk(4),
+                }
+                dev.set_fused_tail(*variant != "separate");
+                if *variant == "unchecked" {
+                    // SAFETY: the scene comes straight from PreparedScene::new.
+                    #[allow(unsafe_code)]
+                    unsafe {
+                        dev.disable_runtime_checks()
+                    };
+                } else {
+                    dev.enable_runtime_checks();
+                }
+                // Warm-up (pipeline creation after a checks change), then the timed render.
+                let warm = RenderSettings {
+                    min_spp: 1,
+                    max_spp: 1,
+                    ..settings(depth)
                 };
-            } else {
-                dev.enable_runtime_checks();
+                driver::render(dev, scene, &warm, &mut SilentHost).map_err(|e| e.to_string())?;
+                let t = Instant::now();
+                let (_, st) = driver::render(dev, scene, &settings(depth), &mut SilentHost)
+                    .map_err(|e| e.to_string())?;
+                secs[vi][trial] = t.elapsed().as_secs_f64();
+                rays[vi] = st.rays;
             }
-            // Warm-up (pipeline creation after a checks change), then the timed render.
-            let warm = RenderSettings {
-                min_spp: 1,
-                max_spp: 1,
-                ..settings(depth)
-            };
-            driver::render(dev, scene, &warm, &mut SilentHost).map_err(|e| e.to_string())?;
-            let t = Instant::now();
-            let (_, st) = driver::render(dev, scene, &settings(depth), &mut SilentHost)
-                .map_err(|e| e.to_string())?;
-            let secs = t.elapsed().as_secs_f64();
+        }
+        for (vi, variant) in VARIANTS.iter().enumerate() {
+            let mut t = secs[vi];
+            t.sort_by(f64::total_cmp);
+            let secs = t[1];
             let sps = spp as f64 * pixels / secs;
-            let rps = st.rays as f64 / secs;
+            let rps = rays[vi] as f64 / secs;
             eprintln!(
-                "{name} throughput depth {depth} {variant:9} {spp} spp {secs:.3} s {:.1} M samples/s {:.0} Mrays/s",
+                "{name} throughput depth {depth} {variant:9} {spp} spp {secs:.3} s (trials {:.3}/{:.3}/{:.3}) {:.1} M samples/s {:.0} Mrays/s",
+                t[0],
+                t[1],
+                t[2],
                 sps / 1e6,
                 rps / 1e6
             );
@@ -343,9 +360,15 @@ fn run() -> Result<(), String> {
                 let any_hit = set == "shadow";
                 dev.bench_trace(rays, mode, 1, any_hit)
                     .map_err(|e| e.to_string())?;
-                let s = dev
-                    .bench_trace(rays, mode, a.repeats, any_hit)
-                    .map_err(|e| e.to_string())?;
+                // Median of five timed runs of `repeats` launches each.
+                let mut trials = [0.0f64; 5];
+                for t in &mut trials {
+                    *t = dev
+                        .bench_trace(rays, mode, a.repeats, any_hit)
+                        .map_err(|e| e.to_string())?;
+                }
+                trials.sort_by(f64::total_cmp);
+                let s = trials[2];
                 let n = rays.len().min(dev.info().max_paths as usize);
                 let mr = n as f64 / s / 1e6;
                 eprintln!(
