@@ -673,8 +673,9 @@ impl WgpuDevice {
 
     /// Benchmark hook: uploads `rays` once (at most `max_paths` of them), then traces them
     /// `repeats` times with `mode` — for the closest hit, or with `any_hit` for occlusion (the
-    /// first hit found) — and returns the mean seconds per repetition of GPU work (the split
-    /// kernels' per-round pending-count read-backs included, uploads excluded).
+    /// first hit found) — and returns the mean seconds per repetition of GPU work (the merged
+    /// kernels' repetitions in one submission; the split kernels' per-round pending-count
+    /// read-backs included; uploads excluded).
     pub fn bench_trace(
         &mut self,
         rays: &[Ray],
@@ -697,8 +698,19 @@ impl WgpuDevice {
         self.alive = n as u32;
         self.gpu.wait()?;
         let start = std::time::Instant::now();
-        for _ in 0..repeats.max(1) {
-            self.trace_uploaded(n as u32, mode, any_hit, "bench")?;
+        match mode {
+            // All repetitions in one submission, as the renderer records its bounces: the
+            // figure is the kernels' throughput, not the host's submission rate.
+            TraversalMode::Merged => {
+                let one = self.merged_trace_ops(n as u32, any_hit);
+                let ops: Vec<Op> = (0..repeats.max(1)).flat_map(|_| one.clone()).collect();
+                self.submit("bench", &ops)?;
+            }
+            TraversalMode::Split => {
+                for _ in 0..repeats.max(1) {
+                    self.trace_uploaded(n as u32, mode, any_hit, "bench")?;
+                }
+            }
         }
         self.gpu.wait()?;
         let secs = start.elapsed().as_secs_f64() / repeats.max(1) as f64;

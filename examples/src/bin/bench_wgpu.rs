@@ -6,7 +6,7 @@
 //!
 //! ```text
 //! bench_wgpu [--scenes DIR] [--references DIR] [--out DIR] [--width W --height H]
-//!            [--time-budget S] [--repeats N] [--throughput-spp N] [--scene NAME]...
+//!            [--time-budget S] [--repeats N] [--throughput-spp N] [--rays-only] [--scene NAME]...
 //! ```
 //! Defaults: `/work/shared/scenes`, `/work/shared/references`, `bench-wgpu-out`, 1024×768,
 //! 120 s of rendering per scene, 40 repetitions per ray kernel (fewer give GPU clocks no time
@@ -36,6 +36,8 @@ struct Args {
     height: u32,
     budget: f64,
     repeats: u32,
+    /// Only the ray-kernel table (no pt throughput, lookups or time-to-error ladders).
+    rays_only: bool,
     throughput_spp: u32,
     names: Vec<String>,
 }
@@ -49,6 +51,7 @@ fn parse() -> Result<Args, String> {
         height: 768,
         budget: 120.0,
         repeats: 40,
+        rays_only: false,
         throughput_spp: 64,
         names: Vec::new(),
     };
@@ -66,8 +69,9 @@ fn parse() -> Result<Args, String> {
             "--repeats" => a.repeats = num(val()?)?.max(1.0) as u32,
             "--scene" => a.names.push(val()?),
             "--throughput-spp" => a.throughput_spp = num(val()?)?.max(1.0) as u32,
+            "--rays-only" => a.rays_only = true,
             "-h" | "--help" => {
-                println!("bench_wgpu [--scenes DIR] [--references DIR] [--out DIR] [--width W --height H] [--time-budget S] [--repeats N] [--throughput-spp N] [--scene NAME]...");
+                println!("bench_wgpu [--scenes DIR] [--references DIR] [--out DIR] [--width W --height H] [--time-budget S] [--repeats N] [--throughput-spp N] [--rays-only] [--scene NAME]...");
                 std::process::exit(0);
             }
             _ => return Err(format!("unknown flag {flag}")),
@@ -384,6 +388,11 @@ fn run() -> Result<(), String> {
         }
         dev.set_mailbox(false);
         dev.set_merged_kernel(MergedKernel::PerRay);
+        if a.rays_only {
+            row.extend(["-".to_string(), "-".to_string(), "-".to_string()]);
+            table.push(row);
+            continue;
+        }
         throughput(&mut dev, &scene, name, &a, &mut tp_csv, &mut tp_table)?;
         let diffuse_mrays = row[6].parse::<f64>().unwrap_or(f64::NAN);
         lookup_cost(
