@@ -322,6 +322,13 @@ impl WgpuDevice {
         self.options.mailbox = on;
     }
 
+    /// Caps the traversal stack at `entries` per thread (`None`: the tree's depth bound, the
+    /// default); deeper walks restart (kd-restart) and find the same hits. The pipelines are
+    /// rebuilt at their next use.
+    pub fn set_stack_cap(&mut self, entries: Option<u32>) {
+        self.options.stack_cap = entries;
+    }
+
     /// How the kernels are compiled.
     pub fn kernel_options(&self) -> KernelOptions {
         self.options
@@ -360,11 +367,15 @@ impl WgpuDevice {
             .as_ref()
             .ok_or(WgpuError::NotReady("pipelines"))?;
         let want = scene.features | features;
+        let stack = self
+            .options
+            .stack_cap
+            .map_or(scene.stack, |c| scene.stack.min(c.max(1)));
         let ok = self.programs.as_ref().is_some_and(|p| {
-            p.stack == scene.stack && p.features & want == want && p.options == self.options
+            p.stack == stack && p.features & want == want && p.options == self.options
         });
         if !ok {
-            self.programs = Some(Programs::new(&self.gpu, scene.stack, want, self.options)?);
+            self.programs = Some(Programs::new(&self.gpu, stack, want, self.options)?);
             if let Some(f) = self.frame.as_mut() {
                 f.bind(
                     &self.gpu,

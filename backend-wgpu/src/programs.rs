@@ -17,6 +17,10 @@ pub struct KernelOptions {
     /// The per-ray 8-entry mailbox of tested triangles in traversal (`KD_MAILBOX`), off by
     /// default.
     pub mailbox: bool,
+    /// At most this many traversal stack entries per thread (`None`: the tree's depth bound,
+    /// which never overflows). A deeper walk falls back to kd-restart, which finds the same
+    /// hits; a smaller stack is less per-thread memory to zero and to cache.
+    pub stack_cap: Option<u32>,
 }
 
 impl Default for KernelOptions {
@@ -26,6 +30,7 @@ impl Default for KernelOptions {
             // Off: the same hits (the CPU has none), and 3x faster on the conference room
             // on the H100 (BENCHMARKS.md §3).
             mailbox: false,
+            stack_cap: None,
         }
     }
 }

@@ -56,6 +56,13 @@ fn check_all(name: &str, gpu: &mut WgpuDevice, scene: &PreparedScene, rays: &[Ra
         gpu.trace(rays, &mut hits, mode).unwrap();
         compare(&format!("{name}/{label}"), &cpu, &hits);
     }
+    // A 3-entry stack overflows on most walks; kd-restart must find the same hits.
+    gpu.set_merged_kernel(MergedKernel::PerRay);
+    gpu.set_stack_cap(Some(3));
+    let mut hits = vec![Hit::MISS; rays.len()];
+    gpu.trace(rays, &mut hits, TraversalMode::Merged).unwrap();
+    gpu.set_stack_cap(None);
+    compare(&format!("{name}/merged, stack 3"), &cpu, &hits);
 }
 
 /// A generated mesh: a bumpy grid of shared-vertex triangles plus random soup, so the tree has

@@ -6,7 +6,7 @@
 //!
 //! ```text
 //! bench_wgpu [--scenes DIR] [--references DIR] [--out DIR] [--width W --height H]
-//!            [--time-budget S] [--repeats N] [--throughput-spp N] [--rays-only] [--scene NAME]...
+//!            [--time-budget S] [--repeats N] [--throughput-spp N] [--rays-only] [--stack-cap N] [--scene NAME]...
 //! ```
 //! Defaults: `/work/shared/scenes`, `/work/shared/references`, `bench-wgpu-out`, 1024×768,
 //! 120 s of rendering per scene, 40 repetitions per ray kernel (fewer give GPU clocks no time
@@ -38,6 +38,8 @@ struct Args {
     repeats: u32,
     /// Only the ray-kernel table (no pt throughput, lookups or time-to-error ladders).
     rays_only: bool,
+    /// Traversal stack cap for everything after the ray-kernel table (`set_stack_cap`).
+    stack_cap: Option<u32>,
     throughput_spp: u32,
     names: Vec<String>,
 }
@@ -52,6 +54,7 @@ fn parse() -> Result<Args, String> {
         budget: 120.0,
         repeats: 40,
         rays_only: false,
+        stack_cap: None,
         throughput_spp: 64,
         names: Vec::new(),
     };
@@ -70,8 +73,9 @@ fn parse() -> Result<Args, String> {
             "--scene" => a.names.push(val()?),
             "--throughput-spp" => a.throughput_spp = num(val()?)?.max(1.0) as u32,
             "--rays-only" => a.rays_only = true,
+            "--stack-cap" => a.stack_cap = Some(num(val()?)?.max(1.0) as u32),
             "-h" | "--help" => {
-                println!("bench_wgpu [--scenes DIR] [--references DIR] [--out DIR] [--width W --height H] [--time-budget S] [--repeats N] [--throughput-spp N] [--rays-only] [--scene NAME]...");
+                println!("bench_wgpu [--scenes DIR] [--references DIR] [--out DIR] [--width W --height H] [--time-budget S] [--repeats N] [--throughput-spp N] [--rays-only] [--stack-cap N] [--scene NAME]...");
                 std::process::exit(0);
             }
             _ => return Err(format!("unknown flag {flag}")),
@@ -352,13 +356,13 @@ fn run() -> Result<(), String> {
                     MergedKernel::Persistent,
                 ),
                 (
-                    "merged+mailbox",
+                    "merged+stack16",
                     TraversalMode::Merged,
                     MergedKernel::PerRay,
                 ),
             ] {
                 dev.set_merged_kernel(mk);
-                dev.set_mailbox(kernel == "merged+mailbox");
+                dev.set_stack_cap((kernel == "merged+stack16").then_some(16));
                 // One warm-up, then the timed repetitions.
                 // Shadow rays are occlusion queries (any hit); the others want the closest hit.
                 let any_hit = set == "shadow";
@@ -386,7 +390,7 @@ fn run() -> Result<(), String> {
                 row.push(format!("{mr:.1}"));
             }
         }
-        dev.set_mailbox(false);
+        dev.set_stack_cap(a.stack_cap);
         dev.set_merged_kernel(MergedKernel::PerRay);
         if a.rays_only {
             row.extend(["-".to_string(), "-".to_string(), "-".to_string()]);
@@ -463,7 +467,7 @@ fn run() -> Result<(), String> {
         let p = a.out.join(file);
         std::fs::write(&p, body).map_err(|e| format!("{}: {e}", p.display()))?;
     }
-    println!("adapter: {adapter}; Mrays/s (split/merged/persistent/merged with the mailbox; shadow rays any-hit); pt at {}x{}, depth 32; times in s (n/r = not reached in the budget)", a.width, a.height);
+    println!("adapter: {adapter}; Mrays/s (split/merged/persistent/merged with a 16-entry stack; shadow rays any-hit); pt at {}x{}, depth 32; times in s (n/r = not reached in the budget)", a.width, a.height);
     println!(
         "{:<15} {:>24} {:>24} {:>24} {:>9} {:>8} {:>8}",
         "scene", "primary", "diffuse", "shadow", "Msamp/s", "t(1e-3)", "t(1e-4)"
