@@ -19,6 +19,7 @@
 //! | `bsdf.wgsl` | the five material models |
 //! | `surface.wgsl` | scene access: materials, surface points |
 //! | `lights.wgsl` | emitter sampling, next-event samples, MIS |
+//! | `vertex_steps.wgsl` | stages 4 and 6 at one vertex (shadow mask, continuation), for the separate and the fused kernels |
 //! | `bindings.wgsl` | every buffer binding (a kernel binds the subset it uses, [`Kernel::bindings`]) |
 //! | `irradiance.wgsl` | hybrid mode only ([`HYBRID_SHARED`]): the irradiance-cache lookup (hash grid, weights, selection) |
 //!
@@ -74,6 +75,8 @@ wgsl! {
     SURFACE = "surface";
     /// Light sampling.
     LIGHTS = "lights";
+    /// Stages 4 and 6 at one vertex, shared by the separate and the fused kernels.
+    VERTEX_STEPS = "vertex_steps";
     /// Buffer bindings.
     BINDINGS = "bindings";
     /// Stage 1.
@@ -106,7 +109,19 @@ wgsl! {
 
 /// The shared modules every stage source starts with (after the prelude).
 pub const SHARED: &[Module] = &[
-    TYPES, COMMON, FEATURES, RNG, WARP, CAMERA, GEOMETRY, KDTREE, BSDF, SURFACE, LIGHTS, BINDINGS,
+    TYPES,
+    COMMON,
+    FEATURES,
+    RNG,
+    WARP,
+    CAMERA,
+    GEOMETRY,
+    KDTREE,
+    BSDF,
+    SURFACE,
+    LIGHTS,
+    VERTEX_STEPS,
+    BINDINGS,
 ];
 
 /// The stage files.

@@ -1,7 +1,8 @@
 // Stages 4–6 fused for the indirect bounce loop (pt mode, the GPU twin of the CPU device's
 // fused `run_bounces`): shadow, shade and materials of one lane in one thread from one surface
-// point, then the surviving lanes are appended to the other half of the ping-pong buffers — in
-// lane order within the workgroup (a 64-wide scan), one atomic per workgroup for its base.
+// point (the steps of vertex_steps.wgsl), then the surviving lanes are appended to the other
+// half of the ping-pong buffers — in lane order within the workgroup (a 64-wide scan), one
+// atomic per workgroup for its base.
 // Workgroups land in the order they finish; no result depends on it, since every path writes
 // its radiance by path id. The arithmetic is `shadow`, `shade` and `materials`' own, so the
 // image is bit for bit that of the stage-by-stage loop.
@@ -43,57 +44,19 @@ fn bounce_lane(path_in: PathState, ray: Ray, hit: Hit) -> TailOut {
     }
     let v = make_vertex(ray, hit);
     // Stage 4: the light samples, traced for occlusion.
-    var mask = 0u;
-    if does_nee(path, v.material) {
-        let n = min(path_shadow_rays(path), 32u);
-        for (var k = 0u; k < n; k++) {
-            let s = nee_sample(path.rng_key, path.bounce, k, v);
-            if s.ok {
-                out.traced += 1u;
-                if kd_trace(s.ray, true).triangle == NO_HIT {
-                    mask = mask | (1u << k);
-                }
-            }
-        }
-    }
+    let sm = shadow_mask(path, v);
+    out.traced = sm.traced;
     // Stage 5: emission and direct light.
     let l = add_emission(path.radiance, path, ray, hit, v);
-    path.radiance = add_direct(l, path, v, mask, false);
+    path.radiance = add_direct(l, path, v, sm.mask, false);
     out.path = path;
     // Stage 6: the continuation ray, or termination.
-    if path.bounce + 1u >= frame.max_depth || (path.flags & PATH_CACHED) != 0u {
-        return out;
+    let c = continue_path(path, v);
+    if c.ok {
+        out.keep = true;
+        out.path = c.path;
+        out.ray = c.ray;
     }
-    let key = path.rng_key;
-    let b = path.bounce;
-    let u = vec3<f32>(rng_get(key, b, DIM_BSDF0), rng_get(key, b, DIM_BSDF1), rng_get(key, b, DIM_BSDF2));
-    let bs = bsdf_sample(v.material, v.wo, u);
-    if !bs.ok {
-        return out;
-    }
-    let wi = normalize3(to_world(v.frame, bs.wi));
-    var beta = path.throughput * bs.weight;
-    let eta = path.eta * bs.eta;
-    if path.bounce + 1u >= frame.rr_depth {
-        let q = fmin(max_element(beta) * eta * eta, 0.95);
-        if !(q > 0.0) || rng_get(key, b, DIM_ROULETTE) >= q {
-            return out;
-        }
-        beta = beta / q;
-    }
-    if !(max_element(beta) > 0.0) || !is_finite3(beta) {
-        return out;
-    }
-    let side = select(-v.sp.ng, v.sp.ng, dot3(wi, v.sp.ng) >= 0.0);
-    out.ray = Ray(offset_ray_origin(v.sp.p, side), 0.0, wi, f_inf());
-    path.throughput = beta;
-    path.eta = eta;
-    path.bsdf_pdf = bs.pdf;
-    // A gather path stays one (PATH_GATHER); every other flag is per vertex.
-    path.flags = (path.flags & PATH_GATHER) | select(PATH_ALIVE, PATH_ALIVE | PATH_SPECULAR, bs.delta);
-    path.bounce += 1u;
-    out.path = path;
-    out.keep = true;
     return out;
 }
 

@@ -1,5 +1,5 @@
-// Stage 4, shadow (integrator::shadow): the `shadow_rays` light samples of each vertex, traced
-// for occlusion (any hit); the unoccluded ones form a bit mask.
+// Stage 4, shadow (integrator::shadow): the light samples of each vertex, traced for occlusion
+// (`shadow_mask`, vertex_steps.wgsl); the unoccluded ones form a bit mask.
 
 var<workgroup> shadow_traced: atomic<u32>;
 
@@ -17,19 +17,9 @@ fn shadow(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
         var mask = 0u;
         var traced = 0u;
         if (path.flags & PATH_ALIVE) != 0u && hit.triangle != NO_HIT {
-            let v = make_vertex(rays[i], hit);
-            if does_nee(path, v.material) {
-                let n = min(path_shadow_rays(path), 32u);
-                for (var k = 0u; k < n; k++) {
-                    let s = nee_sample(path.rng_key, path.bounce, k, v);
-                    if s.ok {
-                        traced += 1u;
-                        if kd_trace(s.ray, true).triangle == NO_HIT {
-                            mask = mask | (1u << k);
-                        }
-                    }
-                }
-            }
+            let sm = shadow_mask(path, make_vertex(rays[i], hit));
+            mask = sm.mask;
+            traced = sm.traced;
         }
         masks[i] = mask;
         if traced > 0u {

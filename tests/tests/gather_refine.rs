@@ -193,7 +193,13 @@ fn gather_paths_ignore_the_frames_shadow_ray_count() {
     };
     let (one, rays_one) = run(1);
     let (four, rays_four) = run(4);
-    assert!(one.iter().any(|g| g.l().max_element() > 0.0), "no light gathered");
-    assert!(one == four, "gather samples depend on the frame's shadow rays");
+    assert!(
+        one.iter().any(|g| g.l().max_element() > 0.0),
+        "no light gathered"
+    );
+    assert!(
+        one == four,
+        "gather samples depend on the frame's shadow rays"
+    );
     assert_eq!(rays_one, rays_four);
 }

@@ -1,0 +1,78 @@
+// The per-vertex work of stages 4 and 6, shared by the separate kernels (`shadow`,
+// `materials`) and the fused `bounce_tail`, so both run the same arithmetic (integrator::shadow
+// and integrator::materials).
+
+struct ShadowMask {
+    // Bit k: light sample k is unoccluded.
+    mask: u32,
+    // Shadow rays traced.
+    traced: u32,
+}
+
+// Stage 4 at vertex `v` of a live path that hit something: its light samples, traced for
+// occlusion (any hit).
+fn shadow_mask(path: PathState, v: Vertex) -> ShadowMask {
+    var out = ShadowMask(0u, 0u);
+    if does_nee(path, v.material) {
+        let n = min(path_shadow_rays(path), 32u);
+        for (var k = 0u; k < n; k++) {
+            let s = nee_sample(path.rng_key, path.bounce, k, v);
+            if s.ok {
+                out.traced += 1u;
+                if kd_trace(s.ray, true).triangle == NO_HIT {
+                    out.mask = out.mask | (1u << k);
+                }
+            }
+        }
+    }
+    return out;
+}
+
+struct Continuation {
+    // The path goes on with `ray` (otherwise it ends here with its radiance).
+    ok: bool,
+    path: PathState,
+    ray: Ray,
+}
+
+// Stage 6 at vertex `v` of a live path that hit something: BSDF sampling of the continuation
+// ray, Russian roulette (from rr_depth, q = min(max(β)·η², 0.95)), termination at max_depth or
+// after a cache answer.
+fn continue_path(path_in: PathState, v: Vertex) -> Continuation {
+    var path = path_in;
+    var out = Continuation(false, path, Ray(vec3<f32>(0.0), 0.0, vec3<f32>(0.0, 0.0, 1.0), 0.0));
+    if path.bounce + 1u >= frame.max_depth || (path.flags & PATH_CACHED) != 0u {
+        return out;
+    }
+    let key = path.rng_key;
+    let b = path.bounce;
+    let u = vec3<f32>(rng_get(key, b, DIM_BSDF0), rng_get(key, b, DIM_BSDF1), rng_get(key, b, DIM_BSDF2));
+    let bs = bsdf_sample(v.material, v.wo, u);
+    if !bs.ok {
+        return out;
+    }
+    let wi = normalize3(to_world(v.frame, bs.wi));
+    var beta = path.throughput * bs.weight;
+    let eta = path.eta * bs.eta;
+    if path.bounce + 1u >= frame.rr_depth {
+        let q = fmin(max_element(beta) * eta * eta, 0.95);
+        if !(q > 0.0) || rng_get(key, b, DIM_ROULETTE) >= q {
+            return out;
+        }
+        beta = beta / q;
+    }
+    if !(max_element(beta) > 0.0) || !is_finite3(beta) {
+        return out;
+    }
+    let side = select(-v.sp.ng, v.sp.ng, dot3(wi, v.sp.ng) >= 0.0);
+    out.ray = Ray(offset_ray_origin(v.sp.p, side), 0.0, wi, f_inf());
+    path.throughput = beta;
+    path.eta = eta;
+    path.bsdf_pdf = bs.pdf;
+    // A gather path stays one (PATH_GATHER); every other flag is per vertex.
+    path.flags = (path.flags & PATH_GATHER) | select(PATH_ALIVE, PATH_ALIVE | PATH_SPECULAR, bs.delta);
+    path.bounce += 1u;
+    out.path = path;
+    out.ok = true;
+    return out;
+}
