@@ -390,7 +390,29 @@ impl WgpuDevice {
     }
 
     /// Makes sure frame buffers exist with at least `lanes` lanes and `slots` film pixels.
+    /// A fresh frame reuses the previous frame's buffers when they are as large (only the
+    /// film accumulates across passes, so only it is cleared): allocating and zeroing ~1 GB of
+    /// lane buffers per frame cost a quarter of a 64-spp frame on an H100.
     fn ensure_frame(&mut self, slots: u32, lanes: u32, fresh: bool) -> Result<(), WgpuError> {
+        if fresh {
+            if let Some(f) = self
+                .frame
+                .as_ref()
+                .filter(|f| f.capacity >= lanes && f.slots == slots && f.is_bound())
+            {
+                let mut enc =
+                    self.gpu
+                        .device
+                        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                            label: Some("new frame"),
+                        });
+                enc.clear_buffer(&f.film, 0, None);
+                enc.clear_buffer(&f.ctrl, 0, None);
+                self.gpu.queue.submit([enc.finish()]);
+                self.parity = 0;
+                return Ok(());
+            }
+        }
         let have = self
             .frame
             .as_ref()

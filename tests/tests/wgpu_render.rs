@@ -211,3 +211,28 @@ fn kernel_profiler_times_every_stage_or_refuses_clearly() {
     }
     gpu.set_profiling(false).unwrap();
 }
+
+/// Frames on one device reuse its buffers (only the film and the counters are cleared): a
+/// frame rendered after others, of another size and mode, is bit-identical to the same frame
+/// on a fresh device.
+#[test]
+fn a_reused_device_renders_each_frame_as_a_fresh_one() {
+    let Some(mut fresh) = device() else { return };
+    let Some(mut reused) = device() else { return };
+    let scene = builtin();
+    fresh.load_scene(&scene).unwrap();
+    reused.load_scene(&scene).unwrap();
+    let s = settings(4, 21, TraversalMode::Merged);
+    let (want, want_stats) = driver::render(&mut fresh, &scene, &s, &mut SilentHost).unwrap();
+    let other = RenderSettings {
+        width: 40,
+        height: 32,
+        ..settings(8, 5, TraversalMode::Merged)
+    };
+    driver::render(&mut reused, &scene, &other, &mut SilentHost).unwrap();
+    driver::render(&mut reused, &scene, &s, &mut SilentHost).unwrap();
+    let (got, got_stats) = driver::render(&mut reused, &scene, &s, &mut SilentHost).unwrap();
+    assert!(got.pixels == want.pixels, "a reused device's frame differs");
+    assert_eq!(got_stats.rays, want_stats.rays);
+    assert_eq!(got_stats.passes, want_stats.passes);
+}
