@@ -141,9 +141,10 @@ fn throughput(
     for depth in [8u32, 32] {
         // Three trials, the variants interleaved within each, so that a GPU clock change hits
         // every variant alike; the median trial is reported.
-        let mut secs = [[0.0f64; 3]; VARIANTS.len()];
+        let mut trials: Vec<[f64; VARIANTS.len()]> = Vec::with_capacity(3);
         let mut rays = [0u64; VARIANTS.len()];
-        for trial in 0..3 {
+        for _ in 0..3 {
+            let mut row = [0.0f64; VARIANTS.len()];
             for (vi, variant) in VARIANTS.iter().enumerate() {
                 match *variant {
                     "step" => dev.set_bounce_chunk(0),
@@ -169,12 +170,13 @@ fn throughput(
                 let t = Instant::now();
                 let (_, st) = driver::render(dev, scene, &settings(depth), &mut SilentHost)
                     .map_err(|e| e.to_string())?;
-                secs[vi][trial] = t.elapsed().as_secs_f64();
+                row[vi] = t.elapsed().as_secs_f64();
                 rays[vi] = st.rays;
             }
+            trials.push(row);
         }
         for (vi, variant) in VARIANTS.iter().enumerate() {
-            let mut t = secs[vi];
+            let mut t = [trials[0][vi], trials[1][vi], trials[2][vi]];
             t.sort_by(f64::total_cmp);
             let secs = t[1];
             let sps = spp as f64 * pixels / secs;
