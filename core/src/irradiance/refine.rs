@@ -107,10 +107,10 @@ impl RefineParams {
     }
 }
 
-/// Rec. 709 luminance of a sample's radiance.
+/// Rec. 709 luminance of a sample's radiance (`scene::lights::luminance`), widened for the sums.
 #[inline]
 fn luminance(s: &GatherSample) -> f64 {
-    0.2126 * s.radiance[0] as f64 + 0.7152 * s.radiance[1] as f64 + 0.0722 * s.radiance[2] as f64
+    crate::scene::lights::luminance(s.l()) as f64
 }
 
 /// Relative standard error of the irradiance estimate `E = π · mean L` of one gather, sample
