@@ -28,6 +28,22 @@ pub fn data(rel: &str) -> PathBuf {
         .join(rel)
 }
 
+/// Asserts that every channel's image mean of `x` is within `rel` (relative) of the
+/// reference's: the check against a global energy bias that the render-vs-reference tests
+/// share.
+pub fn assert_mean_close(x: &[[f32; 3]], r: &[[f32; 3]], rel: f64) {
+    let (m, rm) = (mean_rgb(x), mean_rgb(r));
+    for c in 0..3 {
+        assert!(
+            (m[c] - rm[c]).abs() <= rel * rm[c],
+            "channel {c}: mean {} vs reference {} (allowed {:.0} %)",
+            m[c],
+            rm[c],
+            100.0 * rel
+        );
+    }
+}
+
 /// DESIGN.md's relMSE: mean over pixels and channels of (x − r)² / (r² + 0.01).
 pub fn relmse(x: &[[f32; 3]], r: &[[f32; 3]]) -> f64 {
     assert_eq!(x.len(), r.len());

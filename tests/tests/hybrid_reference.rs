@@ -10,7 +10,7 @@ use candela_core::device::Device;
 use candela_core::driver::{self, RenderMode, RenderSettings, SilentHost};
 use candela_core::scene::PreparedScene;
 use candela_cpu::CpuDevice;
-use candela_tests::{data, mean_rgb, relmse};
+use candela_tests::{assert_mean_close, data, mean_rgb, relmse};
 
 #[test]
 fn hybrid_render_converges_to_the_reference_within_the_stated_bias() {
@@ -49,12 +49,5 @@ fn hybrid_render_converges_to_the_reference_within_the_stated_bias() {
         "the cache misses too often"
     );
     assert!(e <= 3e-4, "hybrid relMSE {e:.3e} > 3e-4");
-    for c in 0..3 {
-        assert!(
-            (m[c] - r[c]).abs() <= 0.02 * r[c],
-            "channel {c}: mean {} vs {}",
-            m[c],
-            r[c]
-        );
-    }
+    assert_mean_close(&img.pixels, &reference, 0.02);
 }

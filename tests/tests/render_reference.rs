@@ -7,7 +7,7 @@ use candela_core::device::{Device, TraversalMode};
 use candela_core::driver::{self, RenderSettings, SilentHost};
 use candela_core::scene::PreparedScene;
 use candela_cpu::CpuDevice;
-use candela_tests::{data, mean_rgb, relmse};
+use candela_tests::{assert_mean_close, data, mean_rgb, relmse};
 
 fn render(
     spp: (u32, u32, f32),
@@ -50,14 +50,7 @@ fn cpu_render_matches_mitsuba_reference() {
     let (m, r) = (mean_rgb(&img), mean_rgb(&reference));
     eprintln!("relMSE {e:.3e}, mean {m:?} vs reference {r:?}");
     assert!(e <= 1e-4, "relMSE {e:.3e} > 1e-4");
-    for c in 0..3 {
-        assert!(
-            (m[c] - r[c]).abs() <= 0.01 * r[c],
-            "channel {c}: mean {} vs {}",
-            m[c],
-            r[c]
-        );
-    }
+    assert_mean_close(&img, &reference, 0.01);
 }
 
 #[test]

@@ -13,7 +13,7 @@ mod wgpu_common;
 use candela_core::device::{Device, TraversalMode};
 use candela_core::driver::{self, RenderSettings, SilentHost};
 use candela_cpu::CpuDevice;
-use candela_tests::{data, mean_rgb, relmse};
+use candela_tests::{assert_mean_close, data, mean_rgb, relmse};
 use candela_wgpu::MergedKernel;
 use wgpu_common::{builtin, device, TRAVERSALS};
 
@@ -106,14 +106,7 @@ fn gpu_render_matches_mitsuba_reference() {
     );
     // 256 spp cap: the noise floor is ~3e-4; bias of a few % would show far above 2e-3.
     assert!(e <= 2e-3, "relMSE {e:.3e} > 2e-3");
-    for c in 0..3 {
-        assert!(
-            (m[c] - r[c]).abs() <= 0.02 * r[c],
-            "channel {c}: mean {} vs {}",
-            m[c],
-            r[c]
-        );
-    }
+    assert_mean_close(&img.pixels, &reference, 0.02);
 }
 
 /// The indirect-dispatch bounce loop (chunks of 1, 3 and 4 bounces per submission, with stages
