@@ -105,7 +105,7 @@ fn stratified_estimate_predicts_the_gather_error_and_rounds_reduce_it() {
         .collect();
     let test = gathers(&mut dev, &points, &strat, 4, 0);
     let (mut pred2, mut act1, mut act4) = (0.0f64, 0.0f64, 0.0f64);
-    for ((rounds, &t), _) in test.iter().zip(&truth).zip(&points) {
+    for (rounds, &t) in test.iter().zip(&truth) {
         assert!(t > 0.0);
         let one = &rounds[0];
         let se = relative_standard_error(one, &strat) as f64;

@@ -66,7 +66,7 @@ pub use record::{
     build_record, build_record_in, build_record_with, CacheRecord, GatherSample, RadiusEstimate,
     RecordBasis, RecordParams,
 };
-pub use refine::{merge_rounds, relative_standard_error, RefineParams, RoundMerge};
+pub use refine::{relative_standard_error, RefineParams, RoundMerge};
 pub use stratify::{jitter, Stratification, WARP};
 
 /// `sqrt(1 − cos 10°)`: the normal term of the Tabellion–Lamorlette weight reaches 1 at 10°.

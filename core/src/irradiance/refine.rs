@@ -207,21 +207,6 @@ impl RoundMerge {
     }
 }
 
-/// [`RoundMerge`] over `rounds` at once; one round comes back unchanged.
-pub fn merge_rounds(rounds: &[&[GatherSample]]) -> Vec<GatherSample> {
-    match rounds {
-        [] => Vec::new(),
-        [one] => one.to_vec(),
-        [first, rest @ ..] => {
-            let mut m = RoundMerge::new(first);
-            for r in rest {
-                m.add(r);
-            }
-            m.finish()
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -309,14 +294,21 @@ mod tests {
         let a = samples(&[1.0, 4.0], 1.0);
         let mut b = samples(&[3.0, 0.0], 3.0);
         b[1].radiance[3] = f32::INFINITY; // a miss
-        let m = merge_rounds(&[&a, &b]);
+        let merged = |rounds: &[&[GatherSample]]| {
+            let mut m = RoundMerge::new(rounds[0]);
+            for r in &rounds[1..] {
+                m.add(r);
+            }
+            m.finish()
+        };
+        let m = merged(&[&a, &b]);
         assert_eq!(m[0].l(), Vec3::splat(2.0));
         assert!((m[0].r() - 1.5).abs() < 1e-6); // 2 / (1 + 1/3)
         assert_eq!(m[1].l(), Vec3::splat(2.0));
         assert!((m[1].r() - 2.0).abs() < 1e-6); // 2 / (1 + 0)
         let misses = samples(&[1.0], f32::INFINITY);
-        assert!(merge_rounds(&[&misses, &misses])[0].r().is_infinite());
-        assert_eq!(merge_rounds(&[&a]), a);
-        assert!(merge_rounds(&[]).is_empty());
+        assert!(merged(&[&misses, &misses])[0].r().is_infinite());
+        assert_eq!(merged(&[&a]), a);
+        assert!(RoundMerge::new(&[]).finish().is_empty());
     }
 }
