@@ -177,9 +177,9 @@ struct GatherJob<'a> {
     settings: &'a CacheSettings,
 }
 
-/// Gathers `points` (their random streams numbered from `*next_stream`), with more rounds
-/// where a point's first-round error estimate, weighed against its direct light, is above the
-/// refinement tolerance, and builds their records. Adds the device time (and the merging of
+/// Gathers `points` (their random streams numbered from `*next_stream`), with the extra
+/// rounds [`RefineParams::allocate`] gives each batch from its points' weighed first-round
+/// errors ([`weighed_error`]), and builds their records. Adds the device time (and the merging of
 /// rounds) to `report.gather_s`, the record building to `report.records_s`.
 fn gather_records<D: Device, H: Host + ?Sized>(
     device: &mut D,
