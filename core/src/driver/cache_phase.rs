@@ -79,7 +79,7 @@ pub struct CacheReport {
     /// Seconds tracing gather rays (every `Device::gather` call: the first pass and the coverage
     /// passes together).
     pub gather_s: f64,
-    /// Seconds turning gather samples into records ([`build_record_with`]), clamping neighbours
+    /// Seconds turning gather samples into records ([`build_record_in`]), clamping neighbours
     /// ([`clamp_neighbours`]) and building the lookup structures ([`IrradianceCache::new`] and
     /// [`IrradianceCache::extend`]), over all passes.
     pub records_s: f64,
