@@ -315,6 +315,26 @@ impl WgpuDevice {
         self.options.runtime_checks = true;
     }
 
+    /// Compiles the kernels without wgpu's loop bounding (the bounds checks stay) from the next
+    /// frame on; [`WgpuDevice::enable_loop_bounding`] undoes it. Loop bounding adds a counter
+    /// to every loop of every kernel, the traversal's inner loop included.
+    ///
+    /// # Safety
+    /// Every loop of the kernels must terminate. They do on a scene from
+    /// [`PreparedScene::new`]: its kd-tree's children come after their parent, so a descent
+    /// ends at a leaf, and each walk pops a finite stack or restarts at a strictly larger
+    /// `t`. A hand-made tree with a cycle would make a walk loop forever, which without
+    /// bounding is undefined behaviour for the shader compiler.
+    #[allow(unsafe_code)] // see programs.rs
+    pub unsafe fn disable_loop_bounding(&mut self) {
+        self.options.loop_bounding = false;
+    }
+
+    /// Restores loop bounding (the default).
+    pub fn enable_loop_bounding(&mut self) {
+        self.options.loop_bounding = true;
+    }
+
     /// Whether traversal keeps an 8-entry mailbox of tested triangles per ray (default off: it
     /// lives in local memory and costs more than the re-tests it saves).
     /// Either way the hits are the same; the pipelines are rebuilt at their next use.

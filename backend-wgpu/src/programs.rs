@@ -14,6 +14,9 @@ use crate::gpu::Gpu;
 pub struct KernelOptions {
     /// wgpu's shader runtime checks (injected bounds checks, loop bounding).
     pub runtime_checks: bool,
+    /// wgpu's loop bounding alone (a counter added to every loop so that a non-terminating loop
+    /// cannot be miscompiled); `runtime_checks: false` turns it off too.
+    pub loop_bounding: bool,
     /// The per-ray 8-entry mailbox of tested triangles in traversal (`KD_MAILBOX`), off by
     /// default.
     pub mailbox: bool,
@@ -27,6 +30,7 @@ impl Default for KernelOptions {
     fn default() -> Self {
         KernelOptions {
             runtime_checks: true,
+            loop_bounding: true,
             // Off: the same hits (the CPU has none), and 3x faster on the conference room
             // on the H100 (BENCHMARKS.md §3).
             mailbox: false,
@@ -84,7 +88,17 @@ impl Programs {
     /// Compiles those of `kernels` not compiled yet, for the same configuration.
     pub fn add(&mut self, gpu: &Gpu, kernels: &[Kernel]) -> Result<(), WgpuError> {
         let (stack, features, options) = (self.stack, self.features, self.options);
-        let checks = options.runtime_checks;
+        // None: wgpu's default (every runtime check).
+        let checks = if !options.runtime_checks {
+            Some(wgpu::ShaderRuntimeChecks::unchecked())
+        } else if !options.loop_bounding {
+            Some(wgpu::ShaderRuntimeChecks {
+                force_loop_bounding: false,
+                ..wgpu::ShaderRuntimeChecks::checked()
+            })
+        } else {
+            None
+        };
         let programs = &mut self.programs;
         gpu.scoped(|| {
             let mut constants = feature_constants(features).to_vec();
@@ -101,18 +115,14 @@ impl Programs {
                         label: Some(m.name),
                         source: wgpu::ShaderSource::Wgsl(src.into()),
                     };
-                    if checks {
-                        gpu.device.create_shader_module(desc)
-                    } else {
+                    match checks {
+                        None => gpu.device.create_shader_module(desc),
                         #[allow(unsafe_code)]
-                        // SAFETY: only reached after `WgpuDevice::disable_runtime_checks`, whose
-                        // caller guarantees in-range scene tables; the WGSL is our own.
-                        unsafe {
-                            gpu.device.create_shader_module_trusted(
-                                desc,
-                                wgpu::ShaderRuntimeChecks::unchecked(),
-                            )
-                        }
+                        // SAFETY: only reached after `WgpuDevice::disable_runtime_checks` or
+                        // `disable_loop_bounding`, whose callers guarantee a scene from
+                        // `PreparedScene::new` (in-range tables, a tree whose walks end); the
+                        // WGSL is our own and every loop in it terminates on such a scene.
+                        Some(c) => unsafe { gpu.device.create_shader_module_trusted(desc, c) },
                     }
                 });
                 let entries: Vec<wgpu::BindGroupLayoutEntry> = k

@@ -38,20 +38,46 @@ pub fn primary_pixels(width: u32, height: u32) -> Vec<[u32; 2]> {
 /// (`PathRng::new(1, y·width + x, 0)`, bounce 0, dimensions 0 and 1), pinhole lens sample,
 /// shutter open, `t` in `[0, ∞)`.
 pub fn primary_rays(scene: &PreparedScene, width: u32, height: u32) -> Vec<Ray> {
+    primary_rays_per_pixel(scene, width, height, 1)
+}
+
+/// `rpp` camera rays per pixel in the renderer's lane order (`integrator::stages`: tile by
+/// tile, then sample `s`, then the tile's pixels in Morton order), sample `s` jittered with
+/// `PathRng::new(1, y·width + x, s)`; `rpp = 1` is [`primary_rays`]. These are the rays of one
+/// primary pass of a render at `rpp` samples per pixel.
+pub fn primary_rays_per_pixel(
+    scene: &PreparedScene,
+    width: u32,
+    height: u32,
+    rpp: u32,
+) -> Vec<Ray> {
     let cam = scene.camera.frame(width, height);
-    primary_pixels(width, height)
-        .into_iter()
-        .map(|[x, y]| {
-            let r = PathRng::new(1, y * width + x, 0);
-            let (o, d, _) = cam.generate(
-                x as f32 + r.get(0, 0),
-                y as f32 + r.get(0, 1),
-                [0.5, 0.5],
-                0.0,
-            );
-            Ray::new(o, d, 0.0, f32::INFINITY)
-        })
-        .collect()
+    let pixels = primary_pixels(width, height);
+    let mut rays = Vec::with_capacity(pixels.len() * rpp as usize);
+    // primary_pixels lists whole tiles (edge tiles clipped) in order; group them back.
+    let mut start = 0;
+    while start < pixels.len() {
+        let tile = [pixels[start][0] / TILE, pixels[start][1] / TILE];
+        let end = start
+            + pixels[start..]
+                .iter()
+                .take_while(|p| [p[0] / TILE, p[1] / TILE] == tile)
+                .count();
+        for s in 0..rpp {
+            for &[x, y] in &pixels[start..end] {
+                let r = PathRng::new(1, y * width + x, s);
+                let (o, d, _) = cam.generate(
+                    x as f32 + r.get(0, 0),
+                    y as f32 + r.get(0, 1),
+                    [0.5, 0.5],
+                    0.0,
+                );
+                rays.push(Ray::new(o, d, 0.0, f32::INFINITY));
+            }
+        }
+        start = end;
+    }
+    rays
 }
 
 /// Bounce and shadow rays made from the primary hits, each with the index of the primary ray it

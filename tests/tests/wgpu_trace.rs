@@ -219,3 +219,38 @@ fn leaf_ordered_vertices_copy_every_leaf_reference() {
         assert_eq!((t.p1, t.p2), (src.p1, src.p2), "reference {j}: p1, p2");
     }
 }
+
+#[test]
+fn a_larger_ray_set_grows_the_lane_buffers_and_keeps_the_hits() {
+    // The second set is larger than the lanes the first one allocated, so the frame grows
+    // mid-device (its camera is copied into the new buffers).
+    let Some(mut gpu) = device() else { return };
+    let scene = generated_mesh();
+    gpu.load_scene(&scene).unwrap();
+    let mut cpu_dev = CpuDevice::new(0);
+    cpu_dev.load_scene(&scene).unwrap();
+    for (n, seed) in [(500, 5), (30_000, 6)] {
+        let rays = random_rays(&scene, n, seed);
+        let mut cpu = vec![Hit::MISS; rays.len()];
+        cpu_dev
+            .trace(&rays, &mut cpu, TraversalMode::Merged)
+            .unwrap();
+        let mut hits = vec![Hit::MISS; rays.len()];
+        gpu.trace(&rays, &mut hits, TraversalMode::Merged).unwrap();
+        compare(&format!("{n} rays"), &cpu, &hits);
+    }
+}
+
+#[test]
+fn kernels_without_loop_bounding_give_the_same_hits() {
+    let Some(mut gpu) = device() else { return };
+    let scene = generated_mesh();
+    let rays = random_rays(&scene, 20_000, 4321);
+    // SAFETY: the scene comes from PreparedScene::new.
+    #[allow(unsafe_code)]
+    unsafe {
+        gpu.disable_loop_bounding()
+    };
+    check_all("no loop bounding", &mut gpu, &scene, &rays);
+    gpu.enable_loop_bounding();
+}

@@ -25,7 +25,9 @@ use candela_core::geometry::{Hit, Ray};
 use candela_core::metrics;
 use candela_core::scene::PreparedScene;
 use candela_core::Vec3;
-use candela_examples::ray_sets::{primary_rays, secondary_rays, SecondaryRays};
+use candela_examples::ray_sets::{
+    primary_rays, primary_rays_per_pixel, secondary_rays, SecondaryRays,
+};
 use candela_wgpu::{KernelTime, MergedKernel, WgpuDevice};
 
 struct Args {
@@ -87,6 +89,34 @@ fn parse() -> Result<Args, String> {
     Ok(a)
 }
 
+/// The ray-kernel table's columns: name, traversal mode, merged kernel. The name's suffix
+/// sets the variant's options (see the table's header line).
+const RAY_KERNELS: [(&str, TraversalMode, MergedKernel); 7] = [
+    ("split", TraversalMode::Split, MergedKernel::PerRay),
+    ("merged", TraversalMode::Merged, MergedKernel::PerRay),
+    (
+        "persistent",
+        TraversalMode::Merged,
+        MergedKernel::Persistent,
+    ),
+    (
+        "merged+stack16",
+        TraversalMode::Merged,
+        MergedKernel::PerRay,
+    ),
+    ("merged-nolb", TraversalMode::Merged, MergedKernel::PerRay),
+    (
+        "merged-nolb+stack16",
+        TraversalMode::Merged,
+        MergedKernel::PerRay,
+    ),
+    (
+        "merged-unchecked",
+        TraversalMode::Merged,
+        MergedKernel::PerRay,
+    ),
+];
+
 fn time_to(points: &[(f64, f64)], target: f64) -> Option<f64> {
     for w in points.windows(2) {
         let ((t0, e0), (t1, e1)) = (w[0], w[1]);
@@ -137,7 +167,7 @@ fn throughput(
         ..RenderSettings::default()
     };
     let mut line = format!("{name:<15}");
-    const VARIANTS: [&str; 4] = ["step", "separate", "fused", "unchecked"];
+    const VARIANTS: [&str; 5] = ["step", "separate", "fused", "nolb", "unchecked"];
     for depth in [8u32, 32] {
         // Three trials, the variants interleaved within each, so that a GPU clock change hits
         // every variant alike; the median trial is reported.
@@ -151,14 +181,16 @@ fn throughput(
                     _ => dev.set_bounce_chunk(4),
                 }
                 dev.set_fused_tail(*variant != "separate");
-                if *variant == "unchecked" {
-                    // SAFETY: the scene comes straight from PreparedScene::new.
-                    #[allow(unsafe_code)]
-                    unsafe {
-                        dev.disable_runtime_checks()
-                    };
-                } else {
-                    dev.enable_runtime_checks();
+                dev.enable_runtime_checks();
+                dev.enable_loop_bounding();
+                // SAFETY: the scene comes straight from PreparedScene::new.
+                #[allow(unsafe_code)]
+                unsafe {
+                    match *variant {
+                        "unchecked" => dev.disable_runtime_checks(),
+                        "nolb" => dev.disable_loop_bounding(),
+                        _ => {}
+                    }
                 }
                 // Warm-up (pipeline creation after a checks change), then the timed render.
                 let warm = RenderSettings {
@@ -197,6 +229,7 @@ fn throughput(
         }
     }
     dev.enable_runtime_checks();
+    dev.enable_loop_bounding();
     dev.set_fused_tail(true);
     dev.set_bounce_chunk(4);
     table.push(line);
@@ -343,28 +376,29 @@ fn run() -> Result<(), String> {
         dev.trace(&primary, &mut hits, TraversalMode::Merged)
             .map_err(|e| e.to_string())?;
         let SecondaryRays { bounce, shadow, .. } = secondary_rays(&scene, &primary, &hits);
+        // One primary pass of a render at 4 samples per pixel (3.1M rays at 1024x768; the
+        // renderer's passes hold up to `max_paths` lanes).
+        let primary4 = primary_rays_per_pixel(&scene, a.width, a.height, 4);
         let mut row = vec![name.clone()];
+        let mut diffuse_mrays = f64::NAN;
         for (set, rays) in [
             ("primary", &primary),
+            ("primary4", &primary4),
             ("diffuse", &bounce),
             ("shadow", &shadow),
         ] {
-            for (kernel, mode, mk) in [
-                ("split", TraversalMode::Split, MergedKernel::PerRay),
-                ("merged", TraversalMode::Merged, MergedKernel::PerRay),
-                (
-                    "persistent",
-                    TraversalMode::Merged,
-                    MergedKernel::Persistent,
-                ),
-                (
-                    "merged+stack16",
-                    TraversalMode::Merged,
-                    MergedKernel::PerRay,
-                ),
-            ] {
+            for &(kernel, mode, mk) in &RAY_KERNELS {
                 dev.set_merged_kernel(mk);
-                dev.set_stack_cap((kernel == "merged+stack16").then_some(16));
+                dev.set_stack_cap(kernel.ends_with("+stack16").then_some(16));
+                // SAFETY: the scene comes straight from PreparedScene::new.
+                #[allow(unsafe_code)]
+                unsafe {
+                    match kernel {
+                        "merged-unchecked" => dev.disable_runtime_checks(),
+                        k if k.starts_with("merged-nolb") => dev.disable_loop_bounding(),
+                        _ => {}
+                    }
+                }
                 // One warm-up, then the timed repetitions.
                 // Shadow rays are occlusion queries (any hit); the others want the closest hit.
                 let any_hit = set == "shadow";
@@ -390,6 +424,11 @@ fn run() -> Result<(), String> {
                     "\"{adapter}\",{name},{set},{kernel},{n},{s:.6},{mr:.3}"
                 );
                 row.push(format!("{mr:.1}"));
+                if set == "diffuse" && kernel == "merged" {
+                    diffuse_mrays = mr;
+                }
+                dev.enable_runtime_checks();
+                dev.enable_loop_bounding();
             }
         }
         dev.set_stack_cap(a.stack_cap);
@@ -400,7 +439,6 @@ fn run() -> Result<(), String> {
             continue;
         }
         throughput(&mut dev, &scene, name, &a, &mut tp_csv, &mut tp_table)?;
-        let diffuse_mrays = row[6].parse::<f64>().unwrap_or(f64::NAN);
         lookup_cost(
             &mut dev,
             &scene,
@@ -469,24 +507,31 @@ fn run() -> Result<(), String> {
         let p = a.out.join(file);
         std::fs::write(&p, body).map_err(|e| format!("{}: {e}", p.display()))?;
     }
-    println!("adapter: {adapter}; Mrays/s (split/merged/persistent/merged with a 16-entry stack; shadow rays any-hit); pt at {}x{}, depth 32; times in s (n/r = not reached in the budget)", a.width, a.height);
+    let kernels: Vec<&str> = RAY_KERNELS.iter().map(|k| k.0).collect();
+    println!("adapter: {adapter}; Mrays/s by kernel ({}; nolb = without wgpu's loop bounding, unchecked = without any shader runtime checks, stack16 = a 16-entry traversal stack); primary4 = 4 rays per pixel, one primary pass of a 4-spp render; shadow rays any-hit; pt at {}x{}, depth 32; times in s (n/r = not reached in the budget)", kernels.join("/"), a.width, a.height);
+    let k = RAY_KERNELS.len();
+    let w = 7 * k;
     println!(
-        "{:<15} {:>24} {:>24} {:>24} {:>9} {:>8} {:>8}",
-        "scene", "primary", "diffuse", "shadow", "Msamp/s", "t(1e-3)", "t(1e-4)"
+        "{:<15} {:>w$} {:>w$} {:>w$} {:>w$} {:>9} {:>8} {:>8}",
+        "scene", "primary", "primary4", "diffuse", "shadow", "Msamp/s", "t(1e-3)", "t(1e-4)"
     );
     for r in &table {
+        let sets: Vec<String> = (0..4)
+            .map(|i| r[1 + i * k..1 + (i + 1) * k].join("/"))
+            .collect();
         println!(
-            "{:<15} {:>24} {:>24} {:>24} {:>9} {:>8} {:>8}",
+            "{:<15} {:>w$} {:>w$} {:>w$} {:>w$} {:>9} {:>8} {:>8}",
             r[0],
-            r[1..5].join("/"),
-            r[5..9].join("/"),
-            r[9..13].join("/"),
-            r[13],
-            r[14],
-            r[15]
+            sets[0],
+            sets[1],
+            sets[2],
+            sets[3],
+            r[1 + 4 * k],
+            r[2 + 4 * k],
+            r[3 + 4 * k]
         );
     }
-    println!("pt throughput at {}x{}, M samples/s (variants: step = lane count read back every bounce; separate = 4 bounces per submission, indirect dispatch, stages 4-6 and the compaction as 5 kernels; fused = the same with them fused into bounce_tail, the default; unchecked = fused without shader runtime checks)", a.width, a.height);
+    println!("pt throughput at {}x{}, M samples/s (variants: step = lane count read back every bounce; separate = 4 bounces per submission, indirect dispatch, stages 4-6 and the compaction as 5 kernels; fused = the same with them fused into bounce_tail, the default; nolb = fused without wgpu's loop bounding; unchecked = fused without any shader runtime checks)", a.width, a.height);
     for r in &tp_table {
         println!("{r}");
     }
