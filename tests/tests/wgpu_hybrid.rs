@@ -141,8 +141,10 @@ fn gbuffer_matches_the_cpu_gbuffer() {
 #[test]
 fn gather_matches_the_cpu_gather() {
     let Some(gpu) = device() else { return };
-    // 1792 lanes: a batch boundary falls inside a point's 128 rays.
+    // 1792 lanes: a batch boundary falls inside a point's 128 rays; this device also runs
+    // stages 4-6 as separate kernels, the other one fused (`bounce_tail`, where allowed).
     let mut gpu_small = gpu.with_max_paths(256 * 7);
+    gpu_small.set_fused_tail(false);
     let Some(mut gpu) = device() else { return };
     let scene = builtin();
     let s = settings(2);
@@ -197,7 +199,10 @@ fn gather_matches_the_cpu_gather() {
         cpu.counters().unwrap().rays - r0.0,
         gpu.counters().unwrap().rays - r0.1,
     );
-    assert!(gs == gs_small, "gpu gather depends on the batch size");
+    assert!(
+        gs == gs_small,
+        "gpu gather depends on the batch size or on the fused tail"
+    );
     assert_eq!(gpu_small.counters().unwrap().rays, gr);
 
     let (mut exact, mut r_bad, mut l_bad) = (0, 0, 0);
