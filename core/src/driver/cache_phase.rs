@@ -237,12 +237,14 @@ fn gather_records<D: Device, H: Host + ?Sized>(
             .enumerate()
             .flat_map(|(i, &k)| (1..k).map(move |r| (i, r)))
             .collect();
+        // One buffer for every extra round's samples (up to 64 MB, allocated once).
+        let mut more = Vec::new();
         for sub in extra.chunks(batch) {
             let pts: Vec<CachePoint> = sub
                 .iter()
                 .map(|&(i, r)| chunk[i].with_gather_stream(stream(i, r)))
                 .collect();
-            let mut more = vec![GatherSample::default(); pts.len() * rays];
+            more.resize(pts.len() * rays, GatherSample::default());
             device.gather(&pts, strat, &mut more)?;
             report.gather_rays += more.len() as u64;
             for (&(i, _), round) in sub.iter().zip(more.chunks_exact(rays)) {
