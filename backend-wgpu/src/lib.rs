@@ -70,8 +70,10 @@ pub const LARGE_GPU_MAX_PATHS: u32 = 1 << 22;
 const WG: u32 = 64;
 /// Workgroup width of the compaction kernels (`SCAN_WG`).
 const SCAN_WG: u32 = 256;
-/// Rays per batch of the persistent kernel (`PERSISTENT_BATCH`).
-const BATCH: u32 = 256;
+/// Workgroup width of the persistent kernel (`PERSISTENT_WG`).
+const PERSISTENT_WG: u32 = 64;
+/// Rays per batch of the persistent kernel (`PERSISTENT_BATCH`: one per thread).
+const BATCH: u32 = 64;
 
 /// Which merged traverse+intersect kernel [`TraversalMode::Merged`] runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -203,7 +205,8 @@ impl WgpuDevice {
             gpu,
             max_paths: max_paths / 256 * 256,
             merged: MergedKernel::default(),
-            persistent_groups: 4096,
+            // 32 two-warp workgroups per SM on a 132-SM H100.
+            persistent_groups: 4224,
             programs: None,
             scene: None,
             frame: None,
@@ -545,6 +548,9 @@ impl WgpuDevice {
                             Kernel::CompactScan | Kernel::CompactScatter => {
                                 gpu.groups(items, SCAN_WG)
                             }
+                            Kernel::TraverseIntersectPersistent | Kernel::OcclusionPersistent => {
+                                gpu.groups(items, PERSISTENT_WG)
+                            }
                             _ => gpu.groups(items, WG),
                         };
                         (k, Ok(groups))
@@ -688,7 +694,7 @@ impl WgpuDevice {
                 } else {
                     Kernel::TraverseIntersectPersistent
                 };
-                vec![Op::Clear(ctrl::WORK), Op::Run(k, groups * WG)]
+                vec![Op::Clear(ctrl::WORK), Op::Run(k, groups * PERSISTENT_WG)]
             }
         }
     }

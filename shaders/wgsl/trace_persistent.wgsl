@@ -1,8 +1,12 @@
 // Stages 2+3 merged, persistent threads (Aila & Laine 2009): only enough workgroups to fill the
 // machine are launched; each fetches batches of rays from a global atomic counter until none are
-// left. No workgroup ever waits for another.
+// left. No workgroup ever waits for another. A batch is one ray per thread, so a slow ray holds
+// back only its own workgroup's next fetch (256-ray batches over 64 threads ran at half the
+// merged kernel's rate on the H100: BENCHMARKS.md §3). 32-wide workgroups lost rays on
+// lavapipe (a few lanes of some batches), so the width stays the per-lane kernels' 64.
 
-const PERSISTENT_BATCH: u32 = 256u;
+const PERSISTENT_WG: u32 = 64u;
+const PERSISTENT_BATCH: u32 = 64u;
 
 var<workgroup> batch_base: u32;
 
@@ -17,7 +21,7 @@ fn persistent_loop(lid: u32, any_hit: bool) {
         if base >= n {
             break;
         }
-        for (var j = lid; j < PERSISTENT_BATCH; j += WG) {
+        for (var j = lid; j < PERSISTENT_BATCH; j += PERSISTENT_WG) {
             let i = base + j;
             if i < n {
                 hits[i] = kd_trace(rays[i], any_hit);
@@ -27,12 +31,12 @@ fn persistent_loop(lid: u32, any_hit: bool) {
     }
 }
 
-@compute @workgroup_size(WG)
+@compute @workgroup_size(PERSISTENT_WG)
 fn traverse_intersect_persistent(@builtin(local_invocation_index) lid: u32) {
     persistent_loop(lid, false);
 }
 
-@compute @workgroup_size(WG)
+@compute @workgroup_size(PERSISTENT_WG)
 fn occlusion_persistent(@builtin(local_invocation_index) lid: u32) {
     persistent_loop(lid, true);
 }
