@@ -31,6 +31,9 @@ pub enum WgpuError {
     SizeMismatch(&'static str),
     /// A feature this backend does not implement yet.
     Unsupported(&'static str),
+    /// The scene's kd-tree breaks an invariant the kernels rely on to end (a hand-made or
+    /// modified `PreparedScene`).
+    BadTree(candela_core::accel::TreeError),
     /// A kernel binds more storage buffers than the device allows per shader stage.
     TooManyStorageBuffers {
         /// The kernel's entry point.
@@ -58,6 +61,7 @@ impl std::fmt::Display for WgpuError {
                  the scene or image is too large for this GPU"
             ),
             WgpuError::Validation(e) => write!(f, "wgpu validation error: {e}"),
+            WgpuError::BadTree(e) => write!(f, "wgpu: scene refused: {e}"),
             WgpuError::OutOfMemory(e) => write!(f, "wgpu: out of GPU memory: {e}"),
             WgpuError::Device(e) => write!(f, "wgpu device error: {e}"),
             WgpuError::NotReady(what) => {

@@ -111,6 +111,11 @@ impl SceneBuffers {
     /// Uploads `scene`, refusing it with [`WgpuError::Limit`] when a packed array exceeds the
     /// adapter's binding or buffer size.
     pub fn upload(gpu: &Gpu, scene: &PreparedScene) -> Result<SceneBuffers, WgpuError> {
+        // Every kernel loop's end rests on this (see `WgpuDevice::disable_loop_bounding`).
+        scene
+            .tree
+            .check_structure(scene.tris.len() as u32)
+            .map_err(WgpuError::BadTree)?;
         let (info, u, f) = pack(scene);
         let verts = leaf_vertices(scene);
         gpu.check_binding("triangle buffer", (verts.len() * 48) as u64)?;

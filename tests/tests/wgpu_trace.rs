@@ -254,3 +254,21 @@ fn kernels_without_loop_bounding_give_the_same_hits() {
     check_all("no loop bounding", &mut gpu, &scene, &rays);
     gpu.enable_loop_bounding();
 }
+
+#[test]
+fn a_tree_with_a_cycle_is_refused_at_upload() {
+    let Some(mut gpu) = device() else { return };
+    let mut scene = generated_mesh();
+    let inner = scene
+        .tree
+        .nodes
+        .iter()
+        .position(|k| !k.is_leaf())
+        .expect("inner nodes");
+    let old = scene.tree.nodes[inner];
+    scene.tree.nodes[inner] = candela_core::accel::KdNode::inner(old.axis(), old.split(), 0);
+    let err = gpu
+        .load_scene(&scene)
+        .expect_err("a cyclic tree must be refused");
+    assert!(err.to_string().contains("kd-tree node"), "{err}");
+}

@@ -124,7 +124,71 @@ pub trait Join: Sync {
 /// Buckets of [`KdTree::leaf_histogram`]: leaves with 0..=15 triangles, then 16 or more.
 pub const LEAF_HISTOGRAM_BUCKETS: usize = 17;
 
+/// What [`KdTree::check_structure`] found wrong with a tree that was not built by
+/// [`KdTree::build`] (or was modified after).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TreeError {
+    /// The tree has no nodes.
+    Empty,
+    /// Inner node `node`'s children are not both after it and inside the node list (a walk
+    /// could cycle or read past the end).
+    Child {
+        /// The node.
+        node: u32,
+    },
+    /// Leaf `node`'s triangle range leaves `leaf_tris`, or names a triangle past the scene's.
+    Leaf {
+        /// The node.
+        node: u32,
+    },
+}
+
+impl core::fmt::Display for TreeError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            TreeError::Empty => write!(f, "kd-tree has no nodes"),
+            TreeError::Child { node } => {
+                write!(
+                    f,
+                    "kd-tree node {node}: a child is not after it in the node list"
+                )
+            }
+            TreeError::Leaf { node } => {
+                write!(f, "kd-tree leaf {node}: triangle range out of bounds")
+            }
+        }
+    }
+}
+
 impl KdTree {
+    /// Checks the invariants every walk relies on to end and to stay in bounds: each inner
+    /// node's children (`i + 1` and `above_child`) come after it and exist, and each leaf's
+    /// range lies in `leaf_tris` and names triangles below `tri_count`. A tree from
+    /// [`KdTree::build`] always passes; a hand-made one with a cycle would make every
+    /// traversal (CPU or GPU) loop forever.
+    pub fn check_structure(&self, tri_count: u32) -> Result<(), TreeError> {
+        let n = self.nodes.len() as u64;
+        if n == 0 {
+            return Err(TreeError::Empty);
+        }
+        for (i, node) in self.nodes.iter().enumerate() {
+            let node_id = i as u32;
+            if node.is_leaf() {
+                let (first, count) = (node.first() as u64, node.count() as u64);
+                let refs = self.leaf_tris.get(first as usize..(first + count) as usize);
+                if !refs.is_some_and(|r| r.iter().all(|&t| t < tri_count)) {
+                    return Err(TreeError::Leaf { node: node_id });
+                }
+            } else {
+                let above = node.above_child() as u64;
+                if i as u64 + 1 >= n || above <= i as u64 || above >= n {
+                    return Err(TreeError::Child { node: node_id });
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Builds the tree over `tris`.
     pub fn build(tris: &[TriVerts], params: &KdParams) -> KdTree {
         build::build(tris, params, None, 0)

@@ -732,3 +732,44 @@ fn counted_trace_reports_overflow_restarts() {
     assert_eq!(c.max_stack as usize, traverse::STACK_SIZE);
     assert_eq!(c.tris_tested, 1);
 }
+
+#[test]
+fn check_structure_accepts_built_trees_and_names_the_broken_node() {
+    let mesh = test_meshes::icosphere(2);
+    let tree = KdTree::build(&mesh.tris, &KdParams::default());
+    let n = mesh.tris.len() as u32;
+    assert_eq!(tree.check_structure(n), Ok(()));
+    let inner = tree
+        .nodes
+        .iter()
+        .position(|k| !k.is_leaf())
+        .expect("an icosphere tree has inner nodes") as u32;
+    // A child pointing back at its parent: every walk through it would cycle.
+    let mut cyclic = tree.clone();
+    let old = cyclic.nodes[inner as usize];
+    cyclic.nodes[inner as usize] = KdNode::inner(old.axis(), old.split(), inner);
+    assert_eq!(
+        cyclic.check_structure(n),
+        Err(TreeError::Child { node: inner })
+    );
+    // A leaf whose range runs past leaf_tris, and one naming a triangle the scene lacks.
+    let leaf = tree
+        .nodes
+        .iter()
+        .position(|k| k.is_leaf() && k.count() > 0)
+        .expect("a non-empty leaf") as u32;
+    let mut long = tree.clone();
+    long.nodes[leaf as usize] = KdNode::leaf(tree.leaf_tris.len() as u32 - 1, 2);
+    assert_eq!(long.check_structure(n), Err(TreeError::Leaf { node: leaf }));
+    let highest = *tree.leaf_tris.iter().max().expect("references");
+    assert!(matches!(
+        tree.check_structure(highest),
+        Err(TreeError::Leaf { .. })
+    ));
+    assert!(KdTree {
+        nodes: Vec::new(),
+        ..tree.clone()
+    }
+    .check_structure(n)
+    .is_err());
+}
