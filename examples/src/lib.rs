@@ -8,5 +8,11 @@
 //! | `render_obj` | loading an OBJ+MTL scene and writing an EXR |
 //! | `bench_kdtree` | kd-tree build and ray throughput on the shared scenes (benchmark) |
 //! | `profile_traversal` | kd-tree traversal work per ray and the SIMT efficiency it implies (analysis) |
+//! | `bench_wgpu` | GPU ray-kernel Mrays/s, pt samples/s and time to error (benchmark) |
+//! | `bench_cache_lookup` | irradiance-cache lookup cost per structure (benchmark) |
+//! | `profile_cache` | where the hybrid mode's cache phase spends its time on the GPU (analysis) |
+//! | `error_map` | where an image's error against a reference comes from (analysis) |
+//! | `host_wgpu` | a host that already owns a `wgpu::Device` and `Queue` |
+//! | `downsample_exr` | box-downsampling an EXR by an integer factor (a reference at a smaller size) |
 
 pub mod ray_sets;
