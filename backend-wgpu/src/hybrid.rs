@@ -4,7 +4,7 @@
 //! | `Device` method | GPU work | CPU twin |
 //! |---|---|---|
 //! | `gbuffer` | `gbuffer` kernel, one texel per pixel, read back in batches | `integrator::gbuffer_texel` |
-//! | `gather` | `gather_generate` (bit-identical random keys and strata), then the pt stages (merged traversal, shadow, shade, materials, compaction) bounce by bounce, `gather_first_hit` after the first traversal, `save_flush` + `gather_finish`; batches of the frame's lane capacity | `integrator::generate_gather` + the CPU backend's gather loop |
+//! | `gather` | `gather_generate` (bit-identical random keys and strata), then the pt stages bounce by bounce (merged traversal, then stages 4–6 and the compaction fused in `bounce_tail` where the device allows, as in pt mode), `gather_first_hit` after the first traversal, `save_flush` + `gather_finish`; batches of the frame's lane capacity | `integrator::generate_gather` + the CPU backend's gather loop |
 //! | `upload_cache` | records, hash grid and [`CacheInfo`] to the GPU ([`CacheBuffers`]) | `IrradianceCache` |
 //! | `shade` (hybrid frame with a cache) | `shade_hybrid`: the shade stage plus the lookup of `irradiance.wgsl`, hits and misses counted in `ctrl` | `integrator::shade(.., Some(cache))` |
 //!
@@ -338,9 +338,10 @@ impl WgpuDevice {
     /// `Device::gather`: the gather rays in batches of the frame's lane capacity. Each batch
     /// starts its paths with `gather_generate` (lane `i` = gather ray `base + i`, so the lanes
     /// are in slot order), records the first-hit distances after the first traversal, runs the
-    /// pt stages until no path is alive (at most `max_depth` bounces, as the CPU backend), and
-    /// ends with `save_flush` + `gather_finish`, which leave one `GatherSample` per ray to read
-    /// back. Rays are counted as the CPU counts them: gather rays, shadow rays, continuations.
+    /// pt stages until no path is alive (at most `max_depth` bounces, as the CPU backend; the
+    /// fused `bounce_tail` from the first bounce on where pt mode uses it), and ends with
+    /// `save_flush` + `gather_finish`, which leave one `GatherSample` per ray, read back
+    /// through a staging buffer kept for the next batch. Rays are counted as the CPU counts them: gather rays, shadow rays, continuations.
     /// The frame's lanes and `ctrl` words are reused, so a pass in progress loses its state (the
     /// driver gathers between `begin_frame` and the first pass).
     pub(crate) fn gather_impl(
