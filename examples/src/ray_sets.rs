@@ -128,3 +128,44 @@ pub fn secondary_rays(scene: &PreparedScene, primary: &[Ray], hits: &[Hit]) -> S
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use candela_core::accel::KdParams;
+
+    #[test]
+    fn rays_per_pixel_follow_the_renderers_lane_order() {
+        let loaded = candela_io::builtin_scene();
+        let scene = PreparedScene::new(&loaded.scene, &KdParams::default()).unwrap();
+        // 40×20: a clipped column of tiles and a clipped row.
+        let (w, h) = (40, 20);
+        let one = primary_rays(&scene, w, h);
+        let three = primary_rays_per_pixel(&scene, w, h, 3);
+        assert_eq!(one.len(), (w * h) as usize);
+        assert_eq!(three.len(), 3 * one.len());
+        // Tile by tile: the tile's pixels for sample 0 (the 1-rpp rays), then samples 1 and 2
+        // of the same pixels with other jitter.
+        let pixels = primary_pixels(w, h);
+        let mut at = 0;
+        let mut start = 0;
+        while start < pixels.len() {
+            let tile = [pixels[start][0] / TILE, pixels[start][1] / TILE];
+            let len = pixels[start..]
+                .iter()
+                .take_while(|p| [p[0] / TILE, p[1] / TILE] == tile)
+                .count();
+            assert_eq!(three[at..at + len], one[start..start + len]);
+            for s in 1..3 {
+                let block = &three[at + s * len..at + (s + 1) * len];
+                assert!(block
+                    .iter()
+                    .zip(&one[start..start + len])
+                    .all(|(a, b)| a.origin == b.origin && a.dir != b.dir));
+            }
+            at += 3 * len;
+            start += len;
+        }
+        assert_eq!(at, three.len());
+    }
+}
