@@ -327,7 +327,9 @@ impl WgpuDevice {
     /// [`PreparedScene::new`]: its kd-tree's children come after their parent, so a descent
     /// ends at a leaf, and each walk pops a finite stack or restarts at a strictly larger
     /// `t`. A hand-made tree with a cycle would make a walk loop forever, which without
-    /// bounding is undefined behaviour for the shader compiler.
+    /// bounding is undefined behaviour for the shader compiler; `load_scene` refuses such trees
+    /// ([`candela_core::accel::KdTree::check_structure`]), but the other tables (lights,
+    /// materials) are trusted as with [`WgpuDevice::disable_runtime_checks`].
     #[allow(unsafe_code)] // see programs.rs
     pub unsafe fn disable_loop_bounding(&mut self) {
         self.options.loop_bounding = false;
