@@ -218,7 +218,7 @@ impl Device for CpuDevice {
     }
 
     /// Stages 2–6 per bounce: the traversal stage, then shadow, shade and materials fused lane
-    /// by lane ([`stages::bounce`]: one vertex per lane and bounce) — the same results, bit for
+    /// by lane (`stages::bounce`: one vertex per lane and bounce) — the same results, bit for
     /// bit, as [`candela_core::device::step_bounces`] running the stages one by one.
     fn run_bounces(&mut self, bounces: u32, traversal: TraversalMode) -> Result<(), CpuError> {
         let (scene, frame) = self.ready("run_bounces")?;

@@ -11,7 +11,7 @@
 //! * **Traversal.** The merged traverse+intersect kernel (one ray per thread, or persistent
 //!   threads fetching batches from an atomic counter, [`MergedKernel`]) and the paper's split
 //!   kernels (leaf lists + kd-restart), selected per render by
-//!   [`TraversalMode`](candela_core::device::TraversalMode).
+//!   [`TraversalMode`].
 //! * **Only what the scene needs.** Pipelines are specialised with the scene's feature bits
 //!   (pipeline-overridable constants), and the traversal stack is sized by the tree's depth
 //!   bound.

@@ -372,7 +372,7 @@ impl Kernel {
     }
 }
 
-/// The `HAS_*` override values for a [`candela_core`-style] feature bit mask (bit 0 glossy,
+/// The `HAS_*` override values for a `candela_core`-style feature bit mask (bit 0 glossy,
 /// 1 mirror, 2 glass, 4 shading normals, 5 depth of field, 6 motion blur), as
 /// `(name, value)` pairs for `PipelineCompilationOptions::constants`.
 pub fn feature_constants(bits: u32) -> [(&'static str, f64); 6] {

@@ -19,7 +19,7 @@
 //!    its exit. `exhausted = 1` says nothing lies beyond the recorded leaves.
 //! 3. [`intersect_leaves`] tests the leaves in order with the ray's own `[t_min, t_best]`,
 //!    keeping `best` in the state, and resolves the ray at the first leaf whose exit lies safely
-//!    beyond the best hit ([`hit_is_final`](super::traverse::hit_is_final), so that ties and
+//!    beyond the best hit ([`super::traverse::hit_is_final`], so that ties and
 //!    rounding-level neighbours on the exit plane still reach the next leaf), at the first hit
 //!    for occlusion rays, or when the list was exhausted. Otherwise it advances `t_cur = max(t_exit_last, next_up(t_cur))` (the
 //!    guard: a re-traversal can recompute an exit a ULP smaller and would otherwise loop) and

@@ -10,7 +10,7 @@
 //! 4. [`shadow`] — `shadow_rays` light samples per vertex, their occlusion as a bit mask;
 //! 5. [`shade`] — emission (MIS-weighted) and the unoccluded direct light;
 //! 6. [`materials`] — BSDF sampling of the continuation ray, Russian roulette, termination;
-//! 7. [`save`] — each pixel adds its paths into its odd/even sums; the tile's `max_diff`.
+//! 7. [`save_tile`] — each pixel adds its paths into its odd/even sums; the tile's `max_diff`.
 
 pub mod cache_stages;
 pub mod path;

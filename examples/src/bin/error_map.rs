@@ -20,7 +20,7 @@
 //!
 //! `--second IMAGE2.exr` is another render of the same setup with independent seeds. Then the
 //! relMSE of image2 and of the difference image − image2 (normalised by the reference, as relMSE
-//! is) are printed too: with independent renders E[diff] = 2 · noise, so noise ≈ diff / 2 and
+//! is) are printed too: with independent renders E(diff) = 2 · noise, so noise ≈ diff / 2 and
 //! what is left of relMSE is squared bias. (This needs a reference independent of both
 //! renders: if the reference was made from them, the split is meaningless.)
 //!
