@@ -199,6 +199,10 @@ fn gather_matches_the_cpu_gather() {
         cpu.counters().unwrap().rays - r0.0,
         gpu.counters().unwrap().rays - r0.1,
     );
+    // The comparison covers the fused gather wherever the device can run it.
+    if gpu.limits().max_storage_buffers_per_shader_stage >= 10 {
+        assert!(gpu.uses_fused_tail() && !gpu_small.uses_fused_tail());
+    }
     assert!(
         gs == gs_small,
         "gpu gather depends on the batch size or on the fused tail"
