@@ -171,3 +171,130 @@ pub trait Device {
         mode: TraversalMode,
     ) -> Result<(), Self::Error>;
 }
+
+/// The calls a [`Watched`] device reports: those of the hybrid cache phase, and `trace`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WatchedCall {
+    /// [`Device::gbuffer`].
+    GBuffer,
+    /// [`Device::gather`].
+    Gather,
+    /// [`Device::trace`].
+    Trace,
+    /// [`Device::upload_cache`].
+    UploadCache,
+}
+
+/// What a [`Watched`] device tells around each [`WatchedCall`] (for timing or instrumenting a
+/// device without writing out the whole [`Device`] trait).
+pub trait CallWatcher {
+    /// Before `call`, with its size: G-buffer texels, gather samples, rays, or 0 for the upload.
+    fn before(&mut self, call: WatchedCall, items: usize);
+    /// After `call` returned (successfully or not).
+    fn after(&mut self, call: WatchedCall) {
+        let _ = call;
+    }
+}
+
+/// `inner` with every call forwarded unchanged, and the [`WatchedCall`]s reported to `watcher`.
+pub struct Watched<D, W> {
+    /// The device doing the work.
+    pub inner: D,
+    /// Who hears about the watched calls.
+    pub watcher: W,
+}
+
+impl<D: Device, W: CallWatcher> Watched<D, W> {
+    fn watch<T>(&mut self, call: WatchedCall, items: usize, f: impl FnOnce(&mut D) -> T) -> T {
+        self.watcher.before(call, items);
+        let r = f(&mut self.inner);
+        self.watcher.after(call);
+        r
+    }
+}
+
+impl<D: Device, W: CallWatcher> Device for Watched<D, W> {
+    type Error = D::Error;
+    fn info(&self) -> DeviceInfo {
+        self.inner.info()
+    }
+    fn load_scene(&mut self, scene: &PreparedScene) -> Result<(), Self::Error> {
+        self.inner.load_scene(scene)
+    }
+    fn begin_frame(
+        &mut self,
+        frame: &FrameParams,
+        camera: &CameraFrame,
+        slots: usize,
+    ) -> Result<(), Self::Error> {
+        self.inner.begin_frame(frame, camera, slots)
+    }
+    fn begin_pass(&mut self, frame: &FrameParams, tiles: &[TileRecord]) -> Result<(), Self::Error> {
+        self.inner.begin_pass(frame, tiles)
+    }
+    fn generate_rays(&mut self) -> Result<(), Self::Error> {
+        self.inner.generate_rays()
+    }
+    fn traverse(&mut self) -> Result<(), Self::Error> {
+        self.inner.traverse()
+    }
+    fn intersect(&mut self) -> Result<u32, Self::Error> {
+        self.inner.intersect()
+    }
+    fn traverse_intersect(&mut self) -> Result<(), Self::Error> {
+        self.inner.traverse_intersect()
+    }
+    fn shadow(&mut self) -> Result<(), Self::Error> {
+        self.inner.shadow()
+    }
+    fn shade(&mut self) -> Result<(), Self::Error> {
+        self.inner.shade()
+    }
+    fn materials(&mut self) -> Result<(), Self::Error> {
+        self.inner.materials()
+    }
+    fn alive_paths(&mut self) -> Result<u32, Self::Error> {
+        self.inner.alive_paths()
+    }
+    fn save(&mut self) -> Result<(), Self::Error> {
+        self.inner.save()
+    }
+    fn run_bounces(&mut self, bounces: u32, traversal: TraversalMode) -> Result<(), Self::Error> {
+        self.inner.run_bounces(bounces, traversal)
+    }
+    fn read_tiles(&mut self, out: &mut [TileRecord]) -> Result<(), Self::Error> {
+        self.inner.read_tiles(out)
+    }
+    fn read_film(&mut self, out: &mut [FilmPixel]) -> Result<(), Self::Error> {
+        self.inner.read_film(out)
+    }
+    fn counters(&mut self) -> Result<DeviceCounters, Self::Error> {
+        self.inner.counters()
+    }
+    fn gbuffer(&mut self, out: &mut [GBufferTexel]) -> Result<(), Self::Error> {
+        self.watch(WatchedCall::GBuffer, out.len(), |d| d.gbuffer(out))
+    }
+    fn gather(
+        &mut self,
+        points: &[CachePoint],
+        strat: &Stratification,
+        out: &mut [GatherSample],
+    ) -> Result<(), Self::Error> {
+        self.watch(WatchedCall::Gather, out.len(), |d| {
+            d.gather(points, strat, out)
+        })
+    }
+    fn upload_cache(&mut self, cache: &IrradianceCache) -> Result<(), Self::Error> {
+        self.watch(WatchedCall::UploadCache, 0, |d| d.upload_cache(cache))
+    }
+    fn trace(
+        &mut self,
+        rays: &[Ray],
+        hits: &mut [Hit],
+        mode: TraversalMode,
+    ) -> Result<(), Self::Error> {
+        self.watch(WatchedCall::Trace, rays.len(), |d| {
+            d.trace(rays, hits, mode)
+        })
+    }
+}

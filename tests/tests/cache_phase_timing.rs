@@ -2,7 +2,7 @@
 //! `cache_*_s`): measured with the host's clock, never negative, each charged to its own step
 //! (their sum is at most `cache_s`), handed to `Host::on_cache` once, and 0 in pt mode.
 //!
-//! The clock is fake and shared by the host and a wrapper around the CPU device: every reading
+//! The clock is fake and shared by the host and a watcher of the CPU device's calls: every reading
 //! advances it by one tick (1 µs), so each timed step lasts at least a tick, and the device's
 //! G-buffer, gather and upload calls advance it by 1 s, 10 s per call and 100 s. A step timed
 //! over the wrong interval (a gather counted as record building, say) shows up as seconds where
@@ -13,15 +13,9 @@ use std::rc::Rc;
 
 use candela_core::accel::KdParams;
 
-use candela_core::convergence::{FilmPixel, TileRecord};
-use candela_core::device::{Device, DeviceCounters, DeviceInfo, TraversalMode};
+use candela_core::device::{CallWatcher, Device, Watched, WatchedCall};
 use candela_core::driver::{self, CacheReport, Host, RenderMode, RenderSettings, RenderStats};
-use candela_core::geometry::{Hit, Ray};
-use candela_core::integrator::FrameParams;
-use candela_core::irradiance::{
-    CachePoint, GBufferTexel, GatherSample, IrradianceCache, Stratification,
-};
-use candela_core::scene::{CameraFrame, PreparedScene};
+use candela_core::scene::PreparedScene;
 use candela_cpu::CpuDevice;
 
 const TICK: f64 = 1e-6;
@@ -46,102 +40,24 @@ impl Host for FakeClockHost {
     }
 }
 
-/// The CPU device, advancing the shared clock in its cache-phase calls.
-struct SlowCacheDevice {
-    inner: CpuDevice,
+/// Advances the shared clock in the CPU device's cache-phase calls (wrapped in [`Watched`]).
+struct SlowCache {
     clock: Rc<Cell<f64>>,
     gathers: u32,
 }
 
-impl SlowCacheDevice {
-    fn advance(&self, s: f64) {
+impl CallWatcher for SlowCache {
+    fn before(&mut self, call: WatchedCall, _items: usize) {
+        let s = match call {
+            WatchedCall::GBuffer => GBUFFER,
+            WatchedCall::Gather => {
+                self.gathers += 1;
+                GATHER
+            }
+            WatchedCall::UploadCache => UPLOAD,
+            WatchedCall::Trace => 0.0,
+        };
         self.clock.set(self.clock.get() + s);
-    }
-}
-
-impl Device for SlowCacheDevice {
-    type Error = <CpuDevice as Device>::Error;
-    fn info(&self) -> DeviceInfo {
-        self.inner.info()
-    }
-    fn load_scene(&mut self, scene: &PreparedScene) -> Result<(), Self::Error> {
-        self.inner.load_scene(scene)
-    }
-    fn begin_frame(
-        &mut self,
-        frame: &FrameParams,
-        camera: &CameraFrame,
-        slots: usize,
-    ) -> Result<(), Self::Error> {
-        self.inner.begin_frame(frame, camera, slots)
-    }
-    fn begin_pass(&mut self, frame: &FrameParams, tiles: &[TileRecord]) -> Result<(), Self::Error> {
-        self.inner.begin_pass(frame, tiles)
-    }
-    fn generate_rays(&mut self) -> Result<(), Self::Error> {
-        self.inner.generate_rays()
-    }
-    fn traverse(&mut self) -> Result<(), Self::Error> {
-        self.inner.traverse()
-    }
-    fn intersect(&mut self) -> Result<u32, Self::Error> {
-        self.inner.intersect()
-    }
-    fn traverse_intersect(&mut self) -> Result<(), Self::Error> {
-        self.inner.traverse_intersect()
-    }
-    fn shadow(&mut self) -> Result<(), Self::Error> {
-        self.inner.shadow()
-    }
-    fn shade(&mut self) -> Result<(), Self::Error> {
-        self.inner.shade()
-    }
-    fn materials(&mut self) -> Result<(), Self::Error> {
-        self.inner.materials()
-    }
-    fn alive_paths(&mut self) -> Result<u32, Self::Error> {
-        self.inner.alive_paths()
-    }
-    fn save(&mut self) -> Result<(), Self::Error> {
-        self.inner.save()
-    }
-    fn run_bounces(&mut self, bounces: u32, traversal: TraversalMode) -> Result<(), Self::Error> {
-        self.inner.run_bounces(bounces, traversal)
-    }
-    fn read_tiles(&mut self, out: &mut [TileRecord]) -> Result<(), Self::Error> {
-        self.inner.read_tiles(out)
-    }
-    fn read_film(&mut self, out: &mut [FilmPixel]) -> Result<(), Self::Error> {
-        self.inner.read_film(out)
-    }
-    fn counters(&mut self) -> Result<DeviceCounters, Self::Error> {
-        self.inner.counters()
-    }
-    fn gbuffer(&mut self, out: &mut [GBufferTexel]) -> Result<(), Self::Error> {
-        self.advance(GBUFFER);
-        self.inner.gbuffer(out)
-    }
-    fn gather(
-        &mut self,
-        points: &[CachePoint],
-        strat: &Stratification,
-        out: &mut [GatherSample],
-    ) -> Result<(), Self::Error> {
-        self.gathers += 1;
-        self.advance(GATHER);
-        self.inner.gather(points, strat, out)
-    }
-    fn upload_cache(&mut self, cache: &IrradianceCache) -> Result<(), Self::Error> {
-        self.advance(UPLOAD);
-        self.inner.upload_cache(cache)
-    }
-    fn trace(
-        &mut self,
-        rays: &[Ray],
-        hits: &mut [Hit],
-        mode: TraversalMode,
-    ) -> Result<(), Self::Error> {
-        self.inner.trace(rays, hits, mode)
     }
 }
 
@@ -150,10 +66,12 @@ fn render(mode: RenderMode) -> (RenderStats, FakeClockHost, u32) {
     let loaded = candela_io::builtin_scene();
     let scene = PreparedScene::new(&loaded.scene, &KdParams::default()).unwrap();
     let clock = Rc::new(Cell::new(0.0));
-    let mut dev = SlowCacheDevice {
+    let mut dev = Watched {
         inner: CpuDevice::new(2),
-        clock: clock.clone(),
-        gathers: 0,
+        watcher: SlowCache {
+            clock: clock.clone(),
+            gathers: 0,
+        },
     };
     dev.load_scene(&scene).unwrap();
     let settings = RenderSettings {
@@ -170,7 +88,7 @@ fn render(mode: RenderMode) -> (RenderStats, FakeClockHost, u32) {
         cache_reports: Vec::new(),
     };
     let (_, stats) = driver::render(&mut dev, &scene, &settings, &mut host).unwrap();
-    (stats, host, dev.gathers)
+    (stats, host, dev.watcher.gathers)
 }
 
 fn steps(s: &RenderStats) -> [(&'static str, f64); 6] {

@@ -17,15 +17,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use candela_core::accel::KdParams;
-use candela_core::convergence::{FilmPixel, TileRecord};
-use candela_core::device::{Device, DeviceCounters, DeviceInfo, TraversalMode};
+use candela_core::device::{CallWatcher, Device, Watched, WatchedCall};
 use candela_core::driver::{self, CacheReport, CacheSettings, Host, RenderMode, RenderSettings};
-use candela_core::geometry::{Hit, Ray};
-use candela_core::integrator::FrameParams;
-use candela_core::irradiance::{
-    CachePoint, GBufferTexel, GatherSample, IrradianceCache, RefineParams, Stratification,
-};
-use candela_core::scene::{CameraFrame, PreparedScene};
+use candela_core::irradiance::RefineParams;
+use candela_core::scene::PreparedScene;
 use candela_wgpu::WgpuDevice;
 
 struct Args {
@@ -80,123 +75,38 @@ struct CallTime {
     rays: u64,
 }
 
-/// A device that forwards every call to `inner` and times the cache phase's calls.
-struct Timed<'a> {
-    inner: &'a mut WgpuDevice,
+/// Times the cache phase's device calls (the watcher of a [`Watched`] device).
+#[derive(Default)]
+struct CallTimes {
     gbuffer: CallTime,
     gather: CallTime,
     trace: CallTime,
     upload: CallTime,
+    started: Option<Instant>,
 }
 
-impl<'a> Timed<'a> {
-    fn new(inner: &'a mut WgpuDevice) -> Self {
-        Timed {
-            inner,
-            gbuffer: CallTime::default(),
-            gather: CallTime::default(),
-            trace: CallTime::default(),
-            upload: CallTime::default(),
+impl CallTimes {
+    fn slot(&mut self, call: WatchedCall) -> &mut CallTime {
+        match call {
+            WatchedCall::GBuffer => &mut self.gbuffer,
+            WatchedCall::Gather => &mut self.gather,
+            WatchedCall::Trace => &mut self.trace,
+            WatchedCall::UploadCache => &mut self.upload,
         }
     }
 }
 
-fn timed<T>(slot: &mut CallTime, rays: u64, f: impl FnOnce() -> T) -> T {
-    let t = Instant::now();
-    let r = f();
-    slot.calls += 1;
-    slot.seconds += t.elapsed().as_secs_f64();
-    slot.rays += rays;
-    r
-}
-
-impl Device for Timed<'_> {
-    type Error = candela_wgpu::WgpuError;
-    fn info(&self) -> DeviceInfo {
-        self.inner.info()
+impl CallWatcher for CallTimes {
+    fn before(&mut self, call: WatchedCall, items: usize) {
+        let slot = self.slot(call);
+        slot.calls += 1;
+        slot.rays += items as u64;
+        self.started = Some(Instant::now());
     }
-    fn load_scene(&mut self, scene: &PreparedScene) -> Result<(), Self::Error> {
-        self.inner.load_scene(scene)
-    }
-    fn begin_frame(
-        &mut self,
-        frame: &FrameParams,
-        camera: &CameraFrame,
-        slots: usize,
-    ) -> Result<(), Self::Error> {
-        self.inner.begin_frame(frame, camera, slots)
-    }
-    fn begin_pass(&mut self, frame: &FrameParams, tiles: &[TileRecord]) -> Result<(), Self::Error> {
-        self.inner.begin_pass(frame, tiles)
-    }
-    fn generate_rays(&mut self) -> Result<(), Self::Error> {
-        self.inner.generate_rays()
-    }
-    fn traverse(&mut self) -> Result<(), Self::Error> {
-        self.inner.traverse()
-    }
-    fn intersect(&mut self) -> Result<u32, Self::Error> {
-        self.inner.intersect()
-    }
-    fn traverse_intersect(&mut self) -> Result<(), Self::Error> {
-        self.inner.traverse_intersect()
-    }
-    fn shadow(&mut self) -> Result<(), Self::Error> {
-        self.inner.shadow()
-    }
-    fn shade(&mut self) -> Result<(), Self::Error> {
-        self.inner.shade()
-    }
-    fn materials(&mut self) -> Result<(), Self::Error> {
-        self.inner.materials()
-    }
-    fn alive_paths(&mut self) -> Result<u32, Self::Error> {
-        self.inner.alive_paths()
-    }
-    fn save(&mut self) -> Result<(), Self::Error> {
-        self.inner.save()
-    }
-    fn run_bounces(&mut self, bounces: u32, traversal: TraversalMode) -> Result<(), Self::Error> {
-        self.inner.run_bounces(bounces, traversal)
-    }
-    fn read_tiles(&mut self, out: &mut [TileRecord]) -> Result<(), Self::Error> {
-        self.inner.read_tiles(out)
-    }
-    fn read_film(&mut self, out: &mut [FilmPixel]) -> Result<(), Self::Error> {
-        self.inner.read_film(out)
-    }
-    fn counters(&mut self) -> Result<DeviceCounters, Self::Error> {
-        self.inner.counters()
-    }
-    fn gbuffer(&mut self, out: &mut [GBufferTexel]) -> Result<(), Self::Error> {
-        let inner = &mut *self.inner;
-        timed(&mut self.gbuffer, out.len() as u64, || inner.gbuffer(out))
-    }
-    fn gather(
-        &mut self,
-        points: &[CachePoint],
-        strat: &Stratification,
-        out: &mut [GatherSample],
-    ) -> Result<(), Self::Error> {
-        let inner = &mut *self.inner;
-        timed(&mut self.gather, out.len() as u64, || {
-            inner.gather(points, strat, out)
-        })
-    }
-    fn upload_cache(&mut self, cache: &IrradianceCache) -> Result<(), Self::Error> {
-        let inner = &mut *self.inner;
-        timed(&mut self.upload, 0, || inner.upload_cache(cache))
-    }
-    fn trace(
-        &mut self,
-        rays: &[Ray],
-        hits: &mut [Hit],
-        mode: TraversalMode,
-    ) -> Result<(), Self::Error> {
-        let inner = &mut *self.inner;
-        timed(&mut self.trace, rays.len() as u64, || {
-            inner.trace(rays, hits, mode)
-        })
+    fn after(&mut self, call: WatchedCall) {
+        if let Some(t) = self.started.take() {
+            self.slot(call).seconds += t.elapsed().as_secs_f64();
+        }
     }
 }
 
@@ -225,12 +135,16 @@ struct Run {
     upload: CallTime,
 }
 
+/// (The device goes into the watching wrapper and comes back with the run.)
 fn run_once(
-    dev: &mut WgpuDevice,
+    dev: WgpuDevice,
     scene: &PreparedScene,
     settings: &RenderSettings,
-) -> Result<Run, String> {
-    let mut timed = Timed::new(dev);
+) -> Result<(WgpuDevice, Run), String> {
+    let mut timed = Watched {
+        inner: dev,
+        watcher: CallTimes::default(),
+    };
     let mut host = Clock {
         start: Instant::now(),
         report: RefCell::new(None),
@@ -240,14 +154,16 @@ fn run_once(
         .report
         .into_inner()
         .ok_or("the render ran no cache phase")?;
-    Ok(Run {
+    let t = timed.watcher;
+    let run = Run {
         cache_s,
         report,
-        gbuffer: timed.gbuffer,
-        gather: timed.gather,
-        trace: timed.trace,
-        upload: timed.upload,
-    })
+        gbuffer: t.gbuffer,
+        gather: t.gather,
+        trace: t.trace,
+        upload: t.upload,
+    };
+    Ok((timed.inner, run))
 }
 
 fn main() {
@@ -284,10 +200,12 @@ fn run() -> Result<(), String> {
             ..RenderSettings::default()
         };
         // Warm-up (pipeline creation), then the timed runs; the median cache phase counts.
-        run_once(&mut dev, &scene, &settings)?;
+        dev = run_once(dev, &scene, &settings)?.0;
         let mut runs = Vec::new();
         for _ in 0..a.runs {
-            runs.push(run_once(&mut dev, &scene, &settings)?);
+            let (d, run) = run_once(dev, &scene, &settings)?;
+            dev = d;
+            runs.push(run);
         }
         runs.sort_by(|x, y| x.cache_s.total_cmp(&y.cache_s));
         let r = &runs[runs.len() / 2];
@@ -326,7 +244,7 @@ fn run() -> Result<(), String> {
         // its wall time meaningless).
         if dev.set_profiling(true).is_ok() {
             dev.reset_kernel_times();
-            run_once(&mut dev, &scene, &settings)?;
+            dev = run_once(dev, &scene, &settings)?.0;
             let mut times = dev.kernel_times();
             dev.set_profiling(false).map_err(|e| e.to_string())?;
             times.sort_by(|x, y| y.1.seconds.total_cmp(&x.1.seconds));
