@@ -156,49 +156,8 @@ impl Gpu {
         staging: &wgpu::Buffer,
         index: wgpu::SubmissionIndex,
     ) -> Result<Vec<u8>, WgpuError> {
-        let mut data = vec![0u8; staging.size() as usize];
-        self.map_read_into(staging, index, &mut data)?;
-        Ok(data)
-    }
-
-    /// Copies `dst.len()` bytes at `offset` of `src` straight into `dst` through `staging`, a
-    /// reusable `MAP_READ | COPY_DST` buffer at least that large (waits for the GPU). For large
-    /// repeated read-backs: no staging allocation and no intermediate copy.
-    pub fn read_into(
-        &self,
-        src: &wgpu::Buffer,
-        offset: u64,
-        staging: &wgpu::Buffer,
-        dst: &mut [u8],
-    ) -> Result<(), WgpuError> {
-        let size = dst.len() as u64;
-        if size == 0 {
-            return Ok(());
-        }
-        if staging.size() < size {
-            return Err(WgpuError::SizeMismatch("read-back staging buffer"));
-        }
-        let mut enc = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("readback"),
-            });
-        enc.copy_buffer_to_buffer(src, offset, staging, 0, size);
-        let index = self.queue.submit([enc.finish()]);
-        self.map_read_into(staging, index, dst)
-    }
-
-    /// Maps the first `dst.len()` bytes of `staging` (written by submission `index`), waiting
-    /// for that submission only, copies them into `dst` and unmaps.
-    pub fn map_read_into(
-        &self,
-        staging: &wgpu::Buffer,
-        index: wgpu::SubmissionIndex,
-        dst: &mut [u8],
-    ) -> Result<(), WgpuError> {
-        let size = dst.len() as u64;
         let (tx, rx) = std::sync::mpsc::channel();
-        staging.map_async(wgpu::MapMode::Read, ..size, move |r| {
+        staging.map_async(wgpu::MapMode::Read, .., move |r| {
             let _ = tx.send(r);
         });
         self.device
@@ -212,14 +171,13 @@ impl Gpu {
             Ok(Err(e)) => return Err(WgpuError::Device(format!("map failed: {e}"))),
             Err(_) => return Err(WgpuError::Device("map callback never ran".into())),
         }
-        dst.copy_from_slice(
-            &staging
-                .slice(..size)
-                .get_mapped_range()
-                .map_err(|e| WgpuError::Device(e.to_string()))?,
-        );
+        let data = staging
+            .slice(..)
+            .get_mapped_range()
+            .map_err(|e| WgpuError::Device(e.to_string()))?
+            .to_vec();
         staging.unmap();
-        Ok(())
+        Ok(data)
     }
 
     /// Waits until the queue is idle.

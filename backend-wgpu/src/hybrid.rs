@@ -77,9 +77,6 @@ pub(crate) struct Hybrid {
     points: Option<Sized>,
     /// Gather samples or probe answers (binding 23), vec4s.
     samples: Option<Sized>,
-    /// Read-back staging buffer of the gather samples (reused across batches: a batch reads
-    /// back up to 64 MB).
-    samples_staging: Option<wgpu::Buffer>,
     /// The uploaded cache (bindings 24–26).
     cache: Option<CacheBuffers>,
     /// Hybrid kernels whose bind groups in the frame's table use the current buffers.
@@ -363,21 +360,6 @@ impl WgpuDevice {
         // A batch touches at most batch / per + 2 points.
         self.ensure_points((batch / per.max(1) + 2) as u64)?;
         self.ensure_samples(batch as u64)?;
-        let staging_bytes = batch as u64 * 16;
-        if self
-            .hybrid
-            .samples_staging
-            .as_ref()
-            .is_none_or(|b| b.size() < staging_bytes)
-        {
-            self.hybrid.samples_staging =
-                Some(self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("gather read-back"),
-                    size: staging_bytes,
-                    usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                }));
-        }
         self.write_hybrid_params(&HybridParams::default())?;
         self.ensure_hybrid(&[
             Kernel::GatherGenerate,
@@ -419,8 +401,6 @@ impl WgpuDevice {
             // runs the rest with indirect dispatch, like `run_bounces` (pt shading: gather
             // paths never read the cache).
             let indirect = self.merged == MergedKernel::PerRay && self.bounce_chunk > 0;
-            // The first bounce too runs stages 4-6 fused where the pt loop does.
-            let fused = indirect && self.uses_fused_tail();
             for bounce in 0..params.max_depth {
                 if bounce == 1 && indirect {
                     self.bounces_indirect(params.max_depth - 1, Kernel::Shade)?;
@@ -434,16 +414,12 @@ impl WgpuDevice {
                 if bounce == 0 {
                     ops.push(Op::Run(Kernel::GatherFirstHit, alive));
                 }
-                if fused {
-                    ops.extend(WgpuDevice::tail_fused(alive));
-                } else {
-                    ops.extend([
-                        Op::Run(Kernel::Shadow, alive),
-                        Op::Run(Kernel::Shade, alive),
-                        Op::Run(Kernel::Materials, alive),
-                    ]);
-                    ops.extend(WgpuDevice::compaction(alive));
-                }
+                ops.extend([
+                    Op::Run(Kernel::Shadow, alive),
+                    Op::Run(Kernel::Shade, alive),
+                    Op::Run(Kernel::Materials, alive),
+                ]);
+                ops.extend(WgpuDevice::compaction(alive));
                 self.submit("gather bounce", &ops)?;
             }
             // `self.alive` bounds the survivors (the kernels read the exact count).
@@ -455,13 +431,8 @@ impl WgpuDevice {
                 ],
             )?;
             let buf = Self::sized(&self.hybrid.samples, "gather samples")?;
-            let staging = self
-                .hybrid
-                .samples_staging
-                .as_ref()
-                .ok_or(WgpuError::NotReady("gather staging"))?;
-            self.gpu
-                .read_into(buf, 0, staging, bytemuck::cast_slice_mut(samples))?;
+            let bytes = self.gpu.read(buf, 0, n as u64 * 16)?;
+            samples.copy_from_slice(bytemuck::cast_slice(&bytes));
             self.account_pass()?;
             self.rays += n as u64;
         }

@@ -653,17 +653,6 @@ impl WgpuDevice {
         Ok(u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]))
     }
 
-    /// Stages 4-6 and the compaction of `n` lanes as one `bounce_tail` (direct dispatch; the
-    /// fused twin of the separate kernels followed by [`WgpuDevice::compaction`]).
-    pub(crate) fn tail_fused(n: u32) -> [Op; 4] {
-        [
-            Op::Clear(ctrl::NEXT),
-            Op::Run(Kernel::BounceTail, n),
-            Op::Run(Kernel::CompactFinish, 1),
-            Op::Flip,
-        ]
-    }
-
     fn compaction(n: u32) -> [Op; 5] {
         [
             Op::Run(Kernel::CompactScan, n),

@@ -141,10 +141,8 @@ fn gbuffer_matches_the_cpu_gbuffer() {
 #[test]
 fn gather_matches_the_cpu_gather() {
     let Some(gpu) = device() else { return };
-    // 1792 lanes: a batch boundary falls inside a point's 128 rays; this device also runs
-    // stages 4-6 as separate kernels, the other one fused (`bounce_tail`, where allowed).
+    // 1792 lanes: a batch boundary falls inside a point's 128 rays.
     let mut gpu_small = gpu.with_max_paths(256 * 7);
-    gpu_small.set_fused_tail(false);
     let Some(mut gpu) = device() else { return };
     let scene = builtin();
     let s = settings(2);
@@ -199,7 +197,7 @@ fn gather_matches_the_cpu_gather() {
         cpu.counters().unwrap().rays - r0.0,
         gpu.counters().unwrap().rays - r0.1,
     );
-    // The comparison covers the fused gather wherever the device can run it.
+    // The comparison covers the fused bounce tail (bounces after the first) wherever the device can run it.
     if gpu.limits().max_storage_buffers_per_shader_stage >= 10 {
         assert!(gpu.uses_fused_tail() && !gpu_small.uses_fused_tail());
     }
