@@ -141,8 +141,10 @@ fn gbuffer_matches_the_cpu_gbuffer() {
 #[test]
 fn gather_matches_the_cpu_gather() {
     let Some(gpu) = device() else { return };
-    // 1792 lanes: a batch boundary falls inside a point's 128 rays.
+    // 1792 lanes: a batch boundary falls inside a point's 128 rays; this device also runs
+    // stages 4-6 as separate kernels, the other one fused (`bounce_tail`, where allowed).
     let mut gpu_small = gpu.with_max_paths(256 * 7);
+    gpu_small.set_fused_tail(false);
     let Some(mut gpu) = device() else { return };
     let scene = builtin();
     let s = settings(2);
