@@ -18,6 +18,7 @@
 //! ```
 
 pub mod parallel;
+pub use parallel::ThreadJoin;
 mod stages;
 mod wavefront;
 

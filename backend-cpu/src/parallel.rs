@@ -76,6 +76,59 @@ pub fn for_chunks2<A: Send, B: Send>(
     })
 }
 
+/// [`candela_core::parallel::Join`] through `std::thread::scope`, with at most `threads`
+/// threads busy at once: `a` gets a new thread while one is free, otherwise both run on the
+/// calling thread, one after the other. Hosts lend it to the kd-tree build
+/// ([`candela_core::accel::KdTree::build_with`]) and to the cache phase
+/// ([`candela_core::driver::Host::join`]).
+#[derive(Debug)]
+pub struct ThreadJoin {
+    threads: usize,
+    busy: std::sync::atomic::AtomicUsize,
+}
+
+impl ThreadJoin {
+    /// A join over `threads` threads (0: the machine's available parallelism).
+    pub fn new(threads: usize) -> ThreadJoin {
+        let threads = if threads == 0 {
+            default_threads()
+        } else {
+            threads
+        };
+        ThreadJoin {
+            threads,
+            busy: std::sync::atomic::AtomicUsize::new(1),
+        }
+    }
+}
+
+impl candela_core::parallel::Join for ThreadJoin {
+    fn join(&self, a: &mut (dyn FnMut() + Send), b: &mut (dyn FnMut() + Send)) {
+        use std::sync::atomic::Ordering;
+        let claimed = self
+            .busy
+            .fetch_update(Ordering::AcqRel, Ordering::Acquire, |n| {
+                (n < self.threads).then_some(n + 1)
+            })
+            .is_ok();
+        if claimed {
+            std::thread::scope(|s| {
+                s.spawn(|| {
+                    a();
+                    self.busy.fetch_sub(1, Ordering::AcqRel);
+                });
+                b();
+            });
+        } else {
+            a();
+            b();
+        }
+    }
+    fn threads(&self) -> usize {
+        self.threads
+    }
+}
+
 /// The machine's available parallelism (1 if unknown).
 pub fn default_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
@@ -96,5 +149,20 @@ mod tests {
         });
         assert_eq!(n, 10_000);
         assert!(v.iter().enumerate().all(|(i, &x)| x == i as u32));
+    }
+
+    #[test]
+    fn thread_join_runs_both_closures_on_up_to_its_threads() {
+        use candela_core::parallel::{fill_with, Join};
+        let join = ThreadJoin::new(3);
+        assert_eq!(join.threads(), 3);
+        let (mut a, mut b) = (0, 0);
+        join.join(&mut || a += 1, &mut || b += 2);
+        assert_eq!((a, b), (1, 2));
+        let mut v = vec![0u64; 5000];
+        fill_with(&join, &mut v, 7, &|i| (i as u64) * (i as u64));
+        assert!(v.iter().enumerate().all(|(i, &x)| x == (i * i) as u64));
+        // Every claimed thread was given back.
+        assert_eq!(join.busy.load(std::sync::atomic::Ordering::Relaxed), 1);
     }
 }

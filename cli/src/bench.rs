@@ -15,10 +15,12 @@ const DEFAULT_THRESHOLDS: [f32; 6] = [0.4, 0.2, 0.1, 0.05, 0.025, 0.0125];
 
 use candela_core::device::Device;
 use candela_core::driver::{
-    self, CacheSettings, ClockHost, RenderMode, RenderSettings, StopReason,
+    self, CacheSettings, ClockHost, Host, RenderMode, RenderSettings, StopReason,
 };
 use candela_core::irradiance::RefineParams;
 use candela_core::metrics;
+use candela_core::parallel::Join;
+use candela_cpu::ThreadJoin;
 
 use crate::args::{BenchArgs, Mode};
 use crate::scene_setup;
@@ -132,8 +134,13 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
                 s.max_spp = value as u32;
             }
             let t = std::time::Instant::now();
-            let (img, stats) = driver::render(&mut device, &setup.scene, &s, &mut ClockHost::new())
-                .map_err(|e| e.to_string())?;
+            let (img, stats) = driver::render(
+                &mut device,
+                &setup.scene,
+                &s,
+                &mut BenchHost::new(a.threads),
+            )
+            .map_err(|e| e.to_string())?;
             let time_s = t.elapsed().as_secs_f64();
             let err = metrics::compare(&img.pixels, &reference);
             eprintln!(
@@ -301,5 +308,30 @@ mod ladder_tests {
             ladder(&[0.5], &[2]),
             vec![("threshold", 0.5f32 as f64), ("spp", 2.0)]
         );
+    }
+}
+
+/// The bench's host: a clock, and threads for the cache phase's host-side steps (as the render
+/// command's host has).
+struct BenchHost {
+    clock: ClockHost,
+    join: ThreadJoin,
+}
+
+impl BenchHost {
+    fn new(threads: usize) -> BenchHost {
+        BenchHost {
+            clock: ClockHost::new(),
+            join: ThreadJoin::new(threads),
+        }
+    }
+}
+
+impl Host for BenchHost {
+    fn now(&self) -> f64 {
+        self.clock.now()
+    }
+    fn join(&self) -> &dyn Join {
+        &self.join
     }
 }

@@ -6,19 +6,23 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use candela_core::driver::{CacheReport, Control, Host, Image, PassReport};
+use candela_core::parallel::Join;
+use candela_cpu::ThreadJoin;
 
-/// The CLI's host: a wall clock, a progress line, and Ctrl-C.
+/// The CLI's host: a wall clock, a progress line, Ctrl-C, and threads for the cache phase's
+/// host-side steps.
 pub struct CliHost {
     start: Instant,
     interrupted: Arc<AtomicBool>,
     quiet: bool,
     tty: bool,
+    join: ThreadJoin,
 }
 
 impl CliHost {
     /// Installs the Ctrl-C handler (first Ctrl-C: finish the pass and write the image; second:
-    /// exit at once).
-    pub fn new(quiet: bool) -> CliHost {
+    /// exit at once). `threads` (0: all cores) run the cache phase's host-side steps.
+    pub fn new(quiet: bool, threads: usize) -> CliHost {
         let interrupted = Arc::new(AtomicBool::new(false));
         let flag = interrupted.clone();
         let _ = ctrlc::set_handler(move || {
@@ -32,6 +36,7 @@ impl CliHost {
             interrupted,
             quiet,
             tty: std::io::stderr().is_terminal(),
+            join: ThreadJoin::new(threads),
         }
     }
 
@@ -51,6 +56,10 @@ impl CliHost {
 impl Host for CliHost {
     fn now(&self) -> f64 {
         self.start.elapsed().as_secs_f64()
+    }
+
+    fn join(&self) -> &dyn Join {
+        &self.join
     }
 
     fn on_cache(&mut self, r: &CacheReport, cache_s: f64) {

@@ -78,7 +78,7 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
         },
         ..RenderSettings::default()
     };
-    let mut host = CliHost::new(a.quiet);
+    let mut host = CliHost::new(a.quiet, a.threads);
     let (image, stats) = driver::render(&mut device, &setup.scene, &settings, &mut host)
         .map_err(|e| e.to_string())?;
     host.finish();

@@ -19,6 +19,7 @@
 //! | [`device`] | the `Device` trait: the seven stages as batch operations |
 //! | [`driver`] | the render loop, generic over any `Device` |
 //! | [`metrics`] | relMSE, RMSE, MAE against a reference; box downsampling |
+//! | [`parallel`] | fork-join parallelism lent by the host ([`parallel::Join`]) for the kd build and the cache phase's host steps |
 //!
 //! A backend (`candela-cpu`, `candela-wgpu`) only executes stages; the driver here decides what
 //! runs, on which tiles, and when to stop.
@@ -39,6 +40,7 @@ pub mod integrator;
 pub mod irradiance;
 pub mod math;
 pub mod metrics;
+pub mod parallel;
 pub mod sampling;
 pub mod scene;
 pub mod tiles;

@@ -11,6 +11,7 @@
 //! | `bench_wgpu` | GPU ray-kernel Mrays/s, pt samples/s and time to error (benchmark) |
 //! | `bench_cache_lookup` | irradiance-cache lookup cost per structure (benchmark) |
 //! | `profile_cache` | where the hybrid mode's cache phase spends its time on the GPU (analysis) |
+//! | `bench_cache_host` | the cache phase's host-side steps, serial against threaded (benchmark) |
 //! | `error_map` | where an image's error against a reference comes from (analysis) |
 //! | `host_wgpu` | a host that already owns a `wgpu::Device` and `Queue` |
 //! | `downsample_exr` | box-downsampling an EXR by an integer factor (a reference at a smaller size) |

@@ -203,3 +203,34 @@ fn gather_paths_ignore_the_frames_shadow_ray_count() {
     );
     assert_eq!(rays_one, rays_four);
 }
+
+/// A host lending threads to the cache phase's host-side steps (records, neighbour clamping,
+/// lookup structures, coverage passes) gets the same cache, record for record, as a serial one.
+#[test]
+fn cache_phase_host_threads_change_nothing() {
+    use candela_core::driver::{build_cache_timed, Host, SilentHost};
+    use candela_core::parallel::Join;
+    use candela_cpu::ThreadJoin;
+
+    struct Threaded(ThreadJoin);
+    impl Host for Threaded {
+        fn now(&self) -> f64 {
+            0.0
+        }
+        fn join(&self) -> &dyn Join {
+            &self.0
+        }
+    }
+    let scene = scene();
+    let s = settings(RefineParams::default());
+    let build = |host: &dyn Host| {
+        let mut dev = CpuDevice::new(2);
+        begin(&mut dev, &scene, &s);
+        build_cache_timed(&mut dev, &scene, W, H, s.seed, &s.cache, host).unwrap()
+    };
+    let (serial, serial_report) = build(&SilentHost);
+    let (threaded, threaded_report) = build(&Threaded(ThreadJoin::new(4)));
+    assert!(serial_report.coverage_points > 0, "{serial_report:?}");
+    assert_eq!(serial_report, threaded_report);
+    assert_eq!(serial.records, threaded.records);
+}

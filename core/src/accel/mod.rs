@@ -110,16 +110,7 @@ impl Default for Aabb {
     }
 }
 
-/// Runs two closures, possibly at the same time, and returns when both have finished: the
-/// one thing a parallel build needs from its host. Core never spawns threads; a `std` caller
-/// implements this with `std::thread::scope` (or a thread pool). Each closure must be called
-/// exactly once.
-pub trait Join: Sync {
-    /// Runs `a` and `b` (in parallel or one after the other) and returns when both are done.
-    fn join(&self, a: &mut (dyn FnMut() + Send), b: &mut (dyn FnMut() + Send));
-    /// How many threads the host will use (sizes the number of parallel subtrees).
-    fn threads(&self) -> usize;
-}
+pub use crate::parallel::Join;
 
 /// Buckets of [`KdTree::leaf_histogram`]: leaves with 0..=15 triangles, then 16 or more.
 pub const LEAF_HISTOGRAM_BUCKETS: usize = 17;

@@ -10,10 +10,12 @@ use crate::device::{Device, TraversalMode};
 use crate::geometry::Hit;
 use crate::integrator::cache_stages::direct_probe;
 use crate::irradiance::{
-    build_record_in, clamp_neighbours, coverage_pass, place_points, relative_standard_error,
-    CachePoint, CacheRecord, GBufferTexel, GatherSample, InterpParams, IrradianceCache, LookupKind,
-    PlacementParams, RecordBasis, RecordParams, RefineParams, RoundMerge, Stratification,
+    build_record_in, clamp_neighbours_with, coverage_pass_with, place_points,
+    relative_standard_error, CachePoint, CacheRecord, GBufferTexel, GatherSample, InterpParams,
+    IrradianceCache, LookupKind, PlacementParams, RecordBasis, RecordParams, RefineParams,
+    RoundMerge, Stratification,
 };
+use crate::parallel::{fill_with, for_each_piece_mut, Join};
 use crate::scene::lights::luminance;
 use crate::scene::PreparedScene;
 
@@ -169,6 +171,39 @@ fn weighed_error(strat: &Stratification, first: &[GatherSample], y_direct: f32) 
     relative_standard_error(first, strat) * share
 }
 
+/// Adds the rounds of `sub` (pairs `(point, round)`, grouped by point in increasing point
+/// order, as [`gather_records`] lists them) to their points' merges, in parallel over the
+/// points through `join`; `samples` holds `rays` samples per pair.
+fn merge_rounds(
+    join: &dyn Join,
+    merges: &mut [RoundMerge],
+    sub: &[(usize, u32)],
+    samples: &[GatherSample],
+    rays: usize,
+) {
+    let (Some(&(lo, _)), Some(&(hi, _))) = (sub.first(), sub.last()) else {
+        return;
+    };
+    // starts[k]: the first pair of point lo + k (pairs of one point are consecutive).
+    let mut starts = vec![0usize; hi - lo + 2];
+    for &(i, _) in sub {
+        starts[i - lo + 1] += 1;
+    }
+    let mut total = 0;
+    for s in &mut starts {
+        total += *s;
+        *s = total;
+    }
+    for_each_piece_mut(join, &mut merges[lo..=hi], 16, &|off, piece| {
+        for (k, m) in piece.iter_mut().enumerate() {
+            let point = off + k;
+            for pair in starts[point]..starts[point + 1] {
+                m.add(&samples[pair * rays..(pair + 1) * rays]);
+            }
+        }
+    });
+}
+
 /// What [`gather_records`] needs besides the points.
 struct GatherJob<'a> {
     scene: &'a PreparedScene,
@@ -247,17 +282,14 @@ fn gather_records<D: Device, H: Host + ?Sized>(
             more.resize(pts.len() * rays, GatherSample::default());
             device.gather(&pts, strat, &mut more)?;
             report.gather_rays += more.len() as u64;
-            for (&(i, _), round) in sub.iter().zip(more.chunks_exact(rays)) {
-                merges[i].add(round);
-            }
+            merge_rounds(host.join(), &mut merges, sub, &more, rays);
         }
         let t1 = host.now();
-        records.extend(
-            chunk
-                .iter()
-                .zip(&merges)
-                .map(|(p, m)| build_record_in(&basis, p, &m.finish(), &s.record)),
-        );
+        let start = records.len();
+        records.resize(start + chunk.len(), CacheRecord::default());
+        fill_with(host.join(), &mut records[start..], 16, &|i| {
+            build_record_in(&basis, &chunk[i], &merges[i].finish(), &s.record)
+        });
         let t2 = host.now();
         report.gather_s += t1 - t0;
         report.records_s += t2 - t1;
@@ -310,21 +342,21 @@ pub fn build_cache_timed<D: Device, H: Host + ?Sized>(
     let mut next_stream = 0u32;
     let mut records = gather_records(device, host, &points, &job, &mut next_stream, &mut report)?;
     let t0 = host.now();
-    clamp_neighbours(&mut records);
-    let mut cache = IrradianceCache::new(records, s.interp);
+    clamp_neighbours_with(&mut records, host.join());
+    let mut cache = IrradianceCache::new_with(records, s.interp, host.join());
     cache.kind = s.lookup;
     report.records_s += host.now() - t0;
     report.points = points.len();
     for _ in 0..s.coverage_passes.min(2) {
         let t0 = host.now();
-        let extra = coverage_pass(&cache, &gbuf, width, height, &s.placement);
+        let extra = coverage_pass_with(&cache, &gbuf, width, height, &s.placement, host.join());
         report.coverage_s += host.now() - t0;
         if extra.is_empty() {
             break;
         }
         let more = gather_records(device, host, &extra, &job, &mut next_stream, &mut report)?;
         let t0 = host.now();
-        cache.extend(&more);
+        cache.extend_with(&more, host.join());
         report.records_s += host.now() - t0;
         report.coverage_points += extra.len();
     }

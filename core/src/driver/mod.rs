@@ -16,6 +16,7 @@ use crate::convergence::error::pixel_relmse_estimate;
 use crate::convergence::{FilmPixel, Schedule, ScheduleSettings, TileRecord};
 use crate::device::{Device, TraversalMode};
 use crate::integrator::{FrameParams, MODE_HYBRID, MODE_PT};
+use crate::parallel::{Join, Serial};
 use crate::scene::PreparedScene;
 use crate::tiles::{TileGrid, TileSize};
 
@@ -155,6 +156,12 @@ pub trait Host {
     /// it built and its step times (measured with [`Host::now`]).
     fn on_cache(&mut self, report: &CacheReport, cache_s: f64) {
         let _ = (report, cache_s);
+    }
+    /// The threads the host lends the cache phase's host-side steps (records, neighbour
+    /// clamping, lookup structures, coverage passes); results do not depend on it. Default:
+    /// none ([`Serial`]).
+    fn join(&self) -> &dyn Join {
+        &Serial
     }
 }
 

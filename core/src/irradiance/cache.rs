@@ -12,6 +12,7 @@ use super::interpolate::{BruteForce, CacheLookup, InterpParams};
 use super::octree::Octree;
 use super::placement::{CachePoint, PlacementParams, POINT_COVERAGE};
 use super::record::CacheRecord;
+use crate::parallel::{concat_jobs, Join, Serial};
 
 /// Which structure [`IrradianceCache::lookup`] uses. All three give identical results.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -45,8 +46,16 @@ pub struct IrradianceCache {
 impl IrradianceCache {
     /// Builds both structures over `records`.
     pub fn new(records: Vec<CacheRecord>, params: InterpParams) -> IrradianceCache {
-        let octree = Octree::build(&records, params.kappa);
-        let grid = HashGrid::build(&records, params.kappa);
+        IrradianceCache::new_with(records, params, &Serial)
+    }
+
+    /// [`IrradianceCache::new`], building the two structures at the same time through `join`.
+    pub fn new_with(
+        records: Vec<CacheRecord>,
+        params: InterpParams,
+        join: &dyn Join,
+    ) -> IrradianceCache {
+        let (octree, grid) = build_structures(&records, params.kappa, join);
         IrradianceCache {
             records,
             octree,
@@ -58,9 +67,14 @@ impl IrradianceCache {
 
     /// Appends `more` (e.g. the coverage pass's records) and rebuilds the structures.
     pub fn extend(&mut self, more: &[CacheRecord]) {
+        self.extend_with(more, &Serial);
+    }
+
+    /// [`IrradianceCache::extend`], rebuilding the two structures at the same time through
+    /// `join`.
+    pub fn extend_with(&mut self, more: &[CacheRecord], join: &dyn Join) {
         self.records.extend_from_slice(more);
-        self.octree = Octree::build(&self.records, self.params.kappa);
-        self.grid = HashGrid::build(&self.records, self.params.kappa);
+        (self.octree, self.grid) = build_structures(&self.records, self.params.kappa, join);
     }
 
     /// The structure `kind` names.
@@ -117,6 +131,23 @@ fn block_order(bw: u32, bh: u32) -> Vec<(u32, u32)> {
     order
 }
 
+/// The octree and the hash grid over `records`, built side by side through `join`.
+fn build_structures(records: &[CacheRecord], kappa: f32, join: &dyn Join) -> (Octree, HashGrid) {
+    let (mut octree, mut grid) = (None, None);
+    join.join(
+        &mut || octree = Some(Octree::build(records, kappa)),
+        &mut || grid = Some(HashGrid::build(records, kappa)),
+    );
+    match (octree, grid) {
+        (Some(o), Some(g)) => (o, g),
+        // A `Join` must run both closures; build here what one that did not left out.
+        (o, g) => (
+            o.unwrap_or_else(|| Octree::build(records, kappa)),
+            g.unwrap_or_else(|| HashGrid::build(records, kappa)),
+        ),
+    }
+}
+
 /// The coverage pass: finds the pixels of the G-buffer where `Σw < w_min` and returns new points
 /// there, at most one per `coverage_block_px²` block: the uncovered pixel nearest the block
 /// centre (ties: row-major order), preferring pixels away from discontinuities (a thin feature
@@ -135,13 +166,28 @@ pub fn coverage_pass(
     height: u32,
     p: &PlacementParams,
 ) -> Vec<CachePoint> {
+    coverage_pass_with(cache, gbuf, width, height, p, &Serial)
+}
+
+/// [`coverage_pass`] with the rows of blocks tested in parallel through `join` (the same points,
+/// in the same order).
+pub fn coverage_pass_with(
+    cache: &IrradianceCache,
+    gbuf: &[GBufferTexel],
+    width: u32,
+    height: u32,
+    p: &PlacementParams,
+    join: &dyn Join,
+) -> Vec<CachePoint> {
     let edges = p.edge_map(gbuf, width, height);
     let b = p.coverage_block_px.max(1);
-    // Visit orders per block size (at most four: full, right column, bottom row, corner).
-    let mut orders: Vec<BlockOrder> = Vec::new();
-    let mut out = Vec::new();
-    let mut hint = u32::MAX;
-    for by in (0..height).step_by(b as usize) {
+    let block_rows = height.div_ceil(b) as usize;
+    let row = |r: usize| -> Vec<CachePoint> {
+        let by = r as u32 * b;
+        // Visit orders per block size (at most two in a row: full and right column).
+        let mut orders: Vec<BlockOrder> = Vec::new();
+        let mut out = Vec::new();
+        let mut hint = u32::MAX;
         for bx in (0..width).step_by(b as usize) {
             let dims = ((bx + b).min(width) - bx, (by + b).min(height) - by);
             let k = match orders.iter().position(|o| o.0 == dims) {
@@ -173,8 +219,9 @@ pub fn coverage_pass(
                 ));
             }
         }
-    }
-    out
+        out
+    };
+    concat_jobs(join, block_rows, &row)
 }
 
 #[cfg(test)]

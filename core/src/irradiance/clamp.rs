@@ -18,11 +18,18 @@ use hashbrown::HashMap;
 
 use super::record::CacheRecord;
 use crate::math;
+use crate::parallel::{fill_with, Join, Serial};
 
 /// Applies neighbour clamping to `records[i].position[3]` (the validity radius `R_i`). It may
 /// take a radius below the record's `R⁻` (a neighbour's `R⁻` plus the distance bounds it).
 /// Call it before building the lookup structures.
 pub fn clamp_neighbours(records: &mut [CacheRecord]) {
+    clamp_neighbours_with(records, &Serial);
+}
+
+/// [`clamp_neighbours`] with the records' new radii computed in parallel through `join` (the
+/// same radii as the serial pass).
+pub fn clamp_neighbours_with(records: &mut [CacheRecord], join: &dyn Join) {
     let n = records.len();
     if n < 2 {
         return;
@@ -47,10 +54,10 @@ pub fn clamp_neighbours(records: &mut [CacheRecord]) {
         grid.entry(key(*p)).or_default().push(i as u32);
     }
     let mut new = old.clone();
-    for i in 0..n {
+    let clamped = |i: usize| -> f32 {
         let ri = old[i];
         if !(ri > 0.0) {
-            continue;
+            return ri;
         }
         let mut best = ri;
         let mut visit = |j: usize| {
@@ -76,8 +83,9 @@ pub fn clamp_neighbours(records: &mut [CacheRecord]) {
                 }
             }
         }
-        new[i] = best;
-    }
+        best
+    };
+    fill_with(join, &mut new, 256, &clamped);
     for (r, v) in records.iter_mut().zip(new) {
         r.position[3] = v;
     }

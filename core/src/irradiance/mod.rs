@@ -48,8 +48,8 @@ mod refine;
 mod stratify;
 
 pub use analytic::AnalyticScene;
-pub use cache::{coverage_pass, IrradianceCache, LookupKind};
-pub use clamp::clamp_neighbours;
+pub use cache::{coverage_pass, coverage_pass_with, IrradianceCache, LookupKind};
+pub use clamp::{clamp_neighbours, clamp_neighbours_with};
 pub use gbuffer::{
     footprint, raycast, raycast_gbuffer, AnalyticCamera, AnalyticShape, EdgeMap, GBufferTexel,
     EDGE_BORDER, EDGE_CREASE, EDGE_INVALID, EDGE_NONE, EDGE_SILHOUETTE,

@@ -27,9 +27,10 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use candela_core::accel::{Join, KdParams, KdTree};
+use candela_core::accel::{KdParams, KdTree};
 use candela_core::geometry::{Hit, Ray, TriVerts};
 use candela_core::scene::Scene;
+use candela_cpu::ThreadJoin;
 
 /// Scene folders, in report order.
 const SCENES: [&str; 6] = [
@@ -62,48 +63,6 @@ enum Kind {
 impl Kind {
     fn name(self) -> &'static str {
         ["primary", "bounce", "shadow"][self as usize]
-    }
-}
-
-/// [`Join`] through `std::thread::scope` with at most `threads` threads busy at once: `a` gets
-/// a new thread while one is free, otherwise both run here, one after the other.
-struct ScopeJoin {
-    threads: usize,
-    busy: AtomicUsize,
-}
-
-impl ScopeJoin {
-    fn new(threads: usize) -> ScopeJoin {
-        ScopeJoin {
-            threads,
-            busy: AtomicUsize::new(1),
-        }
-    }
-}
-
-impl Join for ScopeJoin {
-    fn join(&self, a: &mut (dyn FnMut() + Send), b: &mut (dyn FnMut() + Send)) {
-        let claimed = self
-            .busy
-            .fetch_update(Ordering::AcqRel, Ordering::Acquire, |n| {
-                (n < self.threads).then_some(n + 1)
-            })
-            .is_ok();
-        if claimed {
-            std::thread::scope(|s| {
-                s.spawn(|| {
-                    a();
-                    self.busy.fetch_sub(1, Ordering::AcqRel);
-                });
-                b();
-            });
-        } else {
-            a();
-            b();
-        }
-    }
-    fn threads(&self) -> usize {
-        self.threads
     }
 }
 
@@ -418,7 +377,7 @@ fn main() {
         let tris = triangles(&scene);
         let (best, tree) = best_of(|| KdTree::build(&tris, &args.params));
         let (best_2t, tree_2t) =
-            best_of(|| KdTree::build_with(&tris, &args.params, &ScopeJoin::new(2)));
+            best_of(|| KdTree::build_with(&tris, &args.params, &ThreadJoin::new(2)));
         assert!(
             tree.nodes == tree_2t.nodes && tree.leaf_tris == tree_2t.leaf_tris,
             "{name}: the parallel build differs"

@@ -9,7 +9,8 @@
 //!               [--gather-error E] [--gather-rounds N]
 //! ```
 //! Defaults: `/work/shared/scenes`, cornell-teapot and conference, 512×384 (the references'
-//! size), 3 timed runs after one warm-up (the median run is printed). Prints a table last.
+//! size), 3 timed runs after one warm-up (the median run is printed); the host-side steps use
+//! every core. Prints a table last.
 
 use std::cell::RefCell;
 use std::fmt::Write as _;
@@ -20,7 +21,9 @@ use candela_core::accel::KdParams;
 use candela_core::device::{CallWatcher, Device, Watched, WatchedCall};
 use candela_core::driver::{self, CacheReport, CacheSettings, Host, RenderMode, RenderSettings};
 use candela_core::irradiance::RefineParams;
+use candela_core::parallel::Join;
 use candela_core::scene::PreparedScene;
+use candela_cpu::ThreadJoin;
 use candela_wgpu::WgpuDevice;
 
 struct Args {
@@ -110,15 +113,19 @@ impl CallWatcher for CallTimes {
     }
 }
 
-/// A host with a clock that keeps the cache report.
+/// A host with a clock and all cores for the host-side steps, that keeps the cache report.
 struct Clock {
     start: Instant,
     report: RefCell<Option<(CacheReport, f64)>>,
+    join: ThreadJoin,
 }
 
 impl Host for Clock {
     fn now(&self) -> f64 {
         self.start.elapsed().as_secs_f64()
+    }
+    fn join(&self) -> &dyn Join {
+        &self.join
     }
     fn on_cache(&mut self, report: &CacheReport, cache_s: f64) {
         *self.report.borrow_mut() = Some((*report, cache_s));
@@ -148,6 +155,7 @@ fn run_once(
     let mut host = Clock {
         start: Instant::now(),
         report: RefCell::new(None),
+        join: ThreadJoin::new(0),
     };
     driver::render(&mut timed, scene, settings, &mut host).map_err(|e| e.to_string())?;
     let (report, cache_s) = host

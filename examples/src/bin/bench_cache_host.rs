@@ -1,0 +1,163 @@
+//! The cache phase's host-side steps, serial against threaded: record building, neighbour
+//! clamping, the two lookup structures, the edge map and one coverage pass, on the records of a
+//! real scene (G-buffer, quadtree placement and one 128-ray gather per point on the CPU
+//! backend). These steps run on the host whichever device gathers, so on a GPU they are most of
+//! the cache phase that is not tracing (BENCHMARKS.md §6).
+//!
+//! ```text
+//! bench_cache_host [SCENE.obj] [--width W --height H] [--threads N]
+//! ```
+//! Defaults: the built-in scene, 512×384, every core. Prints the best of 5 runs per step, in ms.
+
+use std::time::Instant;
+
+use candela_core::accel::KdParams;
+use candela_core::device::Device;
+use candela_core::driver::{frame_params, RenderMode, RenderSettings};
+use candela_core::irradiance::{
+    build_record_in, clamp_neighbours_with, coverage_pass_with, place_points, CacheRecord,
+    GBufferTexel, GatherSample, HashGrid, IrradianceCache, Octree, RecordBasis, RoundMerge,
+    Stratification,
+};
+use candela_core::parallel::{fill_with, Join, Serial};
+use candela_core::scene::PreparedScene;
+use candela_core::tiles::TileGrid;
+use candela_cpu::{CpuDevice, ThreadJoin};
+
+/// Best of `runs` wall times of `f`, in ms.
+fn best_ms(runs: usize, mut f: impl FnMut()) -> f64 {
+    (0..runs)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("bench_cache_host: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run() -> Result<(), String> {
+    let (mut obj, mut width, mut height, mut threads) = (None, 512u32, 384u32, 0usize);
+    let mut it = std::env::args().skip(1);
+    while let Some(a) = it.next() {
+        let mut num = |flag: &str| -> Result<u32, String> {
+            let v = it.next().ok_or(format!("{flag} needs a value"))?;
+            v.parse().map_err(|e| format!("{flag} {v}: {e}"))
+        };
+        match a.as_str() {
+            "--width" => width = num("--width")?.max(1),
+            "--height" => height = num("--height")?.max(1),
+            "--threads" => threads = num("--threads")? as usize,
+            "-h" | "--help" => {
+                println!("bench_cache_host [SCENE.obj] [--width W --height H] [--threads N]");
+                return Ok(());
+            }
+            _ if a.starts_with("--") => return Err(format!("unknown flag {a}")),
+            _ => obj = Some(a),
+        }
+    }
+    let (name, loaded) = match &obj {
+        Some(p) => (
+            p.clone(),
+            candela_io::load_obj(std::path::Path::new(p)).map_err(|e| format!("{p}: {e}"))?,
+        ),
+        None => (
+            "built-in cornell-teapot".into(),
+            candela_io::builtin_scene(),
+        ),
+    };
+    let scene =
+        PreparedScene::new(&loaded.scene, &KdParams::default()).map_err(|e| e.to_string())?;
+    let s = RenderSettings {
+        width,
+        height,
+        mode: RenderMode::Hybrid,
+        ..RenderSettings::default()
+    };
+    let mut dev = CpuDevice::new(threads);
+    dev.load_scene(&scene).map_err(|e| e.to_string())?;
+    let grid = TileGrid::new(width, height, s.tile_size);
+    let camera = scene.camera.frame(grid.width, grid.height);
+    dev.begin_frame(&frame_params(&scene, &s, &grid), &camera, grid.slot_count())
+        .map_err(|e| e.to_string())?;
+    let mut gbuf = vec![GBufferTexel::MISS; (width * height) as usize];
+    dev.gbuffer(&mut gbuf).map_err(|e| e.to_string())?;
+    let points = place_points(&gbuf, width, height, &s.cache.placement, s.seed);
+    let strat = Stratification::new(8, 16).ok_or("8 x 16 strata")?;
+    let rays = strat.rays() as usize;
+    let first: Vec<_> = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| p.with_gather_stream(i as u32))
+        .collect();
+    let mut samples = vec![GatherSample::default(); first.len() * rays];
+    dev.gather(&first, &strat, &mut samples)
+        .map_err(|e| e.to_string())?;
+    let merges: Vec<RoundMerge> = samples.chunks_exact(rays).map(RoundMerge::new).collect();
+    let basis = RecordBasis::new(&strat, &s.cache.record);
+
+    let threaded = ThreadJoin::new(threads);
+    println!(
+        "{name}, {width}x{height}: {} points, {rays} gather rays each; best of 5, ms (serial / {} threads)",
+        points.len(),
+        threaded.threads()
+    );
+    let joins: [&dyn Join; 2] = [&Serial, &threaded];
+    let mut rows: Vec<(&str, [f64; 2])> = Vec::new();
+    let mut time = |label: &'static str, f: &mut dyn FnMut(&dyn Join)| {
+        let mut t = [0.0; 2];
+        for (k, j) in joins.iter().enumerate() {
+            t[k] = best_ms(5, || f(*j));
+        }
+        rows.push((label, t));
+    };
+    let mut records = vec![CacheRecord::default(); points.len()];
+    time("records (merge + build_record_in)", &mut |j| {
+        fill_with(j, &mut records, 16, &|i| {
+            build_record_in(&basis, &first[i], &merges[i].finish(), &s.cache.record)
+        })
+    });
+    let unclamped = records.clone();
+    time("clamp_neighbours", &mut |j| {
+        records.clone_from(&unclamped);
+        clamp_neighbours_with(&mut records, j);
+    });
+    let kappa = s.cache.interp.kappa;
+    time("octree build", &mut |_| {
+        std::hint::black_box(Octree::build(&records, kappa));
+    });
+    time("hash grid build", &mut |_| {
+        std::hint::black_box(HashGrid::build(&records, kappa));
+    });
+    let mut cache = IrradianceCache::new(records.clone(), s.cache.interp);
+    time("IrradianceCache::new (both)", &mut |j| {
+        cache = IrradianceCache::new_with(records.clone(), s.cache.interp, j);
+    });
+    time("edge map", &mut |_| {
+        std::hint::black_box(s.cache.placement.edge_map(&gbuf, width, height));
+    });
+    let mut extra = 0;
+    time("coverage pass", &mut |j| {
+        extra = coverage_pass_with(&cache, &gbuf, width, height, &s.cache.placement, j).len();
+    });
+    for (label, [a, b]) in &rows {
+        println!("  {label:<36} {a:>8.2} {b:>8.2}  ({:.1}x)", a / b.max(1e-9));
+    }
+    let total: [f64; 2] = [0, 1].map(|k| {
+        rows.iter()
+            .filter(|r| !r.0.ends_with("build"))
+            .map(|r| r.1[k])
+            .sum()
+    });
+    println!(
+        "  {:<36} {:>8.2} {:>8.2}  (coverage pass found {extra} points)",
+        "sum (without the separate builds)", total[0], total[1]
+    );
+    Ok(())
+}
