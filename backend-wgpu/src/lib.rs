@@ -54,8 +54,8 @@ use frame::FrameBuffers;
 use gpu::Gpu;
 pub use profile::KernelTime;
 use profile::Profiler;
-pub use programs::KernelOptions;
 use programs::Programs;
+pub use programs::{KernelOptions, DEFAULT_STACK_CAP};
 use scene::SceneBuffers;
 
 /// Paths per pass by default (4096 tiles of 16×16 at one ray per pixel), lowered to what the
@@ -347,9 +347,9 @@ impl WgpuDevice {
         self.options.mailbox = on;
     }
 
-    /// Caps the traversal stack at `entries` per thread (`None`: the tree's depth bound, the
-    /// default); deeper walks restart (kd-restart) and find the same hits. The pipelines are
-    /// rebuilt at their next use.
+    /// Caps the traversal stack at `entries` per thread (`None`: the tree's depth bound; default
+    /// [`DEFAULT_STACK_CAP`]); deeper walks restart (kd-restart) and find the same hits. The
+    /// pipelines are rebuilt at their next use.
     pub fn set_stack_cap(&mut self, entries: Option<u32>) {
         self.options.stack_cap = entries;
     }

@@ -22,9 +22,15 @@ pub struct KernelOptions {
     pub mailbox: bool,
     /// At most this many traversal stack entries per thread (`None`: the tree's depth bound,
     /// which never overflows). A deeper walk falls back to kd-restart, which finds the same
-    /// hits; a smaller stack is less per-thread memory to zero and to cache.
+    /// hits; a smaller stack is less per-thread memory to zero and to cache. Default
+    /// [`DEFAULT_STACK_CAP`].
     pub stack_cap: Option<u32>,
 }
+
+/// The default traversal stack cap: 16 entries. Faster than the depth-bound stack on every
+/// ray set measured on the H100 (conference primary rays +1.9 %, cornell-teapot's 4-spp primary
+/// pass +38 %: BENCHMARKS.md §3, session 5); overflows restart (kd-restart) and keep the hits.
+pub const DEFAULT_STACK_CAP: u32 = 16;
 
 impl Default for KernelOptions {
     fn default() -> Self {
@@ -34,7 +40,7 @@ impl Default for KernelOptions {
             // Off: the same hits (the CPU has none), and 3x faster on the conference room
             // on the H100 (BENCHMARKS.md §3).
             mailbox: false,
-            stack_cap: None,
+            stack_cap: Some(DEFAULT_STACK_CAP),
         }
     }
 }

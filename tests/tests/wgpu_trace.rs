@@ -11,7 +11,7 @@ use candela_core::geometry::{Hit, Ray, TriVerts};
 use candela_core::scene::{Material, PreparedScene, Scene, Triangle};
 use candela_core::Vec3;
 use candela_cpu::CpuDevice;
-use candela_wgpu::{MergedKernel, WgpuDevice};
+use candela_wgpu::{MergedKernel, WgpuDevice, DEFAULT_STACK_CAP};
 use wgpu_common::{builtin, device, random_rays, read_rays, Rnd, TRAVERSALS};
 
 fn compare(name: &str, cpu: &[Hit], gpu: &[Hit]) {
@@ -56,13 +56,16 @@ fn check_all(name: &str, gpu: &mut WgpuDevice, scene: &PreparedScene, rays: &[Ra
         gpu.trace(rays, &mut hits, mode).unwrap();
         compare(&format!("{name}/{label}"), &cpu, &hits);
     }
-    // A 3-entry stack overflows on most walks; kd-restart must find the same hits.
+    // The loop above ran the default 16-entry stack; a 3-entry one overflows on most walks
+    // and a depth-bound one never does: kd-restart must find the same hits.
     gpu.set_merged_kernel(MergedKernel::PerRay);
-    gpu.set_stack_cap(Some(3));
-    let mut hits = vec![Hit::MISS; rays.len()];
-    gpu.trace(rays, &mut hits, TraversalMode::Merged).unwrap();
-    gpu.set_stack_cap(None);
-    compare(&format!("{name}/merged, stack 3"), &cpu, &hits);
+    for (cap, label) in [(Some(3), "stack 3"), (None, "depth-bound stack")] {
+        gpu.set_stack_cap(cap);
+        let mut hits = vec![Hit::MISS; rays.len()];
+        gpu.trace(rays, &mut hits, TraversalMode::Merged).unwrap();
+        compare(&format!("{name}/merged, {label}"), &cpu, &hits);
+    }
+    gpu.set_stack_cap(Some(DEFAULT_STACK_CAP));
 }
 
 /// A generated mesh: a bumpy grid of shared-vertex triangles plus random soup, so the tree has

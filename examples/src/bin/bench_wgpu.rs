@@ -28,7 +28,7 @@ use candela_core::Vec3;
 use candela_examples::ray_sets::{
     primary_rays, primary_rays_per_pixel, secondary_rays, SecondaryRays,
 };
-use candela_wgpu::{KernelTime, MergedKernel, WgpuDevice};
+use candela_wgpu::{KernelTime, MergedKernel, WgpuDevice, DEFAULT_STACK_CAP};
 
 struct Args {
     scenes: PathBuf,
@@ -40,7 +40,8 @@ struct Args {
     repeats: u32,
     /// Only the ray-kernel table (no pt throughput, lookups or time-to-error ladders).
     rays_only: bool,
-    /// Traversal stack cap for everything after the ray-kernel table (`set_stack_cap`).
+    /// Traversal stack cap for everything after the ray-kernel table (`set_stack_cap`; `None`:
+    /// the tree's depth bound).
     stack_cap: Option<u32>,
     throughput_spp: u32,
     names: Vec<String>,
@@ -56,7 +57,7 @@ fn parse() -> Result<Args, String> {
         budget: 120.0,
         repeats: 40,
         rays_only: false,
-        stack_cap: None,
+        stack_cap: Some(DEFAULT_STACK_CAP),
         throughput_spp: 64,
         names: Vec::new(),
     };
@@ -75,7 +76,7 @@ fn parse() -> Result<Args, String> {
             "--scene" => a.names.push(val()?),
             "--throughput-spp" => a.throughput_spp = num(val()?)?.max(1.0) as u32,
             "--rays-only" => a.rays_only = true,
-            "--stack-cap" => a.stack_cap = Some(num(val()?)?.max(1.0) as u32),
+            "--stack-cap" => a.stack_cap = Some(num(val()?)? as u32).filter(|&c| c > 0),
             "-h" | "--help" => {
                 println!("bench_wgpu [--scenes DIR] [--references DIR] [--out DIR] [--width W --height H] [--time-budget S] [--repeats N] [--throughput-spp N] [--rays-only] [--stack-cap N] [--scene NAME]...");
                 std::process::exit(0);
@@ -91,7 +92,7 @@ fn parse() -> Result<Args, String> {
 
 /// The ray-kernel table's columns: name, traversal mode, merged kernel. The name's suffix
 /// sets the variant's options (see the table's header line).
-const RAY_KERNELS: [(&str, TraversalMode, MergedKernel); 7] = [
+const RAY_KERNELS: [(&str, TraversalMode, MergedKernel); 6] = [
     ("split", TraversalMode::Split, MergedKernel::PerRay),
     ("merged", TraversalMode::Merged, MergedKernel::PerRay),
     (
@@ -100,16 +101,11 @@ const RAY_KERNELS: [(&str, TraversalMode, MergedKernel); 7] = [
         MergedKernel::Persistent,
     ),
     (
-        "merged+stack16",
+        "merged+fullstack",
         TraversalMode::Merged,
         MergedKernel::PerRay,
     ),
     ("merged-nolb", TraversalMode::Merged, MergedKernel::PerRay),
-    (
-        "merged-nolb+stack16",
-        TraversalMode::Merged,
-        MergedKernel::PerRay,
-    ),
     (
         "merged-unchecked",
         TraversalMode::Merged,
@@ -389,7 +385,11 @@ fn run() -> Result<(), String> {
         ] {
             for &(kernel, mode, mk) in &RAY_KERNELS {
                 dev.set_merged_kernel(mk);
-                dev.set_stack_cap(kernel.ends_with("+stack16").then_some(16));
+                dev.set_stack_cap(if kernel.ends_with("+fullstack") {
+                    None
+                } else {
+                    DEFAULT_STACK_CAP.into()
+                });
                 // SAFETY: the scene comes straight from PreparedScene::new.
                 #[allow(unsafe_code)]
                 unsafe {
@@ -508,7 +508,7 @@ fn run() -> Result<(), String> {
         std::fs::write(&p, body).map_err(|e| format!("{}: {e}", p.display()))?;
     }
     let kernels: Vec<&str> = RAY_KERNELS.iter().map(|k| k.0).collect();
-    println!("adapter: {adapter}; Mrays/s by kernel ({}; nolb = without wgpu's loop bounding, unchecked = without any shader runtime checks, stack16 = a 16-entry traversal stack); primary4 = 4 rays per pixel, one primary pass of a 4-spp render; shadow rays any-hit; pt at {}x{}, depth 32; times in s (n/r = not reached in the budget)", kernels.join("/"), a.width, a.height);
+    println!("adapter: {adapter}; Mrays/s by kernel ({}; nolb = without wgpu's loop bounding, unchecked = without any shader runtime checks, merged = the renderer's default kernel (16-entry traversal stack), fullstack = a stack as deep as the tree); primary4 = 4 rays per pixel, one primary pass of a 4-spp render; shadow rays any-hit; pt at {}x{}, depth 32; times in s (n/r = not reached in the budget)", kernels.join("/"), a.width, a.height);
     let k = RAY_KERNELS.len();
     let w = 7 * k;
     println!(
