@@ -318,24 +318,23 @@ impl WgpuDevice {
         self.options.runtime_checks = true;
     }
 
-    /// Compiles the kernels without wgpu's loop bounding (the bounds checks stay) from the next
-    /// frame on; [`WgpuDevice::enable_loop_bounding`] undoes it. Loop bounding adds a counter
-    /// to every loop of every kernel, the traversal's inner loop included.
-    ///
-    /// # Safety
-    /// Every loop of the kernels must terminate. They do on a scene from
-    /// [`PreparedScene::new`]: its kd-tree's children come after their parent, so a descent
-    /// ends at a leaf, and each walk pops a finite stack or restarts at a strictly larger
-    /// `t`. A hand-made tree with a cycle would make a walk loop forever, which without
-    /// bounding is undefined behaviour for the shader compiler; `load_scene` refuses such trees
-    /// ([`candela_core::accel::KdTree::check_structure`]), but the other tables (lights,
-    /// materials) are trusted as with [`WgpuDevice::disable_runtime_checks`].
-    #[allow(unsafe_code)] // see programs.rs
-    pub unsafe fn disable_loop_bounding(&mut self) {
+    /// Compiles the kernels without wgpu's loop bounding (the default; the bounds checks stay)
+    /// from the next frame on. Loop bounding adds a counter to every loop of every kernel, the
+    /// traversal's inner loop included, so that a loop that never ends cannot be miscompiled;
+    /// the kernels' loops end without it on any scene `load_scene` accepts:
+    /// * counted loops run over `u32` ranges, heap sifts and binary searches move strictly;
+    /// * a kd-tree descent ends at a leaf because children come after their parent, which
+    ///   `load_scene` checks ([`candela_core::accel::KdTree::check_structure`], refusing
+    ///   others with [`WgpuError::BadTree`]); a walk pops each node at most once, takes at
+    ///   most [`MAX_RESTARTS`](candela_core::accel::MAX_RESTARTS) restarts, and at most four
+    ///   side-mask passes;
+    /// * the persistent kernel's batches come from a counter that only grows.
+    pub fn disable_loop_bounding(&mut self) {
         self.options.loop_bounding = false;
     }
 
-    /// Restores loop bounding (the default).
+    /// Compiles the kernels with wgpu's loop bounding from the next frame on (belt and braces
+    /// for a modified kernel; costs a few per cent of traversal speed).
     pub fn enable_loop_bounding(&mut self) {
         self.options.loop_bounding = true;
     }

@@ -15,7 +15,10 @@ pub struct KernelOptions {
     /// wgpu's shader runtime checks (injected bounds checks, loop bounding).
     pub runtime_checks: bool,
     /// wgpu's loop bounding alone (a counter added to every loop so that a non-terminating loop
-    /// cannot be miscompiled); `runtime_checks: false` turns it off too.
+    /// cannot be miscompiled); `runtime_checks: false` turns it off too. Off by default: every
+    /// loop of the kernels ends on its own on any scene `load_scene` accepts (see
+    /// [`crate::WgpuDevice::disable_loop_bounding`]), and the counters cost the traversal's
+    /// inner loop a few per cent (BENCHMARKS.md §3).
     pub loop_bounding: bool,
     /// The per-ray 8-entry mailbox of tested triangles in traversal (`KD_MAILBOX`), off by
     /// default.
@@ -36,7 +39,7 @@ impl Default for KernelOptions {
     fn default() -> Self {
         KernelOptions {
             runtime_checks: true,
-            loop_bounding: true,
+            loop_bounding: false,
             // Off: the same hits (the CPU has none), and 3x faster on the conference room
             // on the H100 (BENCHMARKS.md §3).
             mailbox: false,
@@ -124,10 +127,13 @@ impl Programs {
                     match checks {
                         None => gpu.device.create_shader_module(desc),
                         #[allow(unsafe_code)]
-                        // SAFETY: only reached after `WgpuDevice::disable_runtime_checks` or
-                        // `disable_loop_bounding`, whose callers guarantee a scene from
-                        // `PreparedScene::new` (in-range tables, a tree whose walks end); the
-                        // WGSL is our own and every loop in it terminates on such a scene.
+                        // SAFETY: the WGSL is our own. Without loop bounding (the default):
+                        // every loop in it ends on any scene `load_scene` accepts (counted
+                        // loops; walks over a tree checked at upload, with a capped number of
+                        // restarts; see `WgpuDevice::disable_loop_bounding`), and the bounds
+                        // checks stay. Without any checks: only after the unsafe
+                        // `WgpuDevice::disable_runtime_checks`, whose caller guarantees a scene
+                        // from `PreparedScene::new` (in-range tables).
                         Some(c) => unsafe { gpu.device.create_shader_module_trusted(desc, c) },
                     }
                 });

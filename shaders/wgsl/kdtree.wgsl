@@ -1,6 +1,6 @@
 // kd-tree traversal (candela_core::accel): the stack walk to the closest (or any) hit, and the
 // paper's leaf-list kernels with kd-restart. Line by line the same decisions as
-// `accel/traverse.rs` and `accel/leaf_list.rs`; `KD_STACK` (the tree's depth bound, set in the
+// `accel/traverse.rs` and `accel/leaf_list.rs`; `KD_STACK` (the tree's depth bound or the stack cap, set in the
 // source prelude) sizes the per-thread stack, and overflow falls back to kd-restart exactly as
 // on the CPU.
 
@@ -168,6 +168,7 @@ fn kd_walk(r: TravRay, mask: u32, seen: ptr<function, u32>, best: ptr<function, 
     var stack: array<vec3<u32>, KD_STACK>;
     var sp = 0u;
     var overflow = false;
+    var restarts = 0u;
     var index = 0u;
     var mb = mailbox_new();
     loop {
@@ -199,12 +200,19 @@ fn kd_walk(r: TravRay, mask: u32, seen: ptr<function, u32>, best: ptr<function, 
             return;
         }
         if overflow {
+            // kd-restart past this leaf. The cap makes the walk's end independent of the float
+            // values: with the tree's order (children after their parent, checked at upload)
+            // every loop here ends, so the kernels need no compiler-inserted loop bounding.
+            restarts += 1u;
+            if restarts >= MAX_RESTARTS {
+                return;
+            }
             overflow = false;
             sp = 0u;
             index = 0u;
             t0 = select(next_up(t0), t1, t1 > t0);
             t1 = scene_t1;
-            if t0 > t1 {
+            if !(t0 <= t1) {
                 return;
             }
             continue;

@@ -245,17 +245,15 @@ fn a_larger_ray_set_grows_the_lane_buffers_and_keeps_the_hits() {
 }
 
 #[test]
-fn kernels_without_loop_bounding_give_the_same_hits() {
+fn kernels_with_loop_bounding_give_the_same_hits() {
     let Some(mut gpu) = device() else { return };
     let scene = generated_mesh();
     let rays = random_rays(&scene, 20_000, 4321);
-    // SAFETY: the scene comes from PreparedScene::new.
-    #[allow(unsafe_code)]
-    unsafe {
-        gpu.disable_loop_bounding()
-    };
-    check_all("no loop bounding", &mut gpu, &scene, &rays);
+    // The other tests run the default kernels, without loop bounding.
+    assert!(!gpu.kernel_options().loop_bounding);
     gpu.enable_loop_bounding();
+    check_all("loop bounding", &mut gpu, &scene, &rays);
+    gpu.disable_loop_bounding();
 }
 
 #[test]

@@ -105,7 +105,7 @@ const RAY_KERNELS: [(&str, TraversalMode, MergedKernel); 6] = [
         TraversalMode::Merged,
         MergedKernel::PerRay,
     ),
-    ("merged-nolb", TraversalMode::Merged, MergedKernel::PerRay),
+    ("merged+lb", TraversalMode::Merged, MergedKernel::PerRay),
     (
         "merged-unchecked",
         TraversalMode::Merged,
@@ -163,7 +163,7 @@ fn throughput(
         ..RenderSettings::default()
     };
     let mut line = format!("{name:<15}");
-    const VARIANTS: [&str; 5] = ["step", "separate", "fused", "nolb", "unchecked"];
+    const VARIANTS: [&str; 5] = ["step", "separate", "fused", "lb", "unchecked"];
     for depth in [8u32, 32] {
         // Three trials, the variants interleaved within each, so that a GPU clock change hits
         // every variant alike; the median trial is reported.
@@ -178,15 +178,13 @@ fn throughput(
                 }
                 dev.set_fused_tail(*variant != "separate");
                 dev.enable_runtime_checks();
-                dev.enable_loop_bounding();
-                // SAFETY: the scene comes straight from PreparedScene::new.
-                #[allow(unsafe_code)]
-                unsafe {
-                    match *variant {
-                        "unchecked" => dev.disable_runtime_checks(),
-                        "nolb" => dev.disable_loop_bounding(),
-                        _ => {}
-                    }
+                dev.disable_loop_bounding();
+                match *variant {
+                    // SAFETY: the scene comes straight from PreparedScene::new.
+                    #[allow(unsafe_code)]
+                    "unchecked" => unsafe { dev.disable_runtime_checks() },
+                    "lb" => dev.enable_loop_bounding(),
+                    _ => {}
                 }
                 // Warm-up (pipeline creation after a checks change), then the timed render.
                 let warm = RenderSettings {
@@ -225,7 +223,7 @@ fn throughput(
         }
     }
     dev.enable_runtime_checks();
-    dev.enable_loop_bounding();
+    dev.disable_loop_bounding();
     dev.set_fused_tail(true);
     dev.set_bounce_chunk(4);
     table.push(line);
@@ -390,20 +388,23 @@ fn run() -> Result<(), String> {
                 } else {
                     DEFAULT_STACK_CAP.into()
                 });
-                // SAFETY: the scene comes straight from PreparedScene::new.
-                #[allow(unsafe_code)]
-                unsafe {
-                    match kernel {
-                        "merged-unchecked" => dev.disable_runtime_checks(),
-                        k if k.starts_with("merged-nolb") => dev.disable_loop_bounding(),
-                        _ => {}
-                    }
+                match kernel {
+                    // SAFETY: the scene comes straight from PreparedScene::new.
+                    #[allow(unsafe_code)]
+                    "merged-unchecked" => unsafe { dev.disable_runtime_checks() },
+                    "merged+lb" => dev.enable_loop_bounding(),
+                    _ => {}
                 }
-                // One warm-up, then the timed repetitions.
+                // Warm-up for at least 0.3 s (the pipelines were just rebuilt, and an idle GPU
+                // clocks down; with one warm-up launch the short cornell-teapot sets varied 2x
+                // between columns in session 4), then the timed repetitions.
                 // Shadow rays are occlusion queries (any hit); the others want the closest hit.
                 let any_hit = set == "shadow";
-                dev.bench_trace(rays, mode, 1, any_hit)
-                    .map_err(|e| e.to_string())?;
+                let warm = Instant::now();
+                while warm.elapsed().as_secs_f64() < 0.3 {
+                    dev.bench_trace(rays, mode, a.repeats, any_hit)
+                        .map_err(|e| e.to_string())?;
+                }
                 // Median of five timed runs of `repeats` launches each.
                 let mut trials = [0.0f64; 5];
                 for t in &mut trials {
@@ -428,7 +429,7 @@ fn run() -> Result<(), String> {
                     diffuse_mrays = mr;
                 }
                 dev.enable_runtime_checks();
-                dev.enable_loop_bounding();
+                dev.disable_loop_bounding();
             }
         }
         dev.set_stack_cap(a.stack_cap);
@@ -508,7 +509,7 @@ fn run() -> Result<(), String> {
         std::fs::write(&p, body).map_err(|e| format!("{}: {e}", p.display()))?;
     }
     let kernels: Vec<&str> = RAY_KERNELS.iter().map(|k| k.0).collect();
-    println!("adapter: {adapter}; Mrays/s by kernel ({}; nolb = without wgpu's loop bounding, unchecked = without any shader runtime checks, merged = the renderer's default kernel (16-entry traversal stack), fullstack = a stack as deep as the tree); primary4 = 4 rays per pixel, one primary pass of a 4-spp render; shadow rays any-hit; pt at {}x{}, depth 32; times in s (n/r = not reached in the budget)", kernels.join("/"), a.width, a.height);
+    println!("adapter: {adapter}; Mrays/s by kernel ({}; lb = with wgpu's loop bounding (off by default), unchecked = without any shader runtime checks, merged = the renderer's default kernel (16-entry traversal stack), fullstack = a stack as deep as the tree); primary4 = 4 rays per pixel, one primary pass of a 4-spp render; shadow rays any-hit; pt at {}x{}, depth 32; times in s (n/r = not reached in the budget)", kernels.join("/"), a.width, a.height);
     let k = RAY_KERNELS.len();
     let w = 7 * k;
     println!(
@@ -531,7 +532,7 @@ fn run() -> Result<(), String> {
             r[3 + 4 * k]
         );
     }
-    println!("pt throughput at {}x{}, M samples/s (variants: step = lane count read back every bounce; separate = 4 bounces per submission, indirect dispatch, stages 4-6 and the compaction as 5 kernels; fused = the same with them fused into bounce_tail, the default; nolb = fused without wgpu's loop bounding; unchecked = fused without any shader runtime checks)", a.width, a.height);
+    println!("pt throughput at {}x{}, M samples/s (variants: step = lane count read back every bounce; separate = 4 bounces per submission, indirect dispatch, stages 4-6 and the compaction as 5 kernels; fused = the same with them fused into bounce_tail, the default; lb = fused with wgpu's loop bounding (off by default); unchecked = fused without any shader runtime checks)", a.width, a.height);
     for r in &tp_table {
         println!("{r}");
     }
