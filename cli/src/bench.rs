@@ -100,39 +100,62 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
     device.load_scene(&setup.scene).map_err(|e| e.to_string())?;
     let info = device.info();
     let ladder = ladder(&a.thresholds, &a.spp);
+    // The render settings of one ladder step (`kind` "threshold" or "spp") and seed.
+    let settings = |kind: &str, value: f64, seed: u32| {
+        let mut s = RenderSettings {
+            width: w,
+            height: h,
+            seed,
+            shadow_rays: a
+                .shadow_rays
+                .unwrap_or(if a.mode == Mode::Hybrid { 4 } else { 1 }),
+            cache: CacheSettings {
+                strata: a.gather_strata,
+                refine: RefineParams {
+                    tolerance: a.gather_error,
+                    max_rounds: a.gather_rounds,
+                },
+                ..CacheSettings::default()
+            },
+            mode: match a.mode {
+                Mode::Pt => RenderMode::Pt,
+                Mode::Hybrid => RenderMode::Hybrid,
+            },
+            min_spp: a.min_spp,
+            max_spp: a.max_spp,
+            time_limit: a.time_limit.map(|t| t as f64),
+            ..RenderSettings::default()
+        };
+        if kind == "threshold" {
+            s.error = value as f32;
+        } else {
+            s.min_spp = value as u32;
+            s.max_spp = value as u32;
+        }
+        s
+    };
+    // One untimed 1-spp render first: pipeline creation and first-use allocations are a
+    // per-process cost, which would otherwise land on the first ladder step alone.
+    if let Some(&(kind, _)) = ladder.first() {
+        let mut warm = settings(kind, 1.0, 1);
+        (warm.min_spp, warm.max_spp, warm.error) = (1, 1, 0.0);
+        let t = std::time::Instant::now();
+        driver::render(
+            &mut device,
+            &setup.scene,
+            &warm,
+            &mut BenchHost::new(a.threads),
+        )
+        .map_err(|e| e.to_string())?;
+        eprintln!(
+            "warm-up: one 1-spp render, {:.3} s (not counted)",
+            t.elapsed().as_secs_f64()
+        );
+    }
     let mut points = Vec::new();
     for &(kind, value) in &ladder {
         for seed in 0..a.seeds {
-            let mut s = RenderSettings {
-                width: w,
-                height: h,
-                seed: seed + 1,
-                shadow_rays: a
-                    .shadow_rays
-                    .unwrap_or(if a.mode == Mode::Hybrid { 4 } else { 1 }),
-                cache: CacheSettings {
-                    strata: a.gather_strata,
-                    refine: RefineParams {
-                        tolerance: a.gather_error,
-                        max_rounds: a.gather_rounds,
-                    },
-                    ..CacheSettings::default()
-                },
-                mode: match a.mode {
-                    Mode::Pt => RenderMode::Pt,
-                    Mode::Hybrid => RenderMode::Hybrid,
-                },
-                min_spp: a.min_spp,
-                max_spp: a.max_spp,
-                time_limit: a.time_limit.map(|t| t as f64),
-                ..RenderSettings::default()
-            };
-            if kind == "threshold" {
-                s.error = value as f32;
-            } else {
-                s.min_spp = value as u32;
-                s.max_spp = value as u32;
-            }
+            let s = settings(kind, value, seed + 1);
             let t = std::time::Instant::now();
             let (img, stats) = driver::render(
                 &mut device,
