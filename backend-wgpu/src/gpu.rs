@@ -130,8 +130,24 @@ impl Gpu {
 
     /// Copies `size` bytes at `offset` of `src` back to the host (waits for the GPU).
     pub fn read(&self, src: &wgpu::Buffer, offset: u64, size: u64) -> Result<Vec<u8>, WgpuError> {
+        let mut data = vec![0u8; size as usize];
+        self.read_into(src, offset, &mut data)?;
+        Ok(data)
+    }
+
+    /// Copies `dst.len()` bytes at `offset` of `src` straight into `dst` (waits for the GPU):
+    /// one copy out of the mapped staging buffer, no intermediate allocation. The staging
+    /// buffer is made for this read and dropped after it: a 64 MB read-back buffer kept alive
+    /// across gathers made the H100 cache phase 5x slower (BENCHMARKS.md §6, session 5).
+    pub fn read_into(
+        &self,
+        src: &wgpu::Buffer,
+        offset: u64,
+        dst: &mut [u8],
+    ) -> Result<(), WgpuError> {
+        let size = dst.len() as u64;
         if size == 0 {
-            return Ok(Vec::new());
+            return Ok(());
         }
         let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
@@ -146,7 +162,7 @@ impl Gpu {
             });
         enc.copy_buffer_to_buffer(src, offset, &staging, 0, size);
         let index = self.queue.submit([enc.finish()]);
-        self.map_read(&staging, index)
+        self.map_read_into(&staging, index, dst)
     }
 
     /// Maps `staging` (a `MAP_READ` buffer written by submission `index`), waiting for that
@@ -156,8 +172,22 @@ impl Gpu {
         staging: &wgpu::Buffer,
         index: wgpu::SubmissionIndex,
     ) -> Result<Vec<u8>, WgpuError> {
+        let mut data = vec![0u8; staging.size() as usize];
+        self.map_read_into(staging, index, &mut data)?;
+        Ok(data)
+    }
+
+    /// Maps the first `dst.len()` bytes of `staging` (written by submission `index`), waiting
+    /// for that submission only, copies them into `dst` and unmaps.
+    fn map_read_into(
+        &self,
+        staging: &wgpu::Buffer,
+        index: wgpu::SubmissionIndex,
+        dst: &mut [u8],
+    ) -> Result<(), WgpuError> {
+        let size = dst.len() as u64;
         let (tx, rx) = std::sync::mpsc::channel();
-        staging.map_async(wgpu::MapMode::Read, .., move |r| {
+        staging.map_async(wgpu::MapMode::Read, ..size, move |r| {
             let _ = tx.send(r);
         });
         self.device
@@ -171,13 +201,14 @@ impl Gpu {
             Ok(Err(e)) => return Err(WgpuError::Device(format!("map failed: {e}"))),
             Err(_) => return Err(WgpuError::Device("map callback never ran".into())),
         }
-        let data = staging
-            .slice(..)
-            .get_mapped_range()
-            .map_err(|e| WgpuError::Device(e.to_string()))?
-            .to_vec();
+        dst.copy_from_slice(
+            &staging
+                .slice(..size)
+                .get_mapped_range()
+                .map_err(|e| WgpuError::Device(e.to_string()))?,
+        );
         staging.unmap();
-        Ok(data)
+        Ok(())
     }
 
     /// Waits until the queue is idle.

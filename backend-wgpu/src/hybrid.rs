@@ -325,8 +325,8 @@ impl WgpuDevice {
             })?;
             self.submit("gbuffer", &[Op::Run(Kernel::GBuffer, n)])?;
             let buf = Self::sized(&self.hybrid.gbuf, "g-buffer")?;
-            let bytes = self.gpu.read(buf, 0, n as u64 * texel)?;
-            texels.copy_from_slice(bytemuck::cast_slice(&bytes));
+            self.gpu
+                .read_into(buf, 0, bytemuck::cast_slice_mut(texels))?;
         }
         self.rays += out.len() as u64;
         Ok(())
@@ -431,8 +431,8 @@ impl WgpuDevice {
                 ],
             )?;
             let buf = Self::sized(&self.hybrid.samples, "gather samples")?;
-            let bytes = self.gpu.read(buf, 0, n as u64 * 16)?;
-            samples.copy_from_slice(bytemuck::cast_slice(&bytes));
+            self.gpu
+                .read_into(buf, 0, bytemuck::cast_slice_mut(samples))?;
             self.account_pass()?;
             self.rays += n as u64;
         }

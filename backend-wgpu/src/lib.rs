@@ -818,8 +818,8 @@ impl WgpuDevice {
             self.alive = n;
             self.trace_uploaded(n, mode, any_hit, "trace")?;
             let f = self.frame_ref("trace")?;
-            let bytes = self.gpu.read(&f.hits, 0, n as u64 * 16)?;
-            hs.copy_from_slice(bytemuck::cast_slice(&bytes));
+            self.gpu
+                .read_into(&f.hits, 0, bytemuck::cast_slice_mut(hs))?;
         }
         self.write_ctrl(&[(ctrl::ANY_HIT, 0)])
     }
@@ -1095,8 +1095,8 @@ impl Device for WgpuDevice {
             return Err(WgpuError::SizeMismatch("read_tiles output"));
         }
         let f = self.frame_ref("read_tiles")?;
-        let bytes = self.gpu.read(&f.tiles, 0, out.len() as u64 * 16)?;
-        out.copy_from_slice(bytemuck::cast_slice(&bytes));
+        self.gpu
+            .read_into(&f.tiles, 0, bytemuck::cast_slice_mut(out))?;
         self.account_pass()
     }
 
@@ -1105,8 +1105,8 @@ impl Device for WgpuDevice {
         if out.len() != f.slots as usize {
             return Err(WgpuError::SizeMismatch("read_film output"));
         }
-        let bytes = self.gpu.read(&f.film, 0, out.len() as u64 * 32)?;
-        out.copy_from_slice(bytemuck::cast_slice(&bytes));
+        self.gpu
+            .read_into(&f.film, 0, bytemuck::cast_slice_mut(out))?;
         Ok(())
     }
 

@@ -343,13 +343,14 @@ pub fn build_cache_timed<D: Device, H: Host + ?Sized>(
     let mut records = gather_records(device, host, &points, &job, &mut next_stream, &mut report)?;
     let t0 = host.now();
     clamp_neighbours_with(&mut records, host.join());
-    let mut cache = IrradianceCache::new_with(records, s.interp, host.join());
-    cache.kind = s.lookup;
+    let mut cache = IrradianceCache::for_kind(records, s.interp, s.lookup, host.join());
     report.records_s += host.now() - t0;
     report.points = points.len();
+    let mut edges = None;
     for _ in 0..s.coverage_passes.min(2) {
         let t0 = host.now();
-        let extra = coverage_pass_with(&cache, &gbuf, width, height, &s.placement, host.join());
+        let edges = edges.get_or_insert_with(|| s.placement.edge_map(&gbuf, width, height));
+        let extra = coverage_pass_with(&cache, &gbuf, edges, &s.placement, host.join());
         report.coverage_s += host.now() - t0;
         if extra.is_empty() {
             break;

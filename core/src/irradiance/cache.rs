@@ -6,7 +6,7 @@ use alloc::vec::Vec;
 
 use glam::Vec3;
 
-use super::gbuffer::{GBufferTexel, EDGE_NONE};
+use super::gbuffer::{EdgeMap, GBufferTexel, EDGE_NONE};
 use super::hash_grid::HashGrid;
 use super::interpolate::{BruteForce, CacheLookup, InterpParams};
 use super::octree::Octree;
@@ -26,14 +26,15 @@ pub enum LookupKind {
     HashGrid,
 }
 
-/// Records, both lookup structures over them, and the interpolation parameters they were built
+/// Records, the lookup structures over them, and the interpolation parameters they were built
 /// for (the structures depend on `params.kappa`: rebuild with [`IrradianceCache::new`] when it
 /// changes).
 #[derive(Clone, Debug)]
 pub struct IrradianceCache {
     /// The records (after [`super::clamp_neighbours`]).
     pub records: Vec<CacheRecord>,
-    /// The multiple-reference octree.
+    /// The multiple-reference octree (empty when built by [`IrradianceCache::for_kind`] for
+    /// another kind; [`IrradianceCache::structure`] then falls back to brute force).
     pub octree: Octree,
     /// The hashed grid.
     pub grid: HashGrid,
@@ -41,6 +42,8 @@ pub struct IrradianceCache {
     pub params: InterpParams,
     /// The structure [`IrradianceCache::lookup`] dispatches to. Default: the hash grid.
     pub kind: LookupKind,
+    /// Whether `octree` is built over `records`.
+    octree_built: bool,
 }
 
 impl IrradianceCache {
@@ -62,6 +65,33 @@ impl IrradianceCache {
             grid,
             params,
             kind: LookupKind::HashGrid,
+            octree_built: true,
+        }
+    }
+
+    /// A cache that looks up through `kind`, building only what it needs: the hash grid
+    /// always (the GPU backends upload it), the octree only for [`LookupKind::Octree`] (its
+    /// build costs about twice the grid's and nothing else reads it). [`IrradianceCache::extend`]
+    /// keeps that choice.
+    pub fn for_kind(
+        records: Vec<CacheRecord>,
+        params: InterpParams,
+        kind: LookupKind,
+        join: &dyn Join,
+    ) -> IrradianceCache {
+        if kind == LookupKind::Octree {
+            let mut c = IrradianceCache::new_with(records, params, join);
+            c.kind = kind;
+            return c;
+        }
+        let grid = HashGrid::build(&records, params.kappa);
+        IrradianceCache {
+            octree: Octree::build(&[], params.kappa),
+            records,
+            grid,
+            params,
+            kind,
+            octree_built: false,
         }
     }
 
@@ -74,14 +104,20 @@ impl IrradianceCache {
     /// `join`.
     pub fn extend_with(&mut self, more: &[CacheRecord], join: &dyn Join) {
         self.records.extend_from_slice(more);
-        (self.octree, self.grid) = build_structures(&self.records, self.params.kappa, join);
+        if self.octree_built {
+            (self.octree, self.grid) = build_structures(&self.records, self.params.kappa, join);
+        } else {
+            self.grid = HashGrid::build(&self.records, self.params.kappa);
+        }
     }
 
-    /// The structure `kind` names.
+    /// The structure `kind` names (brute force for an octree that was not built: the same
+    /// answers).
     pub fn structure(&self, kind: LookupKind) -> &dyn CacheLookup {
         match kind {
             LookupKind::BruteForce => &BruteForce,
-            LookupKind::Octree => &self.octree,
+            LookupKind::Octree if self.octree_built => &self.octree,
+            LookupKind::Octree => &BruteForce,
             LookupKind::HashGrid => &self.grid,
         }
     }
@@ -166,20 +202,21 @@ pub fn coverage_pass(
     height: u32,
     p: &PlacementParams,
 ) -> Vec<CachePoint> {
-    coverage_pass_with(cache, gbuf, width, height, p, &Serial)
+    let edges = p.edge_map(gbuf, width, height);
+    coverage_pass_with(cache, gbuf, &edges, p, &Serial)
 }
 
-/// [`coverage_pass`] with the rows of blocks tested in parallel through `join` (the same points,
-/// in the same order).
+/// [`coverage_pass`] over the G-buffer's edge map `edges` (`p.edge_map(gbuf, ..)`, computed
+/// once for every pass), with the rows of blocks tested in parallel through `join` (the same
+/// points, in the same order).
 pub fn coverage_pass_with(
     cache: &IrradianceCache,
     gbuf: &[GBufferTexel],
-    width: u32,
-    height: u32,
+    edges: &EdgeMap,
     p: &PlacementParams,
     join: &dyn Join,
 ) -> Vec<CachePoint> {
-    let edges = p.edge_map(gbuf, width, height);
+    let (width, height) = (edges.width, edges.height);
     let b = p.coverage_block_px.max(1);
     let block_rows = height.div_ceil(b) as usize;
     let row = |r: usize| -> Vec<CachePoint> {
@@ -422,6 +459,53 @@ mod tests {
 
     /// The coverage pass picks exactly the points of the full scan, for every structure, block
     /// size (including partial blocks at the image border) and a dense and a patchy cache.
+    #[test]
+    fn a_cache_for_one_kind_answers_like_the_full_one() {
+        let recs = random_set(2000, 9);
+        let (first, rest) = recs.split_at(1500);
+        let p = InterpParams::default();
+        let mut full = IrradianceCache::new(first.to_vec(), p);
+        full.extend(rest);
+        let mut s = 77u32;
+        let mut r = || {
+            s = pcg_hash(s);
+            to_unit_float(s)
+        };
+        let queries: Vec<(Vec3, Vec3)> = (0..400)
+            .map(|_| {
+                let x = Vec3::new(r() * 4.0, r() * 4.0, r() * 0.2);
+                (
+                    x,
+                    (Vec3::Z + Vec3::new(r() - 0.5, r() - 0.5, 0.0) * 0.2).normalize(),
+                )
+            })
+            .collect();
+        for kind in KINDS {
+            let mut one = IrradianceCache::for_kind(first.to_vec(), p, kind, &Serial);
+            one.extend(rest);
+            assert_eq!(one.kind, kind);
+            assert_eq!(
+                one.grid.bytes(),
+                full.grid.bytes(),
+                "{kind:?}: the grid is always built"
+            );
+            assert_eq!(
+                kind == LookupKind::Octree,
+                one.octree.bytes() == full.octree.bytes()
+            );
+            for &(x, n) in &queries {
+                full.kind = kind;
+                // Every kind of `one`, built or not, answers as the full cache.
+                for other in KINDS {
+                    let got = one.structure(other).lookup(&one.records, x, n, &p);
+                    let want = full.structure(other).lookup(&full.records, x, n, &p);
+                    assert_eq!(got, want, "{kind:?} cache, {other:?} lookup at {x}");
+                }
+                assert_eq!(one.lookup(x, n), full.lookup(x, n));
+            }
+        }
+    }
+
     #[test]
     fn irradiance_coverage_pass_matches_full_scan() {
         let scene = AnalyticScene::cornell();

@@ -142,9 +142,10 @@ fn run() -> Result<(), String> {
     time("edge map", &mut |_| {
         std::hint::black_box(s.cache.placement.edge_map(&gbuf, width, height));
     });
+    let edges = s.cache.placement.edge_map(&gbuf, width, height);
     let mut extra = 0;
-    time("coverage pass", &mut |j| {
-        extra = coverage_pass_with(&cache, &gbuf, width, height, &s.cache.placement, j).len();
+    time("coverage pass (given the edge map)", &mut |j| {
+        extra = coverage_pass_with(&cache, &gbuf, &edges, &s.cache.placement, j).len();
     });
     for (label, [a, b]) in &rows {
         println!("  {label:<36} {a:>8.2} {b:>8.2}  ({:.1}x)", a / b.max(1e-9));
