@@ -82,10 +82,11 @@ pub struct CacheReport {
     /// passes together).
     pub gather_s: f64,
     /// Seconds turning gather samples into records ([`build_record_in`]), clamping neighbours
-    /// ([`clamp_neighbours`]) and building the lookup structures ([`IrradianceCache::new`] and
-    /// [`IrradianceCache::extend`]), over all passes.
+    /// ([`clamp_neighbours_with`]) and building the lookup structures
+    /// ([`IrradianceCache::for_kind`] and [`IrradianceCache::extend_with`]), over all passes.
     pub records_s: f64,
-    /// Seconds of the coverage passes' CPU placement ([`coverage_pass`]); their gathers count in
+    /// Seconds of the coverage passes' CPU placement ([`coverage_pass_with`], and the edge map
+    /// they share); their gathers count in
     /// `gather_s` and their records in `records_s`.
     pub coverage_s: f64,
     /// Seconds uploading the cache to the device (`Device::upload_cache`).
