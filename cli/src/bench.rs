@@ -78,7 +78,7 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
     // The image error already names the file.
     let (rw, rh, reference) =
         candela_io::read_exr(&a.reference).map_err(|e| format!("--reference: {e}"))?;
-    let setup = scene_setup::load(a.scene.as_deref(), &a.camera)?;
+    let setup = scene_setup::load(a.scene.as_deref(), &a.camera, a.threads)?;
     let (w, h) = (setup.width, setup.height);
     let reference = if (rw, rh) == (w, h) {
         reference

@@ -37,7 +37,7 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
     }
     check_output(&a.output)?;
     let total = std::time::Instant::now();
-    let setup = scene_setup::load(a.scene.as_deref(), &a.camera)?;
+    let setup = scene_setup::load(a.scene.as_deref(), &a.camera, a.threads)?;
     for w in &setup.warnings {
         eprintln!("candela: warning: {w}");
     }

@@ -5,6 +5,7 @@ use std::path::Path;
 use candela_core::accel::KdParams;
 use candela_core::scene::{PreparedScene, Scene};
 use candela_core::Vec3;
+use candela_cpu::ThreadJoin;
 
 use crate::args::CameraArgs;
 
@@ -23,7 +24,7 @@ pub struct Setup {
 }
 
 /// Loads `path` (or the built-in scene), applies `cam`, validates and builds the kd-tree.
-pub fn load(path: Option<&Path>, cam: &CameraArgs) -> Result<Setup, String> {
+pub fn load(path: Option<&Path>, cam: &CameraArgs, threads: usize) -> Result<Setup, String> {
     let loaded = match path {
         Some(p) => candela_io::load_obj(p).map_err(|e| e.to_string())?,
         None => candela_io::builtin_scene(),
@@ -60,8 +61,9 @@ pub fn load(path: Option<&Path>, cam: &CameraArgs) -> Result<Setup, String> {
     }
     let name = path.map_or("built-in scene".to_string(), |p| p.display().to_string());
     let t = std::time::Instant::now();
-    let scene =
-        PreparedScene::new(&scene, &KdParams::default()).map_err(|e| format!("{name}: {e}"))?;
+    // The kd-tree's upper subtrees on `threads` threads (0: every core); the same tree.
+    let scene = PreparedScene::new_with(&scene, &KdParams::default(), &ThreadJoin::new(threads))
+        .map_err(|e| format!("{name}: {e}"))?;
     Ok(Setup {
         scene,
         width,

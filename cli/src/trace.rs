@@ -45,7 +45,7 @@ pub fn encode_hits(hits: &[Hit]) -> Vec<u8> {
 /// Runs `candela trace`.
 pub fn run(a: TraceArgs) -> Result<(), String> {
     let rays = read_rays(&a.rays)?;
-    let setup = scene_setup::load(Some(&a.scene), &Default::default())?;
+    let setup = scene_setup::load(Some(&a.scene), &Default::default(), a.threads)?;
     let mut device = crate::device_choice::open(a.backend, a.threads)?;
     device.load_scene(&setup.scene).map_err(|e| e.to_string())?;
     let mut hits = vec![Hit::MISS; rays.len()];

@@ -454,3 +454,18 @@ fn surface_origin_rays_are_the_documented_cases() {
     eprintln!("origin-on-surface rays: {like_mitsuba} match Mitsuba, {own_wall} hit their own wall at t < 1e-6 (Embree: t = 0)");
     assert_eq!(like_mitsuba + own_wall, 22);
 }
+
+/// `PreparedScene::new_with` on host threads (what the CLI does) builds the serial tree, node
+/// for node.
+#[test]
+fn prepared_scene_on_threads_has_the_serial_tree() {
+    use candela_core::scene::PreparedScene;
+    let loaded = candela_io::builtin_scene();
+    let kd = KdParams::default();
+    let serial = PreparedScene::new(&loaded.scene, &kd).unwrap();
+    let threaded =
+        PreparedScene::new_with(&loaded.scene, &kd, &candela_cpu::ThreadJoin::new(4)).unwrap();
+    assert!(serial.tree.nodes.len() > 100);
+    assert_eq!(serial.tree.nodes, threaded.tree.nodes);
+    assert_eq!(serial.tree.leaf_tris, threaded.tree.leaf_tris);
+}

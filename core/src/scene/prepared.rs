@@ -11,6 +11,7 @@ use super::{
 use crate::accel::{KdParams, KdTree};
 use crate::geometry::TriVerts;
 use crate::math::Aabb;
+use crate::parallel::{Join, Serial};
 
 /// Shading normals of one triangle (48 bytes); `n0[3]` is 1 when the triangle has them.
 #[repr(C)]
@@ -65,6 +66,16 @@ pub struct PreparedScene {
 impl PreparedScene {
     /// Validates `scene`, builds the kd-tree and packs everything.
     pub fn new(scene: &Scene, kd: &KdParams) -> Result<PreparedScene, SceneError> {
+        PreparedScene::new_with(scene, kd, &Serial)
+    }
+
+    /// [`PreparedScene::new`] with the kd-tree's upper subtrees built in parallel through
+    /// `join` ([`KdTree::build_with`]: the same tree, node for node).
+    pub fn new_with(
+        scene: &Scene,
+        kd: &KdParams,
+        join: &dyn Join,
+    ) -> Result<PreparedScene, SceneError> {
         let report = validate::validate(scene)?;
         let n = scene.triangles.len();
         let mut tris = Vec::with_capacity(n);
@@ -100,7 +111,7 @@ impl PreparedScene {
             }
         }
         let lights = LightTable::build(&tris, &tri_material, &scene.materials);
-        let tree = KdTree::build(&tris, kd);
+        let tree = KdTree::build_with(&tris, kd, join);
         Ok(PreparedScene {
             tris,
             tri_material,
