@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+use candela_core::driver::{CacheSettings, RenderMode};
+use candela_core::irradiance::RefineParams;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 /// Candela: a hybrid irradiance-cache + adaptive path tracer.
@@ -41,6 +43,38 @@ pub enum Mode {
     Pt,
     /// Irradiance cache for secondary diffuse light + path tracing.
     Hybrid,
+}
+
+impl Mode {
+    /// The driver's mode.
+    pub fn render_mode(self) -> RenderMode {
+        match self {
+            Mode::Pt => RenderMode::Pt,
+            Mode::Hybrid => RenderMode::Hybrid,
+        }
+    }
+
+    /// Shadow rays per camera vertex when `--shadow-rays` is not given: the paper's 4 in hybrid
+    /// mode, 1 in pt mode.
+    pub fn default_shadow_rays(self) -> u32 {
+        match self {
+            Mode::Pt => 1,
+            Mode::Hybrid => 4,
+        }
+    }
+}
+
+/// The cache settings the `--gather-strata`, `--gather-error` and `--gather-rounds` flags ask
+/// for (the rest at their defaults).
+pub fn cache_settings(strata: (u32, u32), gather_error: f32, gather_rounds: u32) -> CacheSettings {
+    CacheSettings {
+        strata,
+        refine: RefineParams {
+            tolerance: gather_error,
+            max_rounds: gather_rounds,
+        },
+        ..CacheSettings::default()
+    }
 }
 
 /// Traversal kernels.

@@ -14,15 +14,12 @@ use std::path::PathBuf;
 const DEFAULT_THRESHOLDS: [f32; 6] = [0.4, 0.2, 0.1, 0.05, 0.025, 0.0125];
 
 use candela_core::device::Device;
-use candela_core::driver::{
-    self, CacheSettings, ClockHost, Host, RenderMode, RenderSettings, StopReason,
-};
-use candela_core::irradiance::RefineParams;
+use candela_core::driver::{self, ClockHost, Host, RenderSettings, StopReason};
 use candela_core::metrics;
 use candela_core::parallel::Join;
 use candela_cpu::ThreadJoin;
 
-use crate::args::{BenchArgs, Mode};
+use crate::args::{cache_settings, BenchArgs, Mode};
 use crate::scene_setup;
 
 /// One measured point.
@@ -106,21 +103,9 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
             width: w,
             height: h,
             seed,
-            shadow_rays: a
-                .shadow_rays
-                .unwrap_or(if a.mode == Mode::Hybrid { 4 } else { 1 }),
-            cache: CacheSettings {
-                strata: a.gather_strata,
-                refine: RefineParams {
-                    tolerance: a.gather_error,
-                    max_rounds: a.gather_rounds,
-                },
-                ..CacheSettings::default()
-            },
-            mode: match a.mode {
-                Mode::Pt => RenderMode::Pt,
-                Mode::Hybrid => RenderMode::Hybrid,
-            },
+            shadow_rays: a.shadow_rays.unwrap_or(a.mode.default_shadow_rays()),
+            cache: cache_settings(a.gather_strata, a.gather_error, a.gather_rounds),
+            mode: a.mode.render_mode(),
             min_spp: a.min_spp,
             max_spp: a.max_spp,
             time_limit: a.time_limit.map(|t| t as f64),

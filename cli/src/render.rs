@@ -3,11 +3,10 @@
 use std::path::Path;
 
 use candela_core::device::{Device, TraversalMode};
-use candela_core::driver::{self, CacheSettings, RenderMode, RenderSettings, StopReason};
-use candela_core::irradiance::RefineParams;
+use candela_core::driver::{self, RenderSettings, StopReason};
 use candela_core::tiles::TileSize;
 
-use crate::args::{Mode, RenderArgs, Traversal};
+use crate::args::{cache_settings, Mode, RenderArgs, Traversal};
 use crate::progress::CliHost;
 use crate::scene_setup;
 use crate::stats::{to_json, Value};
@@ -53,21 +52,9 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
         },
         seed: a.seed,
         max_depth: a.max_depth,
-        shadow_rays: a
-            .shadow_rays
-            .unwrap_or(if a.mode == Mode::Hybrid { 4 } else { 1 }),
-        cache: CacheSettings {
-            strata: a.gather_strata,
-            refine: RefineParams {
-                tolerance: a.gather_error,
-                max_rounds: a.gather_rounds,
-            },
-            ..CacheSettings::default()
-        },
-        mode: match a.mode {
-            Mode::Pt => RenderMode::Pt,
-            Mode::Hybrid => RenderMode::Hybrid,
-        },
+        shadow_rays: a.shadow_rays.unwrap_or(a.mode.default_shadow_rays()),
+        cache: cache_settings(a.gather_strata, a.gather_error, a.gather_rounds),
+        mode: a.mode.render_mode(),
         error: a.error,
         min_spp: a.min_spp,
         max_spp: a.max_spp,

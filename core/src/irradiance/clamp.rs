@@ -11,6 +11,7 @@
 //! uniform hash grid of record positions. A pass reads only the old radii, so it parallelises
 //! (and runs on a GPU) unchanged, and it is deterministic.
 
+use alloc::vec;
 use alloc::vec::Vec;
 
 use glam::Vec3;
@@ -53,7 +54,7 @@ pub fn clamp_neighbours_with(records: &mut [CacheRecord], join: &dyn Join) {
     for (i, p) in pos.iter().enumerate() {
         grid.entry(key(*p)).or_default().push(i as u32);
     }
-    let mut new = old.clone();
+    let mut new = vec![0.0f32; n];
     let clamped = |i: usize| -> f32 {
         let ri = old[i];
         if !(ri > 0.0) {
