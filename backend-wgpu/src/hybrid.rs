@@ -5,6 +5,7 @@
 //! |---|---|---|
 //! | `gbuffer` | `gbuffer` kernel, one texel per pixel, read back in batches | `integrator::gbuffer_texel` |
 //! | `gather` | `gather_generate` (bit-identical random keys and strata), then the pt stages bounce by bounce (merged traversal, then stages 4–6 and the compaction fused in `bounce_tail` where the device allows, as in pt mode), `gather_first_hit` after the first traversal, `save_flush` + `gather_finish`; batches of the frame's lane capacity | `integrator::generate_gather` + the CPU backend's gather loop |
+//! | `gather_begin`, `gather_round`, `gather_end` | the gather batches of `gather`, each ending with `gather_merge` (samples summed ray by ray into the batch's sums, which stay on the GPU); `gather_round_stats` (first-round error and indirect luminance, read back) and `gather_records` (the records, read back); [`WgpuDevice::set_host_merge`] sends the samples to the host instead | `irradiance::GatherRounds` (the trait's default methods) |
 //! | `upload_cache` | records, hash grid and [`CacheInfo`] to the GPU ([`CacheBuffers`]) | `IrradianceCache` |
 //! | `shade` (hybrid frame with a cache) | `shade_hybrid`: the shade stage plus the lookup of `irradiance.wgsl`, hits and misses counted in `ctrl` | `integrator::shade(.., Some(cache))` |
 //!
@@ -14,14 +15,18 @@
 
 use std::collections::HashSet;
 
-use candela_core::device::Device;
+use candela_core::device::{host_gather_begin, host_gather_round, Device};
 use candela_core::integrator::MODE_HYBRID;
 use candela_core::irradiance::{
-    CachePoint, CacheRecord, GBufferTexel, GatherSample, HashGrid, IrradianceCache, Stratification,
-    MAX_RECORDS_CAP, REF_LEVEL_SHIFT,
+    CachePoint, CacheRecord, FirstRound, GBufferTexel, GatherRounds, GatherSample, HashGrid,
+    IrradianceCache, RadiusEstimate, RecordBasis, RecordParams, Stratification, MAX_RECORDS_CAP,
+    REF_LEVEL_SHIFT,
 };
 use candela_core::Vec3;
-use candela_shaders::records::{ctrl, CacheInfo, HybridParams};
+use candela_shaders::records::{
+    ctrl, CacheInfo, HybridParams, NO_OWNERS, RECORD_DAMP_TRANSLATION, RECORD_GRADIENT_LIMIT,
+    RECORD_HARMONIC_MEAN,
+};
 use candela_shaders::Kernel;
 
 use crate::error::WgpuError;
@@ -79,6 +84,12 @@ pub(crate) struct Hybrid {
     samples: Option<Sized>,
     /// The uploaded cache (bindings 24–26).
     cache: Option<CacheBuffers>,
+    /// Merged gather: per-ray sums (binding 27), rounds and owners (28), results (29).
+    sums: Option<Sized>,
+    meta: Option<Sized>,
+    result: Option<Sized>,
+    /// The merged gather batch in progress.
+    job: Option<MergedJob>,
     /// Hybrid kernels whose bind groups in the frame's table use the current buffers.
     bound: HashSet<Kernel>,
     /// Cache lookups that hit, since `begin_frame`.
@@ -91,6 +102,7 @@ impl Hybrid {
     /// A new frame: no cache (as the CPU device), counters at zero.
     pub(crate) fn begin_frame(&mut self) {
         self.cache = None;
+        self.job = None;
         self.bound.clear();
         self.hits = 0;
         self.misses = 0;
@@ -112,6 +124,9 @@ impl Hybrid {
             24 => self.cache.as_ref().map(|c| &c.records),
             25 => self.cache.as_ref().map(|c| &c.grid),
             26 => self.cache.as_ref().map(|c| &c.info_buf),
+            27 => self.sums.as_ref().map(|s| &s.buf),
+            28 => self.meta.as_ref().map(|s| &s.buf),
+            29 => self.result.as_ref().map(|s| &s.buf),
             _ => None,
         }
     }
@@ -133,6 +148,61 @@ impl Hybrid {
         *slot = Some(Sized { buf, elems });
         bound.clear();
         Ok(())
+    }
+}
+
+/// Where a gather batch's samples go once its paths are done.
+enum BatchEnd<'a> {
+    /// Read back into the caller's slice (`Device::gather`), ray `base + i` to element
+    /// `base + i`.
+    ReadBack(&'a mut [GatherSample]),
+    /// Folded into the merged gather's sums (`gather_merge`); `owners_at` as in
+    /// [`HybridParams::owners_at`].
+    Merge {
+        /// Word of `gather_meta` with the owner of the call's point 0, or [`NO_OWNERS`].
+        owners_at: u32,
+    },
+}
+
+/// The merged gather batch begun by `gather_begin` (its sums, rounds and points live in the
+/// hybrid buffers until `gather_end`).
+#[derive(Clone, Copy, Debug)]
+struct MergedJob {
+    points: u32,
+    strat: Stratification,
+}
+
+/// The merged gather's buffers.
+#[derive(Clone, Copy)]
+enum Buf {
+    /// `gather_sums` (binding 27), vec4 per (point, ray).
+    Sums,
+    /// `gather_meta` (binding 28), u32 words.
+    Meta,
+    /// `gather_result` (binding 29), vec4s.
+    Result,
+}
+
+/// The batch uniform of a gather dispatch over rays (or points) `base .. base + count`.
+fn gather_params(
+    strat: &Stratification,
+    base: u32,
+    count: u32,
+    points_at: u32,
+    owners_at: u32,
+) -> HybridParams {
+    let (block_j, block_k) = strat.block();
+    HybridParams {
+        base,
+        count,
+        points_at,
+        rays_per_point: strat.rays(),
+        strat_m: strat.m,
+        strat_n: strat.n,
+        block_j,
+        block_k,
+        owners_at,
+        ..HybridParams::default()
     }
 }
 
@@ -250,6 +320,17 @@ impl WgpuDevice {
         )
     }
 
+    /// Makes sure merged-gather buffer `which` holds at least `elems` elements.
+    fn ensure_buffer(&mut self, which: Buf, elems: u64) -> Result<(), WgpuError> {
+        let h = &mut self.hybrid;
+        let (slot, what, bytes) = match which {
+            Buf::Sums => (&mut h.sums, "gather sums", 16),
+            Buf::Meta => (&mut h.meta, "gather meta", 4),
+            Buf::Result => (&mut h.result, "gather results", 16),
+        };
+        Hybrid::ensure(&self.gpu, slot, &mut h.bound, what, elems, bytes)
+    }
+
     fn ensure_samples(&mut self, elems: u64) -> Result<(), WgpuError> {
         let h = &mut self.hybrid;
         Hybrid::ensure(
@@ -332,15 +413,8 @@ impl WgpuDevice {
         Ok(())
     }
 
-    /// `Device::gather`: the gather rays in batches of the frame's lane capacity. Each batch
-    /// starts its paths with `gather_generate` (lane `i` = gather ray `base + i`, so the lanes
-    /// are in slot order), records the first-hit distances after the first traversal, runs the
-    /// pt stages until no path is alive (at most `max_depth` bounces, as the CPU backend; the
-    /// fused `bounce_tail` from the first bounce on where pt mode uses it), and ends with
-    /// `save_flush` + `gather_finish`, which leave one `GatherSample` per ray, read back
-    /// through a staging buffer kept for the next batch. Rays are counted as the CPU counts them: gather rays, shadow rays, continuations.
-    /// The frame's lanes and `ctrl` words are reused, so a pass in progress loses its state (the
-    /// driver gathers between `begin_frame` and the first pass).
+    /// `Device::gather`: the gather rays in batches of the frame's lane capacity
+    /// ([`WgpuDevice::gather_batches`]), each batch's samples read back into `out`.
     pub(crate) fn gather_impl(
         &mut self,
         points: &[CachePoint],
@@ -351,42 +425,62 @@ impl WgpuDevice {
         if out.len() != points.len() * per {
             return Err(WgpuError::SizeMismatch("gather output"));
         }
-        let params = self.params.ok_or(WgpuError::NotReady("gather"))?;
-        let capacity = self.frame_ref("gather")?.capacity as usize;
         if out.is_empty() {
             return Ok(());
         }
+        self.ensure_points(points.len() as u64)?;
+        let pts = Self::sized(&self.hybrid.points, "gather points")?;
+        self.gpu
+            .queue
+            .write_buffer(pts, 0, bytemuck::cast_slice(points));
+        self.gather_batches(points.len(), 0, strat, BatchEnd::ReadBack(out))
+    }
+
+    /// The gather paths of `n_points` points already uploaded to `gather_points` from slot
+    /// `points_at`, in batches of the frame's lane capacity. Each batch starts its paths with
+    /// `gather_generate` (lane `i` = gather ray `base + i`, so the lanes are in slot order),
+    /// records the first-hit distances after the first traversal, runs the pt stages until no
+    /// path is alive (at most `max_depth` bounces, as the CPU backend; the fused `bounce_tail`
+    /// from the second bounce on where pt mode uses it), and ends with `save_flush` +
+    /// `gather_finish`, which leave one `GatherSample` per ray; `end` says where they go. Rays
+    /// are counted as the CPU counts them: gather rays, shadow rays, continuations. The frame's
+    /// lanes and `ctrl` words are reused, so a pass in progress loses its state (the driver
+    /// gathers between `begin_frame` and the first pass).
+    fn gather_batches(
+        &mut self,
+        n_points: usize,
+        points_at: u32,
+        strat: &Stratification,
+        mut end: BatchEnd<'_>,
+    ) -> Result<(), WgpuError> {
+        let per = strat.rays() as usize;
+        let total = n_points * per;
+        let params = self.params.ok_or(WgpuError::NotReady("gather"))?;
+        let capacity = self.frame_ref("gather")?.capacity as usize;
+        if total == 0 {
+            return Ok(());
+        }
         let batch = capacity.max(1);
-        // A batch touches at most batch / per + 2 points.
-        self.ensure_points((batch / per.max(1) + 2) as u64)?;
         self.ensure_samples(batch as u64)?;
         self.write_hybrid_params(&HybridParams::default())?;
-        self.ensure_hybrid(&[
+        let mut kernels = vec![
             Kernel::GatherGenerate,
             Kernel::GatherFirstHit,
             Kernel::GatherFinish,
-        ])?;
+        ];
+        if matches!(end, BatchEnd::Merge { .. }) {
+            kernels.push(Kernel::GatherMerge);
+        }
+        self.ensure_hybrid(&kernels)?;
         // A pass left open is accounted for before the ctrl words are reused.
         self.account_pass()?;
-        let (block_j, block_k) = strat.block();
-        for (b, samples) in out.chunks_mut(batch).enumerate() {
-            let base = b * batch;
-            let n = samples.len() as u32;
-            let (p0, p1) = (base / per, (base + samples.len() - 1) / per);
-            let pts = Self::sized(&self.hybrid.points, "gather points")?;
-            self.gpu
-                .queue
-                .write_buffer(pts, 0, bytemuck::cast_slice(&points[p0..=p1]));
-            self.write_hybrid_params(&HybridParams {
-                base: base as u32,
-                count: n,
-                point_base: p0 as u32,
-                rays_per_point: per as u32,
-                strat_m: strat.m,
-                strat_n: strat.n,
-                block_j,
-                block_k,
-            })?;
+        for base in (0..total).step_by(batch) {
+            let n = (total - base).min(batch) as u32;
+            let owners_at = match end {
+                BatchEnd::Merge { owners_at } => owners_at,
+                BatchEnd::ReadBack(_) => NO_OWNERS,
+            };
+            self.write_hybrid_params(&gather_params(strat, base as u32, n, points_at, owners_at))?;
             let mut words = [0u32; ctrl::WORDS];
             words[ctrl::ALIVE] = n;
             let f = self.frame_ref("gather")?;
@@ -423,21 +517,197 @@ impl WgpuDevice {
                 self.submit("gather bounce", &ops)?;
             }
             // `self.alive` bounds the survivors (the kernels read the exact count).
-            self.submit(
-                "gather finish",
-                &[
-                    Op::Run(Kernel::SaveFlush, self.alive),
-                    Op::Run(Kernel::GatherFinish, n),
-                ],
-            )?;
-            let buf = Self::sized(&self.hybrid.samples, "gather samples")?;
-            self.gpu
-                .read_into(buf, 0, bytemuck::cast_slice_mut(samples))?;
+            let mut ops = vec![
+                Op::Run(Kernel::SaveFlush, self.alive),
+                Op::Run(Kernel::GatherFinish, n),
+            ];
+            if matches!(end, BatchEnd::Merge { .. }) {
+                ops.push(Op::Run(Kernel::GatherMerge, n));
+            }
+            self.submit("gather finish", &ops)?;
+            if let BatchEnd::ReadBack(out) = &mut end {
+                let buf = Self::sized(&self.hybrid.samples, "gather samples")?;
+                let samples = &mut out[base..base + n as usize];
+                self.gpu
+                    .read_into(buf, 0, bytemuck::cast_slice_mut(samples))?;
+            }
             self.account_pass()?;
             self.rays += n as u64;
         }
         self.alive = 0;
         self.split_fresh = true;
+        Ok(())
+    }
+
+    /// `Device::gather_begin`: round 0 of `points`, merged into the batch's sums on the GPU
+    /// (`gather_merge`); the points stay in `gather_points[..n]` for the records, and the first
+    /// round's statistics (`gather_round_stats`) are the only read-back. With
+    /// [`WgpuDevice::set_host_merge`] on, the samples go to the host instead
+    /// ([`candela_core::device::host_gather_begin`]).
+    pub(crate) fn gather_begin_impl(
+        &mut self,
+        points: &[CachePoint],
+        strat: &Stratification,
+        host: &mut GatherRounds<'_>,
+        first: &mut [FirstRound],
+    ) -> Result<(), WgpuError> {
+        self.hybrid.job = None;
+        if self.host_merge {
+            return host_gather_begin(self, points, strat, host, first);
+        }
+        let n = points.len();
+        if first.len() != n {
+            return Err(WgpuError::SizeMismatch("gather_begin statistics"));
+        }
+        let per = strat.rays() as u64;
+        // Slots: the batch's points, then one round's points (at most one per batch point).
+        self.ensure_points(2 * n as u64)?;
+        self.ensure_buffer(Buf::Sums, n as u64 * per)?;
+        self.ensure_buffer(Buf::Meta, 2 * n as u64)?;
+        self.ensure_buffer(Buf::Result, 9 * n as u64)?;
+        if n == 0 {
+            self.hybrid.job = Some(MergedJob {
+                points: 0,
+                strat: *strat,
+            });
+            return Ok(());
+        }
+        let pts = Self::sized(&self.hybrid.points, "gather points")?;
+        self.gpu
+            .queue
+            .write_buffer(pts, 0, bytemuck::cast_slice(points));
+        self.gather_batches(
+            n,
+            0,
+            strat,
+            BatchEnd::Merge {
+                owners_at: NO_OWNERS,
+            },
+        )?;
+        self.ensure_hybrid(&[Kernel::GatherRoundStats])?;
+        self.write_hybrid_params(&gather_params(strat, 0, n as u32, 0, NO_OWNERS))?;
+        self.submit(
+            "gather round stats",
+            &[Op::Run(Kernel::GatherRoundStats, n as u32)],
+        )?;
+        let mut stats = vec![[0.0f32; 4]; n];
+        let buf = Self::sized(&self.hybrid.result, "gather results")?;
+        self.gpu
+            .read_into(buf, 0, bytemuck::cast_slice_mut(&mut stats))?;
+        for (f, v) in first.iter_mut().zip(&stats) {
+            *f = FirstRound {
+                relative_error: v[0],
+                indirect_luminance: v[1],
+            };
+        }
+        self.hybrid.job = Some(MergedJob {
+            points: n as u32,
+            strat: *strat,
+        });
+        Ok(())
+    }
+
+    /// `Device::gather_round`: one more round for `owners` (distinct points of the batch), its
+    /// points in the slots after the batch's, folded into the sums on the GPU; nothing is read
+    /// back.
+    pub(crate) fn gather_round_impl(
+        &mut self,
+        points: &[CachePoint],
+        owners: &[u32],
+        strat: &Stratification,
+        host: &mut GatherRounds<'_>,
+    ) -> Result<(), WgpuError> {
+        if self.host_merge {
+            return host_gather_round(self, points, owners, strat, host);
+        }
+        let job = self
+            .hybrid
+            .job
+            .ok_or(WgpuError::NotReady("gather_round (no gather_begin)"))?;
+        if job.strat != *strat {
+            return Err(WgpuError::SizeMismatch(
+                "gather_round stratification (not the batch's)",
+            ));
+        }
+        if owners.len() != points.len() || owners.len() > job.points as usize {
+            return Err(WgpuError::SizeMismatch("gather_round owners"));
+        }
+        let mut seen = vec![false; job.points as usize];
+        for &o in owners {
+            match seen.get_mut(o as usize) {
+                Some(s) if !*s => *s = true,
+                _ => {
+                    return Err(WgpuError::SizeMismatch(
+                        "gather_round owners (out of range or repeated)",
+                    ))
+                }
+            }
+        }
+        if points.is_empty() {
+            return Ok(());
+        }
+        let at = job.points;
+        let pts = Self::sized(&self.hybrid.points, "gather points")?;
+        self.gpu.queue.write_buffer(
+            pts,
+            at as u64 * std::mem::size_of::<CachePoint>() as u64,
+            bytemuck::cast_slice(points),
+        );
+        let meta = Self::sized(&self.hybrid.meta, "gather meta")?;
+        self.gpu
+            .queue
+            .write_buffer(meta, at as u64 * 4, bytemuck::cast_slice(owners));
+        self.gather_batches(points.len(), at, strat, BatchEnd::Merge { owners_at: at })
+    }
+
+    /// `Device::gather_end`: the batch's records built on the GPU from the merged sums
+    /// (`gather_records`) and read back (144 bytes per point).
+    pub(crate) fn gather_end_impl(
+        &mut self,
+        rp: &RecordParams,
+        host: &mut GatherRounds<'_>,
+        out: &mut [CacheRecord],
+    ) -> Result<(), WgpuError> {
+        if self.host_merge {
+            host.finish(rp, out);
+            return Ok(());
+        }
+        let job = self
+            .hybrid
+            .job
+            .take()
+            .ok_or(WgpuError::NotReady("gather_end (no gather_begin)"))?;
+        if out.len() != job.points as usize {
+            return Err(WgpuError::SizeMismatch("gather_end records"));
+        }
+        if out.is_empty() {
+            return Ok(());
+        }
+        self.ensure_hybrid(&[Kernel::GatherRecords])?;
+        let mut p = gather_params(&job.strat, 0, job.points, 0, NO_OWNERS);
+        p.record_flags = (if rp.estimate == RadiusEstimate::HarmonicMean {
+            RECORD_HARMONIC_MEAN
+        } else {
+            0
+        }) | (if rp.gradient_limit {
+            RECORD_GRADIENT_LIMIT
+        } else {
+            0
+        }) | (if rp.damp_translation {
+            RECORD_DAMP_TRANSLATION
+        } else {
+            0
+        });
+        p.r_min = rp.r_min;
+        p.r_max = rp.r_max;
+        p.sin_elevation = RecordBasis::sin_elevation(rp);
+        self.write_hybrid_params(&p)?;
+        self.submit(
+            "gather records",
+            &[Op::Run(Kernel::GatherRecords, job.points)],
+        )?;
+        let buf = Self::sized(&self.hybrid.result, "gather results")?;
+        self.gpu.read_into(buf, 0, bytemuck::cast_slice_mut(out))?;
         Ok(())
     }
 

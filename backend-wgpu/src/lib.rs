@@ -43,7 +43,8 @@ use candela_core::device::{Device, DeviceCounters, DeviceInfo, TraversalMode};
 use candela_core::geometry::{Hit, Ray};
 use candela_core::integrator::{FrameParams, PathState};
 use candela_core::irradiance::{
-    CachePoint, GBufferTexel, GatherSample, IrradianceCache, Stratification,
+    CachePoint, CacheRecord, FirstRound, GBufferTexel, GatherRounds, GatherSample, IrradianceCache,
+    RecordParams, Stratification,
 };
 use candela_core::scene::{CameraFrame, PreparedScene};
 use candela_shaders::records::{ctrl, dispatch};
@@ -141,6 +142,8 @@ pub struct WgpuDevice {
     /// How the kernels are compiled (runtime checks, mailbox).
     options: KernelOptions,
     profiler: Option<Profiler>,
+    /// The merged gather sends its samples to the host ([`WgpuDevice::set_host_merge`]).
+    host_merge: bool,
 }
 
 impl WgpuDevice {
@@ -222,6 +225,7 @@ impl WgpuDevice {
             fused_tail: true,
             options: KernelOptions::default(),
             profiler: None,
+            host_merge: false,
             hybrid: hybrid::Hybrid::default(),
         }
     }
@@ -231,6 +235,14 @@ impl WgpuDevice {
     pub fn with_max_paths(mut self, max_paths: u32) -> WgpuDevice {
         self.max_paths = max_paths.clamp(256, self.max_paths.max(256)) / 256 * 256;
         self
+    }
+
+    /// Where the merged gather (`Device::gather_begin`, `gather_round`, `gather_end`) merges
+    /// its rounds and builds its records: on the GPU (the default; only statistics and records
+    /// are read back), or, with `on`, on the host from read-back samples, as the trait's default
+    /// methods do (for comparisons and benchmarks).
+    pub fn set_host_merge(&mut self, on: bool) {
+        self.host_merge = on;
     }
 
     /// Selects the merged kernel.
@@ -1131,6 +1143,35 @@ impl Device for WgpuDevice {
         out: &mut [GatherSample],
     ) -> Result<(), WgpuError> {
         self.gather_impl(points, strat, out)
+    }
+
+    fn gather_begin(
+        &mut self,
+        points: &[CachePoint],
+        strat: &Stratification,
+        host: &mut GatherRounds<'_>,
+        first: &mut [FirstRound],
+    ) -> Result<(), WgpuError> {
+        self.gather_begin_impl(points, strat, host, first)
+    }
+
+    fn gather_round(
+        &mut self,
+        points: &[CachePoint],
+        owners: &[u32],
+        strat: &Stratification,
+        host: &mut GatherRounds<'_>,
+    ) -> Result<(), WgpuError> {
+        self.gather_round_impl(points, owners, strat, host)
+    }
+
+    fn gather_end(
+        &mut self,
+        rp: &RecordParams,
+        host: &mut GatherRounds<'_>,
+        out: &mut [CacheRecord],
+    ) -> Result<(), WgpuError> {
+        self.gather_end_impl(rp, host, out)
     }
 
     /// Uploads the records and the hash grid; the GPU looks up through the grid whatever

@@ -6,7 +6,8 @@ use candela_core::device::{Device, DeviceCounters, DeviceInfo, TraversalMode};
 use candela_core::geometry::{Hit, Ray};
 use candela_core::integrator::FrameParams;
 use candela_core::irradiance::{
-    CachePoint, GBufferTexel, GatherSample, IrradianceCache, Stratification,
+    CachePoint, CacheRecord, FirstRound, GBufferTexel, GatherRounds, GatherSample, IrradianceCache,
+    RecordParams, Stratification,
 };
 use candela_core::scene::{CameraFrame, PreparedScene};
 use candela_cpu::CpuDevice;
@@ -115,6 +116,32 @@ impl Device for AnyDevice {
         out: &mut [GatherSample],
     ) -> Result<(), String> {
         both!(self, d => d.gather(points, strat, out))
+    }
+    fn gather_begin(
+        &mut self,
+        points: &[CachePoint],
+        strat: &Stratification,
+        host: &mut GatherRounds<'_>,
+        first: &mut [FirstRound],
+    ) -> Result<(), String> {
+        both!(self, d => d.gather_begin(points, strat, host, first))
+    }
+    fn gather_round(
+        &mut self,
+        points: &[CachePoint],
+        owners: &[u32],
+        strat: &Stratification,
+        host: &mut GatherRounds<'_>,
+    ) -> Result<(), String> {
+        both!(self, d => d.gather_round(points, owners, strat, host))
+    }
+    fn gather_end(
+        &mut self,
+        rp: &RecordParams,
+        host: &mut GatherRounds<'_>,
+        out: &mut [CacheRecord],
+    ) -> Result<(), String> {
+        both!(self, d => d.gather_end(rp, host, out))
     }
     fn upload_cache(&mut self, cache: &IrradianceCache) -> Result<(), String> {
         both!(self, d => d.upload_cache(cache))

@@ -25,7 +25,10 @@ use alloc::string::String;
 use crate::convergence::{FilmPixel, TileRecord};
 use crate::geometry::{Hit, Ray};
 use crate::integrator::FrameParams;
-use crate::irradiance::{CachePoint, GBufferTexel, GatherSample, IrradianceCache, Stratification};
+use crate::irradiance::{
+    CachePoint, CacheRecord, FirstRound, GBufferTexel, GatherRounds, GatherSample, IrradianceCache,
+    RecordParams, Stratification,
+};
 use crate::scene::{CameraFrame, PreparedScene};
 
 /// What a device is and how much it holds.
@@ -90,6 +93,36 @@ pub fn step_bounces<D: Device + ?Sized>(
         device.shade()?;
         device.materials()?;
     }
+    Ok(())
+}
+
+/// [`Device::gather_begin`]'s default: round 0 through [`Device::gather`], merged on the host
+/// (`host`). A device that merges on its own side may still call this (to compare the two).
+pub fn host_gather_begin<D: Device + ?Sized>(
+    device: &mut D,
+    points: &[CachePoint],
+    strat: &Stratification,
+    host: &mut GatherRounds<'_>,
+    first: &mut [FirstRound],
+) -> Result<(), D::Error> {
+    let mut samples = alloc::vec![GatherSample::default(); points.len() * strat.rays() as usize];
+    device.gather(points, strat, &mut samples)?;
+    host.begin(points, strat, &samples, first);
+    Ok(())
+}
+
+/// [`Device::gather_round`]'s default: one round through [`Device::gather`], merged on the
+/// host.
+pub fn host_gather_round<D: Device + ?Sized>(
+    device: &mut D,
+    points: &[CachePoint],
+    owners: &[u32],
+    strat: &Stratification,
+    host: &mut GatherRounds<'_>,
+) -> Result<(), D::Error> {
+    let mut samples = alloc::vec![GatherSample::default(); points.len() * strat.rays() as usize];
+    device.gather(points, strat, &mut samples)?;
+    host.add(owners, &samples);
     Ok(())
 }
 
@@ -159,6 +192,47 @@ pub trait Device {
         strat: &Stratification,
         out: &mut [GatherSample],
     ) -> Result<(), Self::Error>;
+    /// Hybrid mode, merged gather, step 1 of 3: round 0 of every point of a batch
+    /// ([`Device::gather`]'s paths), its samples kept where they were traced, and each point's
+    /// [`FirstRound`] statistics written to `first`. The batch lasts until
+    /// [`Device::gather_end`]; other calls may come in between (the cache phase traces its
+    /// direct-light probes there). `host` holds the batch for the default implementation, which
+    /// merges on the host ([`GatherRounds`], over the samples of [`Device::gather`]); a device
+    /// that merges on its own side leaves it untouched.
+    fn gather_begin(
+        &mut self,
+        points: &[CachePoint],
+        strat: &Stratification,
+        host: &mut GatherRounds<'_>,
+        first: &mut [FirstRound],
+    ) -> Result<(), Self::Error> {
+        host_gather_begin(self, points, strat, host, first)
+    }
+    /// Merged gather, step 2 (any number of times): one more round for each of `owners`, the
+    /// batch's points (distinct within a call), `points[i]` being point `owners[i]` with the
+    /// round's own random stream ([`CachePoint::with_gather_stream`]). The rounds are summed
+    /// ray by ray into the batch's merge ([`crate::irradiance::RoundMerge`]).
+    fn gather_round(
+        &mut self,
+        points: &[CachePoint],
+        owners: &[u32],
+        strat: &Stratification,
+        host: &mut GatherRounds<'_>,
+    ) -> Result<(), Self::Error> {
+        host_gather_round(self, points, owners, strat, host)
+    }
+    /// Merged gather, step 3: the batch's records from every round merged
+    /// ([`crate::irradiance::build_record_in`] with `rp`), one per point in batch order; ends
+    /// the batch.
+    fn gather_end(
+        &mut self,
+        rp: &RecordParams,
+        host: &mut GatherRounds<'_>,
+        out: &mut [CacheRecord],
+    ) -> Result<(), Self::Error> {
+        host.finish(rp, out);
+        Ok(())
+    }
     /// Hybrid mode: the cache the shading stage looks up from now on.
     fn upload_cache(&mut self, cache: &IrradianceCache) -> Result<(), Self::Error>;
 
@@ -177,8 +251,11 @@ pub trait Device {
 pub enum WatchedCall {
     /// [`Device::gbuffer`].
     GBuffer,
-    /// [`Device::gather`].
+    /// [`Device::gather`], [`Device::gather_begin`] and [`Device::gather_round`] (items: the
+    /// gather rays).
     Gather,
+    /// [`Device::gather_end`] (items: the records).
+    GatherRecords,
     /// [`Device::trace`].
     Trace,
     /// [`Device::upload_cache`].
@@ -282,6 +359,40 @@ impl<D: Device, W: CallWatcher> Device for Watched<D, W> {
     ) -> Result<(), Self::Error> {
         self.watch(WatchedCall::Gather, out.len(), |d| {
             d.gather(points, strat, out)
+        })
+    }
+    fn gather_begin(
+        &mut self,
+        points: &[CachePoint],
+        strat: &Stratification,
+        host: &mut GatherRounds<'_>,
+        first: &mut [FirstRound],
+    ) -> Result<(), Self::Error> {
+        let items = points.len() * strat.rays() as usize;
+        self.watch(WatchedCall::Gather, items, |d| {
+            d.gather_begin(points, strat, host, first)
+        })
+    }
+    fn gather_round(
+        &mut self,
+        points: &[CachePoint],
+        owners: &[u32],
+        strat: &Stratification,
+        host: &mut GatherRounds<'_>,
+    ) -> Result<(), Self::Error> {
+        let items = points.len() * strat.rays() as usize;
+        self.watch(WatchedCall::Gather, items, |d| {
+            d.gather_round(points, owners, strat, host)
+        })
+    }
+    fn gather_end(
+        &mut self,
+        rp: &RecordParams,
+        host: &mut GatherRounds<'_>,
+        out: &mut [CacheRecord],
+    ) -> Result<(), Self::Error> {
+        self.watch(WatchedCall::GatherRecords, out.len(), |d| {
+            d.gather_end(rp, host, out)
         })
     }
     fn upload_cache(&mut self, cache: &IrradianceCache) -> Result<(), Self::Error> {

@@ -176,9 +176,10 @@ pub const UNIFORM_BINDINGS: &[u32] = &[0, 1, 2, 20, 26];
 /// Binding numbers of `bindings.wgsl` that are read-only storage.
 pub const READ_ONLY_BINDINGS: &[u32] = &[4, 5, 6, 22, 24, 25];
 
-/// The bindings of `bindings.wgsl` only the hybrid kernels use (20–26: batch uniform, G-buffer,
-/// gather points and samples, cache records, grid and uniform).
-pub const HYBRID_BINDINGS: std::ops::RangeInclusive<u32> = 20..=26;
+/// The bindings of `bindings.wgsl` only the hybrid kernels use (20–29: batch uniform, G-buffer,
+/// gather points and samples, cache records, grid and uniform, the merged gather's sums, rounds
+/// and results).
+pub const HYBRID_BINDINGS: std::ops::RangeInclusive<u32> = 20..=29;
 
 /// One compute entry point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -227,6 +228,12 @@ pub enum Kernel {
     GatherFirstHit,
     /// Hybrid mode: the batch's gather samples (after the last bounce).
     GatherFinish,
+    /// Hybrid mode, merged gather: folds the batch's samples into the per-ray sums.
+    GatherMerge,
+    /// Hybrid mode, merged gather: each point's first-round statistics.
+    GatherRoundStats,
+    /// Hybrid mode, merged gather: each point's record from the merged sums.
+    GatherRecords,
     /// Hybrid mode, stage 5: shading with irradiance-cache lookups.
     ShadeHybrid,
     /// Hybrid mode: cache lookups at host-given points (tests, debugging).
@@ -258,11 +265,14 @@ impl Kernel {
 
     /// The hybrid mode's kernels (stage file `hybrid`), built only once a render needs them.
     /// [`Kernel::ShadeHybrid`] binds 10 storage buffers, more than WebGPU's default limit of 8.
-    pub const HYBRID: [Kernel; 6] = [
+    pub const HYBRID: [Kernel; 9] = [
         Kernel::GBuffer,
         Kernel::GatherGenerate,
         Kernel::GatherFirstHit,
         Kernel::GatherFinish,
+        Kernel::GatherMerge,
+        Kernel::GatherRoundStats,
+        Kernel::GatherRecords,
         Kernel::ShadeHybrid,
         Kernel::CacheProbe,
     ];
@@ -309,6 +319,9 @@ impl Kernel {
             Kernel::GatherGenerate => "gather_generate",
             Kernel::GatherFirstHit => "gather_first_hit",
             Kernel::GatherFinish => "gather_finish",
+            Kernel::GatherMerge => "gather_merge",
+            Kernel::GatherRoundStats => "gather_round_stats",
+            Kernel::GatherRecords => "gather_records",
             Kernel::ShadeHybrid => "shade_hybrid",
             Kernel::CacheProbe => "cache_probe",
         }
@@ -335,6 +348,9 @@ impl Kernel {
             | Kernel::GatherGenerate
             | Kernel::GatherFirstHit
             | Kernel::GatherFinish
+            | Kernel::GatherMerge
+            | Kernel::GatherRoundStats
+            | Kernel::GatherRecords
             | Kernel::ShadeHybrid
             | Kernel::CacheProbe => HYBRID,
         }
@@ -366,6 +382,9 @@ impl Kernel {
             Kernel::GatherGenerate => &[0, 10, 11, 20, 22],
             Kernel::GatherFirstHit => &[3, 11, 12, 23],
             Kernel::GatherFinish => &[9, 20, 23],
+            Kernel::GatherMerge => &[20, 23, 27, 28],
+            Kernel::GatherRoundStats => &[20, 27, 29],
+            Kernel::GatherRecords => &[20, 22, 27, 28, 29],
             Kernel::ShadeHybrid => &[0, 2, 3, 4, 5, 6, 10, 11, 12, 13, 24, 25, 26],
             Kernel::CacheProbe => &[20, 22, 23, 24, 25, 26],
         }

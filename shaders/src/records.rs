@@ -115,17 +115,18 @@ pub struct CacheInfo {
 
 const _: () = assert!(core::mem::size_of::<CacheInfo>() == 80);
 
-/// The hybrid-mode kernels' batch uniform (mirrors `HybridParams` in `types.wgsl`, 32 bytes):
-/// which slice of the G-buffer, the gather rays or the probe queries one dispatch covers.
+/// The hybrid-mode kernels' batch uniform (mirrors `HybridParams` in `types.wgsl`, 64 bytes):
+/// which slice of the G-buffer, the gather rays or the probe queries one dispatch covers, and
+/// what the merged gather's kernels need (where the round's owners are, the record options).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct HybridParams {
-    /// First item of the batch (row-major texel, point-major gather ray, or query).
+    /// First item of the batch (row-major texel, point-major gather ray, query, or point).
     pub base: u32,
     /// Items in the batch.
     pub count: u32,
-    /// Index of the point in slot 0 of the uploaded point slice (gather).
-    pub point_base: u32,
+    /// Slot of `gather_points` that holds the call's point 0 (gather).
+    pub points_at: u32,
     /// Gather rays per point, `M·N`.
     pub rays_per_point: u32,
     /// Polar rings `M`.
@@ -136,6 +137,33 @@ pub struct HybridParams {
     pub block_j: u32,
     /// Sectors of one warp's block (`Stratification::block().1`).
     pub block_k: u32,
+    /// Merged gather: the word of `gather_meta` that holds the owner of the call's point 0, or
+    /// [`NO_OWNERS`] for round 0 (point `i` is its own owner).
+    pub owners_at: u32,
+    /// Record options: [`RECORD_HARMONIC_MEAN`], [`RECORD_GRADIENT_LIMIT`],
+    /// [`RECORD_DAMP_TRANSLATION`].
+    pub record_flags: u32,
+    /// `RecordParams::r_min` (pixel footprints).
+    pub r_min: f32,
+    /// `RecordParams::r_max` (pixel footprints).
+    pub r_max: f32,
+    /// `sin(RecordParams::min_elevation_deg)`, as `RecordBasis` computes it.
+    pub sin_elevation: f32,
+    /// Padding to 16 bytes.
+    pub _pad0: u32,
+    /// Padding to 16 bytes.
+    pub _pad1: u32,
+    /// Padding to 16 bytes.
+    pub _pad2: u32,
 }
 
-const _: () = assert!(core::mem::size_of::<HybridParams>() == 32);
+const _: () = assert!(core::mem::size_of::<HybridParams>() == 64);
+
+/// [`HybridParams::owners_at`] of round 0: every point owns its own samples.
+pub const NO_OWNERS: u32 = u32::MAX;
+/// [`HybridParams::record_flags`]: Ward's harmonic-mean radius (`RadiusEstimate::HarmonicMean`).
+pub const RECORD_HARMONIC_MEAN: u32 = 1;
+/// [`HybridParams::record_flags`]: `RecordParams::gradient_limit`.
+pub const RECORD_GRADIENT_LIMIT: u32 = 2;
+/// [`HybridParams::record_flags`]: `RecordParams::damp_translation`.
+pub const RECORD_DAMP_TRANSLATION: u32 = 4;

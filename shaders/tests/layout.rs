@@ -102,12 +102,20 @@ fn wgsl_records_match_rust() {
             [
                 base,
                 count,
-                point_base,
+                points_at,
                 rays_per_point,
                 strat_m,
                 strat_n,
                 block_j,
-                block_k
+                block_k,
+                owners_at,
+                record_flags,
+                r_min,
+                r_max,
+                sin_elevation,
+                _pad0,
+                _pad1,
+                _pad2
             ]
         );
         // CacheInfo's first 32 bytes are the hash grid's header.

@@ -33,7 +33,8 @@
 @group(0) @binding(20) var<uniform> hybrid: HybridParams;
 // G-buffer output, one texel per pixel of the batch.
 @group(0) @binding(21) var<storage, read_write> gbuf_out: array<GBufferTexel>;
-// Gather points of the batch (from point_base), or probe queries.
+// Gather points (the call's from points_at; a merged gather keeps its batch's points in front),
+// or probe queries.
 @group(0) @binding(22) var<storage, read> gather_points: array<CachePoint>;
 // One GatherSample (radiance, first-hit distance) per gather ray of the batch, or probe answers.
 @group(0) @binding(23) var<storage, read_write> gather_out: array<vec4<f32>>;
@@ -41,6 +42,12 @@
 @group(0) @binding(24) var<storage, read> cache_records: array<CacheRecord>;
 @group(0) @binding(25) var<storage, read> cache_grid: array<u32>;
 @group(0) @binding(26) var<uniform> cache_info: CacheInfo;
+// Merged gather: per (point, ray) of the batch, rgb Σ L and w Σ 1/r over the rounds so far.
+@group(0) @binding(27) var<storage, read_write> gather_sums: array<vec4<f32>>;
+// Merged gather: the rounds of each point of the batch, then the owners of the call's points.
+@group(0) @binding(28) var<storage, read_write> gather_meta: array<u32>;
+// Merged gather: per point, the first round's statistics (one vec4) or the record (nine).
+@group(0) @binding(29) var<storage, read_write> gather_result: array<vec4<f32>>;
 // Indirect dispatch arguments for the lane count (`DISPATCH_*` offsets): written by
 // `compact_finish`, read by `dispatch_workgroups_indirect` (never bound with ctrl's readers).
 @group(0) @binding(40) var<storage, read_write> dispatch_args: array<u32>;

@@ -2,7 +2,10 @@
 // (integrator::gbuffer_texel), the start and the two ends of the gather paths
 // (integrator::generate_gather; the paths in between run through the ordinary pt stages), the
 // shade stage with irradiance-cache lookups (integrator::shade with a cache), and a probe that
-// answers lookups for the host (tests). Only hybrid renders build these pipelines.
+// answers lookups for the host (tests). The merged gather (irradiance::GatherRounds on the
+// host) keeps its rounds' sums on the device and builds the records here
+// (irradiance::build_record_in), so only statistics and records are read back. Only hybrid
+// renders build these pipelines.
 
 // integrator::cache_stages::GATHER_SEED_SALT.
 const GATHER_SEED_SALT: u32 = 0x5BD1E995u;
@@ -88,7 +91,7 @@ fn gather_generate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_w
     let g = hybrid.base + i;
     let pi = g / hybrid.rays_per_point;
     let ri = g % hybrid.rays_per_point;
-    let point = gather_points[pi - hybrid.point_base];
+    let point = gather_points[hybrid.points_at + pi];
     // integrator::cache_stages::gather_seed, with the point's gather stream (normal.w bits).
     let stream = bitcast<u32>(point.normal.w);
     let key = rng_key(frame.seed ^ GATHER_SEED_SALT ^ (stream * GATHER_STREAM_MIX), pi, ri);
@@ -121,6 +124,250 @@ fn gather_finish(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wor
         return;
     }
     gather_out[i] = vec4<f32>(results[i].xyz, gather_out[i].w);
+}
+
+// ---- merged gather (irradiance::GatherRounds) ----
+
+// HybridParams::record_flags bits.
+const RECORD_HARMONIC_MEAN: u32 = 1u;
+const RECORD_GRADIENT_LIMIT: u32 = 2u;
+const RECORD_DAMP_TRANSLATION: u32 = 4u;
+// HybridParams::owners_at of round 0.
+const NO_OWNERS: u32 = 0xffffffffu;
+
+// After gather_finish: the batch's samples folded into the per-ray sums of their owners
+// (RoundMerge::add: rgb Σ L, w Σ 1/r, a NaN or negative distance adding nothing), and the
+// owners' round counts. Round 0 (owners_at = NO_OWNERS) starts the sums. The owners of one
+// call are distinct, so no two lanes write one slot.
+@compute @workgroup_size(WG)
+fn gather_merge(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = lane_index(gid, nwg, WG);
+    if i >= hybrid.count {
+        return;
+    }
+    let per = hybrid.rays_per_point;
+    let g = hybrid.base + i;
+    let p = g / per;
+    let ray = g % per;
+    let s = gather_out[i];
+    let inv_r = select(0.0, 1.0 / fmax(s.w, 1e-12), s.w >= 0.0);
+    if hybrid.owners_at == NO_OWNERS {
+        gather_sums[p * per + ray] = vec4<f32>(s.xyz, inv_r);
+        if ray == 0u {
+            gather_meta[p] = 1u;
+        }
+    } else {
+        let owner = gather_meta[hybrid.owners_at + p];
+        let slot = owner * per + ray;
+        let acc = gather_sums[slot];
+        gather_sums[slot] = vec4<f32>(acc.xyz + s.xyz, acc.w + inv_r);
+        if ray == 0u {
+            gather_meta[owner] = gather_meta[owner] + 1u;
+        }
+    }
+}
+
+// Stratification::stratum's inverse: the ray index whose sample lands in stratum (j, k)
+// (RecordBasis::ray_of; the serpentine order inside a block is its own inverse).
+fn strat_ray(j: u32, k: u32) -> u32 {
+    let bj = hybrid.block_j;
+    let bk = hybrid.block_k;
+    let dj = j % bj;
+    let r = k % bk;
+    let dk = select(r, bk - 1u - r, dj % 2u == 1u);
+    let g = (j / bj) * (hybrid.strat_n / bk) + k / bk;
+    return g * (bj * bk) + dj * bk + dk;
+}
+
+// Point p's merged sample of stratum (j, k) after `rounds` rounds (RoundMerge::finish: mean
+// radiance, harmonic-mean distance), its distance as the record uses it (hit_distance).
+struct MergedSample {
+    l: vec3<f32>,
+    r: f32,
+}
+
+fn merged_sample(p: u32, j: u32, k: u32, rounds: f32) -> MergedSample {
+    let s = gather_sums[p * hybrid.rays_per_point + strat_ray(j, k)];
+    let r = select(f_inf(), rounds / s.w, s.w > 0.0);
+    return MergedSample(s.xyz / rounds, fmax(r, 1e-12));
+}
+
+// FirstRound::of for point i of a merged batch after round 0: (relative standard error,
+// indirect luminance, 0, 0). The error is relative_standard_error's collapsed-strata estimate
+// (azimuthal neighbour pairs (j, 2k), (j, 2k + 1)), in f32.
+@compute @workgroup_size(WG)
+fn gather_round_stats(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = lane_index(gid, nwg, WG);
+    if i >= hybrid.count {
+        return;
+    }
+    let per = hybrid.rays_per_point;
+    let m = hybrid.strat_m;
+    let n = hybrid.strat_n;
+    var y_sum = 0.0;
+    for (var ray = 0u; ray < per; ray++) {
+        y_sum += luminance(gather_sums[i * per + ray].xyz);
+    }
+    let y_ind = PI * y_sum / f32(max(per, 1u));
+    var rse = f_inf();
+    if per >= 2u && per == m * n && n % 2u == 0u {
+        var total = 0.0;
+        var var_sum = 0.0;
+        for (var j = 0u; j < m; j++) {
+            for (var k = 0u; k < n; k += 2u) {
+                let a = luminance(gather_sums[i * per + strat_ray(j, k)].xyz);
+                let b = luminance(gather_sums[i * per + strat_ray(j, k + 1u)].xyz);
+                total += a + b;
+                var_sum += (a - b) * (a - b);
+            }
+        }
+        let nf = f32(per);
+        let mean = total / nf;
+        let variance = var_sum / (nf * nf);
+        if variance == 0.0 {
+            rse = 0.0;
+        } else if mean > 0.0 {
+            rse = sqrt(variance) / mean;
+        }
+    }
+    gather_result[i] = vec4<f32>(rse, y_ind, 0.0, 0.0);
+}
+
+// build_record_in for point i of a merged batch (gather_points[i]), from every round merged:
+// irradiance, rotational and translational gradients, the radius estimate and its safeguards.
+// The ring and sector constants of RecordBasis are computed on the spot. Writes the record's
+// nine vec4 rows to gather_result[9i..].
+@compute @workgroup_size(WG)
+fn gather_records(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = lane_index(gid, nwg, WG);
+    if i >= hybrid.count {
+        return;
+    }
+    let point = gather_points[i];
+    let m = hybrid.strat_m;
+    let n = hybrid.strat_n;
+    let mf = f32(m);
+    let rounds = f32(max(gather_meta[i], 1u));
+    let normal = normalize3(point.normal.xyz);
+    let fr = frame_new(normal);
+    let fp = point.position.w;
+    let inv_mn = 1.0 / f32(m * n);
+
+    var sum = vec3<f32>(0.0);
+    for (var j = 0u; j < m; j++) {
+        for (var k = 0u; k < n; k++) {
+            sum += merged_sample(i, j, k, rounds).l;
+        }
+    }
+    let e = sum * (PI * inv_mn);
+
+    let tau_n = TAU / f32(n);
+    var rot0 = vec3<f32>(0.0);
+    var rot1 = vec3<f32>(0.0);
+    var rot2 = vec3<f32>(0.0);
+    var tr0 = vec3<f32>(0.0);
+    var tr1 = vec3<f32>(0.0);
+    var tr2 = vec3<f32>(0.0);
+    var r_min_hit = f_inf();
+    var inv_sum = 0.0;
+    for (var k = 0u; k < n; k++) {
+        let km1 = (k + n - 1u) % n;
+        let phi = tau_n * (f32(k) + 0.5);
+        let u = vec3<f32>(cos(phi), sin(phi), 0.0);
+        let t = vec3<f32>(-sin(phi), cos(phi), 0.0);
+        let phi_b = tau_n * f32(k);
+        let v = vec3<f32>(-sin(phi_b), cos(phi_b), 0.0);
+        var rot_sum = vec3<f32>(0.0);
+        var polar = vec3<f32>(0.0);
+        var azim = vec3<f32>(0.0);
+        for (var j = 0u; j < m; j++) {
+            // RingBasis of ring j (sin² of the polar angle at ring coordinate x is x / M).
+            let jf = f32(j);
+            let s2c = (jf + 0.5) / mf;
+            let sin_c = sqrt(s2c);
+            let cos_c = sqrt(1.0 - s2c);
+            let cos_lo = sqrt(1.0 - jf / mf);
+            let cos_hi = sqrt(fmax(1.0 - (jf + 1.0) / mf, 0.0));
+            let tan_mean = mf * (tan_mean_integral((jf + 1.0) / mf) - tan_mean_integral(jf / mf));
+            let azim_num = cos_c * (cos_lo - cos_hi);
+
+            let s = merged_sample(i, j, k, rounds);
+            rot_sum += s.l * tan_mean;
+            if j >= 1u {
+                let s2m = jf / mf;
+                let polar_coef = tau_n * sqrt(s2m) * (1.0 - s2m);
+                let below = merged_sample(i, j - 1u, k, rounds);
+                polar += (s.l - below.l) * (polar_coef / fmin(s.r, below.r));
+            }
+            let prev = merged_sample(i, j, km1, rounds);
+            azim += (s.l - prev.l) * (azim_num / (sin_c * fmin(s.r, prev.r)));
+            // The radius statistics (the host loops over them separately, in (j, k) order; the
+            // minimum does not depend on the order, the sum only in its rounding).
+            inv_sum += 1.0 / s.r;
+            if cos_c >= hybrid.sin_elevation {
+                r_min_hit = fmin(r_min_hit, s.r);
+            }
+        }
+        rot0 += t * rot_sum.x;
+        rot1 += t * rot_sum.y;
+        rot2 += t * rot_sum.z;
+        tr0 += u * polar.x + v * azim.x;
+        tr1 += u * polar.y + v * azim.y;
+        tr2 += u * polar.z + v * azim.z;
+    }
+    let rs = PI * inv_mn;
+    rot0 = to_world(fr, rot0 * rs);
+    rot1 = to_world(fr, rot1 * rs);
+    rot2 = to_world(fr, rot2 * rs);
+    tr0 = to_world(fr, tr0);
+    tr1 = to_world(fr, tr1);
+    tr2 = to_world(fr, tr2);
+
+    let r_lo = hybrid.r_min * fp;
+    let r_hi = hybrid.r_max * fp;
+    var r_est = r_min_hit;
+    if (hybrid.record_flags & RECORD_HARMONIC_MEAN) != 0u {
+        r_est = f32(m * n) / inv_sum;
+    }
+    if !(r_est < f_inf()) {
+        r_est = r_hi;
+    }
+    if (hybrid.record_flags & RECORD_DAMP_TRANSLATION) != 0u && r_lo > 0.0 {
+        let damp = fmin(r_min_hit / r_lo, 1.0);
+        tr0 *= damp;
+        tr1 *= damp;
+        tr2 *= damp;
+    }
+    if (hybrid.record_flags & RECORD_GRADIENT_LIMIT) != 0u {
+        let g = vec3<f32>(length3(tr0), length3(tr1), length3(tr2));
+        for (var c = 0u; c < 3u; c++) {
+            if g[c] > 0.0 {
+                r_est = fmin(r_est, fmax(e[c], 0.0) / g[c]);
+            }
+        }
+    }
+    let radius = clamp_f(r_est, r_lo, fmax(r_hi, r_lo));
+    let o = 9u * i;
+    gather_result[o] = vec4<f32>(point.position.xyz, radius);
+    gather_result[o + 1u] = vec4<f32>(normal, r_est);
+    gather_result[o + 2u] = vec4<f32>(e, r_lo);
+    gather_result[o + 3u] = vec4<f32>(rot0, r_hi);
+    gather_result[o + 4u] = vec4<f32>(rot1, fp);
+    gather_result[o + 5u] = vec4<f32>(rot2, r_min_hit);
+    gather_result[o + 6u] = vec4<f32>(tr0, 0.0);
+    gather_result[o + 7u] = vec4<f32>(tr1, 0.0);
+    gather_result[o + 8u] = vec4<f32>(tr2, 0.0);
+}
+
+// G(s) = ∫ sqrt(s / (1 − s)) ds = asin √s − sqrt(s (1 − s)): the stratum mean of tan θ under
+// the cosine density (RecordBasis::new).
+fn tan_mean_integral(s: f32) -> f32 {
+    return asin(sqrt(s)) - sqrt(fmax(s * (1.0 - s), 0.0));
+}
+
+// Rust's f32::clamp for lo <= hi and a non-NaN x.
+fn clamp_f(x: f32, lo: f32, hi: f32) -> f32 {
+    return fmin(fmax(x, lo), hi);
 }
 
 // ---- shading with the cache ----

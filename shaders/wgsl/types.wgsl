@@ -197,14 +197,23 @@ struct CacheInfo {
     _pad1: u32,
 }
 
-// candela_shaders::records::HybridParams (32 bytes): the slice one hybrid dispatch covers.
+// candela_shaders::records::HybridParams (64 bytes): the slice one hybrid dispatch covers, and
+// the merged gather's owners and record options.
 struct HybridParams {
     base: u32,
     count: u32,
-    point_base: u32,
+    points_at: u32,
     rays_per_point: u32,
     strat_m: u32,
     strat_n: u32,
     block_j: u32,
     block_k: u32,
+    owners_at: u32,
+    record_flags: u32,
+    r_min: f32,
+    r_max: f32,
+    sin_elevation: f32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }

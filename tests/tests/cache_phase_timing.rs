@@ -4,7 +4,8 @@
 //!
 //! The clock is fake and shared by the host and a watcher of the CPU device's calls: every reading
 //! advances it by one tick (1 µs), so each timed step lasts at least a tick, and the device's
-//! G-buffer, gather and upload calls advance it by 1 s, 10 s per call and 100 s. A step timed
+//! G-buffer, gather, upload and record-building (`gather_end`) calls advance it by 1 s, 10 s per
+//! call, 100 s and 1000 s per call. A step timed
 //! over the wrong interval (a gather counted as record building, say) shows up as seconds where
 //! only ticks belong.
 
@@ -22,6 +23,7 @@ const TICK: f64 = 1e-6;
 const GBUFFER: f64 = 1.0;
 const GATHER: f64 = 10.0;
 const UPLOAD: f64 = 100.0;
+const RECORDS: f64 = 1000.0;
 
 /// A host reading the shared clock (one tick per reading), and a record of `on_cache` calls.
 struct FakeClockHost {
@@ -44,6 +46,7 @@ impl Host for FakeClockHost {
 struct SlowCache {
     clock: Rc<Cell<f64>>,
     gathers: u32,
+    record_calls: u32,
 }
 
 impl CallWatcher for SlowCache {
@@ -54,6 +57,10 @@ impl CallWatcher for SlowCache {
                 self.gathers += 1;
                 GATHER
             }
+            WatchedCall::GatherRecords => {
+                self.record_calls += 1;
+                RECORDS
+            }
             WatchedCall::UploadCache => UPLOAD,
             WatchedCall::Trace => 0.0,
         };
@@ -62,7 +69,7 @@ impl CallWatcher for SlowCache {
 }
 
 /// A 48×32, 2 spp render of the built-in scene; the stats, the host and the gather calls.
-fn render(mode: RenderMode) -> (RenderStats, FakeClockHost, u32) {
+fn render(mode: RenderMode) -> (RenderStats, FakeClockHost, (u32, u32)) {
     let loaded = candela_io::builtin_scene();
     let scene = PreparedScene::new(&loaded.scene, &KdParams::default()).unwrap();
     let clock = Rc::new(Cell::new(0.0));
@@ -71,6 +78,7 @@ fn render(mode: RenderMode) -> (RenderStats, FakeClockHost, u32) {
         watcher: SlowCache {
             clock: clock.clone(),
             gathers: 0,
+            record_calls: 0,
         },
     };
     dev.load_scene(&scene).unwrap();
@@ -88,7 +96,7 @@ fn render(mode: RenderMode) -> (RenderStats, FakeClockHost, u32) {
         cache_reports: Vec::new(),
     };
     let (_, stats) = driver::render(&mut dev, &scene, &settings, &mut host).unwrap();
-    (stats, host, dev.watcher.gathers)
+    (stats, host, (dev.watcher.gathers, dev.watcher.record_calls))
 }
 
 fn steps(s: &RenderStats) -> [(&'static str, f64); 6] {
@@ -104,7 +112,7 @@ fn steps(s: &RenderStats) -> [(&'static str, f64); 6] {
 
 #[test]
 fn hybrid_cache_step_times_are_disjoint_parts_of_cache_s() {
-    let (stats, host, gathers) = render(RenderMode::Hybrid);
+    let (stats, host, (gathers, record_calls)) = render(RenderMode::Hybrid);
     let steps = steps(&stats);
     eprintln!("cache_s {} s, steps {steps:?}", stats.cache_s);
     assert!(stats.cache_points > 0, "no cache records");
@@ -116,12 +124,13 @@ fn hybrid_cache_step_times_are_disjoint_parts_of_cache_s() {
     assert!(stats.cache_gather_s > 0.0, "gather_s = 0");
     // Each device call's seconds land in its own step, and only there (the CPU steps see ticks).
     assert!(gathers >= 1, "no gather calls");
+    assert!(record_calls >= 1, "no gather_end calls");
     let slop = 1e-3; // far more than the ticks of one render's cache phase
     let expect = [
         ("gbuffer", GBUFFER),
         ("placement", 0.0),
         ("gather", GATHER * gathers as f64),
-        ("records", 0.0),
+        ("records", RECORDS * record_calls as f64),
         ("coverage", 0.0),
         ("upload", UPLOAD),
     ];
@@ -159,7 +168,7 @@ fn hybrid_cache_step_times_are_disjoint_parts_of_cache_s() {
 #[test]
 fn pt_mode_has_no_cache_times() {
     let (stats, host, gathers) = render(RenderMode::Pt);
-    assert_eq!(gathers, 0);
+    assert_eq!(gathers, (0, 0));
     assert_eq!(stats.cache_s, 0.0);
     for (name, t) in steps(&stats) {
         assert_eq!(t, 0.0, "{name}");

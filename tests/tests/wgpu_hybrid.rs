@@ -5,6 +5,7 @@
 //! |---|---|---|
 //! | G-buffer | validity, position, normal, footprint per pixel | see [`gbuffer_matches_the_cpu_gbuffer`] |
 //! | gather | one `GatherSample` per ray; batched = unbatched on the GPU | see [`gather_matches_the_cpu_gather`] |
+//! | merged gather | rounds merged and records built on the GPU vs on the host, from the same samples | see [`merged_gather_on_the_gpu_matches_host_merging`] |
 //! | lookups | `probe_cache` vs `IrradianceCache::lookup` (all three lookup kinds) | see [`gpu_cache_lookups_match_the_cpu_lookups`] |
 //! | shade | `shade_hybrid` vs `integrator::shade(.., Some(cache))` per lane, hit/miss counts | see [`hybrid_shade_stage_matches_the_cpu_stage`] |
 //! | render | the driver's hybrid render, GPU vs CPU, same seed | see [`hybrid_render_matches_cpu_render_of_the_same_seed`] |
@@ -27,8 +28,9 @@ use candela_core::driver::{
 };
 use candela_core::integrator::{self, CacheUse, FrameParams};
 use candela_core::irradiance::{
-    place_points, GBufferTexel, GatherSample, HashGrid, InterpParams, IrradianceCache, LookupKind,
-    PlacementParams, Stratification,
+    place_points, CachePoint, CacheRecord, FirstRound, GBufferTexel, GatherRounds, GatherSample,
+    HashGrid, InterpParams, IrradianceCache, LookupKind, PlacementParams, RadiusEstimate,
+    RecordParams, Stratification,
 };
 use candela_core::scene::PreparedScene;
 use candela_core::tiles::TileGrid;
@@ -255,6 +257,130 @@ fn gather_matches_the_cpu_gather() {
         (gr as f64 - cr as f64).abs() <= 0.01 * cr as f64,
         "rays: gpu {gr} cpu {cr}"
     );
+}
+
+/// One merged gather of `points` (round 0 for all, round 1 for every second point, round 2
+/// for every fourth) through `dev`'s `gather_begin` / `gather_round` / `gather_end`.
+fn merged_gather(
+    dev: &mut WgpuDevice,
+    points: &[CachePoint],
+    strat: &Stratification,
+    rp: &RecordParams,
+) -> (Vec<FirstRound>, Vec<CacheRecord>) {
+    let mut host = GatherRounds::serial();
+    let mut first = vec![FirstRound::default(); points.len()];
+    dev.gather_begin(points, strat, &mut host, &mut first)
+        .unwrap();
+    for (round, step) in [(1u32, 2usize), (2, 4)] {
+        let owners: Vec<u32> = (0..points.len() as u32).step_by(step).collect();
+        let pts: Vec<CachePoint> = owners
+            .iter()
+            .map(|&i| points[i as usize].with_gather_stream(1000 + 3 * i + round))
+            .collect();
+        dev.gather_round(&pts, &owners, strat, &mut host).unwrap();
+    }
+    let mut records = vec![CacheRecord::default(); points.len()];
+    dev.gather_end(rp, &mut host, &mut records).unwrap();
+    (first, records)
+}
+
+/// The merged gather on the GPU (sums, round counts, first-round statistics and records all
+/// computed in WGSL) against the host's merging of the same device's read-back samples
+/// (`set_host_merge`, the trait's default methods): the samples are bit-identical (the GPU
+/// gather is deterministic), so only the arithmetic after them may differ — statistics to
+/// 1e-4 relative (the host sums the error estimate in f64), irradiance and radii to 1e-5 (and
+/// 1e-4 where a radius comes from the gradient limit), gradients to 1e-3 of their own size
+/// plus 1e-4 of their scale (`E` for ∇_r, `E / R⁻` for ∇_t: they are sums of differences
+/// around the hemisphere, which cancel, and `⟨tan θ⟩_j` goes through `asin` on the GPU).
+/// Both radius estimates are checked. Merged on the GPU, the records are bit-identical
+/// whatever the lane batch size. Bad owners and a missing `gather_begin` are errors, not
+/// panics.
+#[test]
+fn merged_gather_on_the_gpu_matches_host_merging() {
+    let Some(gpu) = device() else { return };
+    let mut gpu_small = gpu.with_max_paths(256 * 7);
+    let Some(mut gpu) = device() else { return };
+    let scene = builtin();
+    let s = settings(3);
+    gpu.load_scene(&scene).unwrap();
+    gpu_small.load_scene(&scene).unwrap();
+    begin(&mut gpu, &scene, &s);
+    begin(&mut gpu_small, &scene, &s);
+    let mut gbuf = vec![GBufferTexel::MISS; (W * H) as usize];
+    gpu.gbuffer(&mut gbuf).unwrap();
+    let points: Vec<CachePoint> = place_points(&gbuf, W, H, &PlacementParams::default(), s.seed)
+        .iter()
+        .step_by(2)
+        .enumerate()
+        .map(|(i, p)| p.with_gather_stream(1000 + 3 * i as u32))
+        .collect();
+    assert!(points.len() > 100, "too few points: {}", points.len());
+    let strat = Stratification::new(8, 16).unwrap();
+    for estimate in [RadiusEstimate::MinDistance, RadiusEstimate::HarmonicMean] {
+        let rp = RecordParams {
+            estimate,
+            ..RecordParams::default()
+        };
+        gpu.set_host_merge(true);
+        let (first_h, rec_h) = merged_gather(&mut gpu, &points, &strat, &rp);
+        gpu.set_host_merge(false);
+        let (first_d, rec_d) = merged_gather(&mut gpu, &points, &strat, &rp);
+        let (_, rec_small) = merged_gather(&mut gpu_small, &points, &strat, &rp);
+        assert!(rec_d == rec_small, "GPU records depend on the batch size");
+        for (i, (h, d)) in first_h.iter().zip(&first_d).enumerate() {
+            assert!(
+                close(h.relative_error, d.relative_error, 1e-4, 1e-7)
+                    && close(h.indirect_luminance, d.indirect_luminance, 1e-5, 1e-9),
+                "point {i}: first round host {h:?} gpu {d:?}"
+            );
+        }
+        let v = |a: [f32; 4]| Vec3::new(a[0], a[1], a[2]);
+        let mut exact = 0;
+        for (i, (h, d)) in rec_h.iter().zip(&rec_d).enumerate() {
+            exact += (h == d) as usize;
+            let e = h.e().max_element().max(1e-6);
+            let ok_vec = |a: Vec3, b: Vec3, scale: f32| {
+                (a - b).length() <= 1e-3 * a.length().max(b.length()) + 1e-4 * scale
+            };
+            let mut ok = h.position[..3] == d.position[..3]
+                && (h.n() - d.n()).length() <= 1e-6
+                && (h.e() - d.e()).length() <= 1e-5 * e
+                && close(h.radius(), d.radius(), 1e-4, 0.0)
+                && close(h.normal[3], d.normal[3], 1e-4, 0.0)
+                && close(h.r_lo(), d.r_lo(), 1e-6, 0.0)
+                && close(h.r_hi(), d.r_hi(), 1e-6, 0.0)
+                && h.rot_grad[1][3] == d.rot_grad[1][3]
+                && (h.rot_grad[2][3] == d.rot_grad[2][3]
+                    || close(h.rot_grad[2][3], d.rot_grad[2][3], 1e-5, 0.0));
+            for c in 0..3 {
+                ok &= ok_vec(v(h.rot_grad[c]), v(d.rot_grad[c]), e)
+                    && ok_vec(v(h.trans_grad[c]), v(d.trans_grad[c]), e / h.r_lo());
+            }
+            assert!(ok, "{estimate:?}, point {i}: host {h:?}\ngpu {d:?}");
+        }
+        eprintln!(
+            "merged gather ({estimate:?}): {} points, {exact} records bit-identical",
+            points.len()
+        );
+    }
+    // Contract errors are errors.
+    let mut host = GatherRounds::serial();
+    let mut rec = vec![CacheRecord::default(); 2];
+    assert!(gpu
+        .gather_end(&RecordParams::default(), &mut host, &mut rec)
+        .is_err());
+    let mut first = vec![FirstRound::default(); 2];
+    gpu.gather_begin(&points[..2], &strat, &mut host, &mut first)
+        .unwrap();
+    let twice = [points[0], points[0]];
+    assert!(gpu
+        .gather_round(&twice, &[0, 0], &strat, &mut host)
+        .is_err());
+    assert!(gpu
+        .gather_round(&points[..1], &[2], &strat, &mut host)
+        .is_err());
+    gpu.gather_end(&RecordParams::default(), &mut host, &mut rec)
+        .unwrap();
 }
 
 /// Queries at every valid G-buffer texel, at points a few footprints off them with tilted

@@ -10,12 +10,10 @@ use crate::device::{Device, TraversalMode};
 use crate::geometry::Hit;
 use crate::integrator::cache_stages::direct_probe;
 use crate::irradiance::{
-    build_record_in, clamp_neighbours_with, coverage_pass_with, place_points,
-    relative_standard_error, CachePoint, CacheRecord, GBufferTexel, GatherSample, InterpParams,
-    IrradianceCache, LookupKind, PlacementParams, RecordBasis, RecordParams, RefineParams,
-    RoundMerge, Stratification,
+    clamp_neighbours_with, coverage_pass_with, place_points, CachePoint, CacheRecord, FirstRound,
+    GBufferTexel, GatherRounds, InterpParams, IrradianceCache, LookupKind, PlacementParams,
+    RecordParams, RefineParams, Stratification,
 };
-use crate::parallel::{fill_with, for_each_piece_mut, Join};
 use crate::scene::lights::luminance;
 use crate::scene::PreparedScene;
 
@@ -78,11 +76,12 @@ pub struct CacheReport {
     pub gbuffer_s: f64,
     /// Seconds of the first pass's quadtree placement ([`place_points`]).
     pub placement_s: f64,
-    /// Seconds tracing gather rays (every `Device::gather` call: the first pass and the coverage
-    /// passes together).
+    /// Seconds tracing and merging gather rounds (`Device::gather_begin` and `gather_round`,
+    /// the direct-light probes between them; the first pass and the coverage passes together).
     pub gather_s: f64,
-    /// Seconds turning gather samples into records ([`build_record_in`]), clamping neighbours
-    /// ([`clamp_neighbours_with`]) and building the lookup structures
+    /// Seconds turning the merged gathers into records ([`Device::gather_end`], on the device
+    /// or the host), clamping neighbours ([`clamp_neighbours_with`]) and building the lookup
+    /// structures
     /// ([`IrradianceCache::for_kind`] and [`IrradianceCache::extend_with`]), over all passes.
     pub records_s: f64,
     /// Seconds of the coverage passes' CPU placement ([`coverage_pass_with`], and the edge map
@@ -158,53 +157,6 @@ fn direct_luminance<D: Device>(
     Ok((out, rays.len() as u64))
 }
 
-/// The error a point's first round passes on to the pixels it covers: its relative standard
-/// error, scaled by the share of indirect light in the point's whole irradiance (direct
-/// `y_direct` + indirect, in luminance).
-fn weighed_error(strat: &Stratification, first: &[GatherSample], y_direct: f32) -> f32 {
-    let y_ind = core::f32::consts::PI * first.iter().map(|g| luminance(g.l())).sum::<f32>()
-        / first.len().max(1) as f32;
-    let share = if y_ind > 0.0 {
-        y_ind / (y_ind + y_direct.max(0.0))
-    } else {
-        0.0
-    };
-    relative_standard_error(first, strat) * share
-}
-
-/// Adds the rounds of `sub` (pairs `(point, round)`, grouped by point in increasing point
-/// order, as [`gather_records`] lists them) to their points' merges, in parallel over the
-/// points through `join`; `samples` holds `rays` samples per pair.
-fn merge_rounds(
-    join: &dyn Join,
-    merges: &mut [RoundMerge],
-    sub: &[(usize, u32)],
-    samples: &[GatherSample],
-    rays: usize,
-) {
-    let (Some(&(lo, _)), Some(&(hi, _))) = (sub.first(), sub.last()) else {
-        return;
-    };
-    // starts[k]: the first pair of point lo + k (pairs of one point are consecutive).
-    let mut starts = vec![0usize; hi - lo + 2];
-    for &(i, _) in sub {
-        starts[i - lo + 1] += 1;
-    }
-    let mut total = 0;
-    for s in &mut starts {
-        total += *s;
-        *s = total;
-    }
-    for_each_piece_mut(join, &mut merges[lo..=hi], 16, &|off, piece| {
-        for (k, m) in piece.iter_mut().enumerate() {
-            let point = off + k;
-            for pair in starts[point]..starts[point + 1] {
-                m.add(&samples[pair * rays..(pair + 1) * rays]);
-            }
-        }
-    });
-}
-
 /// What [`gather_records`] needs besides the points.
 struct GatherJob<'a> {
     scene: &'a PreparedScene,
@@ -213,10 +165,12 @@ struct GatherJob<'a> {
     settings: &'a CacheSettings,
 }
 
-/// Gathers `points` (their random streams numbered from `*next_stream`), with the extra
-/// rounds [`RefineParams::allocate`] gives each batch from its points' weighed first-round
-/// errors ([`weighed_error`]), and builds their records. Adds the device time (and the merging of
-/// rounds) to `report.gather_s`, the record building to `report.records_s`.
+/// Gathers `points` (their random streams numbered from `*next_stream`) and builds their
+/// records, through the device's merged gather ([`Device::gather_begin`], `gather_round`,
+/// `gather_end`): round 0 everywhere, then, round by round, the extra rounds
+/// [`RefineParams::allocate`] gives each batch from its points' weighed first-round errors
+/// ([`FirstRound::weighed_error`]). Adds the rounds (and the direct-light probes) to
+/// `report.gather_s`, the record building to `report.records_s`.
 fn gather_records<D: Device, H: Host + ?Sized>(
     device: &mut D,
     host: &H,
@@ -230,7 +184,7 @@ fn gather_records<D: Device, H: Host + ?Sized>(
     let batch = (GATHER_BATCH_SAMPLES / rays).max(1);
     let max_rounds = s.refine.max_rounds.max(1);
     let mut records = Vec::with_capacity(points.len());
-    let basis = RecordBasis::new(strat, &s.record);
+    let mut merged = GatherRounds::new(host.join());
     for chunk in points.chunks(batch) {
         let t0 = host.now();
         // Point i of the chunk draws streams base + i·max_rounds + round.
@@ -242,18 +196,17 @@ fn gather_records<D: Device, H: Host + ?Sized>(
             .enumerate()
             .map(|(i, p)| p.with_gather_stream(stream(i, 0)))
             .collect();
-        let mut samples = vec![GatherSample::default(); chunk.len() * rays];
-        device.gather(&first, strat, &mut samples)?;
-        report.gather_rays += samples.len() as u64;
-        let mut merges: Vec<RoundMerge> = samples.chunks_exact(rays).map(RoundMerge::new).collect();
+        let mut stats = vec![FirstRound::default(); chunk.len()];
+        device.gather_begin(&first, strat, &mut merged, &mut stats)?;
+        report.gather_rays += (chunk.len() * rays) as u64;
         // Further rounds where the first one's own error estimate asks for them.
         let need: Vec<u32> = if s.refine.max_rounds > 1 && s.refine.tolerance > 0.0 {
             let (direct, probe_rays) = direct_luminance(device, job.scene, job.seed, &first)?;
             report.gather_rays += probe_rays;
-            let se: Vec<f32> = samples
-                .chunks_exact(rays)
+            let se: Vec<f32> = stats
+                .iter()
                 .zip(&direct)
-                .map(|(g, &y)| weighed_error(strat, g, y))
+                .map(|(f, &y)| f.weighed_error(y))
                 .collect();
             let need = s.refine.allocate(&se);
             for (e, &k) in se.iter().zip(&need) {
@@ -268,29 +221,24 @@ fn gather_records<D: Device, H: Host + ?Sized>(
             vec![1; chunk.len()]
         };
         report.refined_points += need.iter().filter(|&&k| k > 1).count();
-        let extra: Vec<(usize, u32)> = need
-            .iter()
-            .enumerate()
-            .flat_map(|(i, &k)| (1..k).map(move |r| (i, r)))
-            .collect();
-        // One buffer for every extra round's samples (up to 64 MB, allocated once).
-        let mut more = Vec::new();
-        for sub in extra.chunks(batch) {
-            let pts: Vec<CachePoint> = sub
-                .iter()
-                .map(|&(i, r)| chunk[i].with_gather_stream(stream(i, r)))
+        // Round r for every point that needs more than r rounds: one call per round, so that
+        // no point has two rounds in one call.
+        let most = need.iter().copied().max().unwrap_or(1);
+        for round in 1..most {
+            let owners: Vec<u32> = (0..chunk.len() as u32)
+                .filter(|&i| need[i as usize] > round)
                 .collect();
-            more.resize(pts.len() * rays, GatherSample::default());
-            device.gather(&pts, strat, &mut more)?;
-            report.gather_rays += more.len() as u64;
-            merge_rounds(host.join(), &mut merges, sub, &more, rays);
+            let pts: Vec<CachePoint> = owners
+                .iter()
+                .map(|&i| chunk[i as usize].with_gather_stream(stream(i as usize, round)))
+                .collect();
+            device.gather_round(&pts, &owners, strat, &mut merged)?;
+            report.gather_rays += (pts.len() * rays) as u64;
         }
         let t1 = host.now();
         let start = records.len();
         records.resize(start + chunk.len(), CacheRecord::default());
-        fill_with(host.join(), &mut records[start..], 16, &|i| {
-            build_record_in(&basis, &chunk[i], &merges[i].finish(), &s.record)
-        });
+        device.gather_end(&s.record, &mut merged, &mut records[start..])?;
         let t2 = host.now();
         report.gather_s += t1 - t0;
         report.records_s += t2 - t1;

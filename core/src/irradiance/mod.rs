@@ -8,7 +8,7 @@
 //! | 1 | device | G-buffer: first camera hit through every pixel centre | [`GBufferTexel`] |
 //! | 2 | core | screen-space quadtree (Wang et al. 2009) + jittered extras | [`place_points`] |
 //! | 3 | device | `M·N = 32·k` gather rays per point, coherent strata per warp | [`Stratification`], [`jitter`], [`GatherSample`] |
-//! | 3b | core + device | more rounds where a gather's own error estimate is above the tolerance | [`RefineParams`], [`RoundMerge`] |
+//! | 3b | core + device | more rounds where a gather's own error estimate is above the tolerance, merged where the samples are (only records come back) | [`RefineParams`], [`RoundMerge`], [`GatherRounds`] |
 //! | 4 | core | irradiance, radius, rotational and translational gradients | [`build_record`] |
 //! | 5 | core | neighbour clamping (Křivánek et al. 2006) | [`clamp_neighbours`] |
 //! | 6 | core | lookup structures over the records | [`IrradianceCache::new`] ([`Octree`], [`HashGrid`]) |
@@ -38,6 +38,7 @@
 mod analytic;
 mod cache;
 mod clamp;
+mod gather_rounds;
 mod gbuffer;
 mod hash_grid;
 mod interpolate;
@@ -50,6 +51,7 @@ mod stratify;
 pub use analytic::AnalyticScene;
 pub use cache::{coverage_pass, coverage_pass_with, IrradianceCache, LookupKind};
 pub use clamp::{clamp_neighbours, clamp_neighbours_with};
+pub use gather_rounds::{FirstRound, GatherRounds};
 pub use gbuffer::{
     footprint, raycast, raycast_gbuffer, AnalyticCamera, AnalyticShape, EdgeMap, GBufferTexel,
     EDGE_BORDER, EDGE_CREASE, EDGE_INVALID, EDGE_NONE, EDGE_SILHOUETTE,

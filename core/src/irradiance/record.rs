@@ -267,7 +267,7 @@ impl RecordBasis {
                                           // of ~82.8° for M = 16), which the wall test below shows as a 14 % low ∇_r.
         let g_int = |s: f32| math::asin(math::sqrt(s)) - math::sqrt((s * (1.0 - s)).max(0.0));
         let tau_n = core::f32::consts::TAU / n as f32;
-        let sin_elev = math::sin(rp.min_elevation_deg.to_radians());
+        let sin_elev = RecordBasis::sin_elevation(rp);
         let rings = (0..m)
             .map(|j| {
                 let s2c = sin2(j as f32 + 0.5);
@@ -310,6 +310,12 @@ impl RecordBasis {
             rings,
             sectors,
         }
+    }
+
+    /// `sin(rp.min_elevation_deg)`: a ring whose centre has `cos θ` at least this counts for
+    /// [`RadiusEstimate::MinDistance`] (a device building records computes the same value here).
+    pub fn sin_elevation(rp: &RecordParams) -> f32 {
+        math::sin(rp.min_elevation_deg.to_radians())
     }
 
     /// The stratification the basis was built for.
@@ -839,7 +845,7 @@ mod tests {
         }
 
         // Radius estimate.
-        let sin_elev = math::sin(rp.min_elevation_deg.to_radians());
+        let sin_elev = RecordBasis::sin_elevation(rp);
         let mut r_min_hit = f32::INFINITY;
         let mut inv_sum = 0.0f32;
         for j in 0..m {

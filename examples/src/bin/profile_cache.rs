@@ -1,13 +1,15 @@
 //! Where the hybrid mode's cache phase spends its time on the wgpu backend: wall time of every
-//! `Device` call the phase makes (G-buffer, each gather batch, the direct-light probes, the
-//! upload), the phase's own step times (`CacheReport`), and, in a separate profiled run, GPU time
+//! `Device` call the phase makes (G-buffer, each gather round, the records, the direct-light
+//! probes, the upload), the phase's own step times (`CacheReport`), and, in a separate profiled run, GPU time
 //! per kernel (timestamp queries). The gap between a gather call's wall time and its kernels' GPU
 //! time is host work, submissions and read-backs.
 //!
 //! ```text
 //! profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N]
-//!               [--gather-error E] [--gather-rounds N]
+//!               [--gather-error E] [--gather-rounds N] [--host-merge]
 //! ```
+//! `--host-merge` merges the gather rounds and builds the records on the host from read-back
+//! samples (`WgpuDevice::set_host_merge`) instead of on the GPU.
 //! Defaults: `/work/shared/scenes`, cornell-teapot and conference, 512×384 (the references'
 //! size), 3 timed runs after one warm-up (the median run is printed); the host-side steps use
 //! every core. Prints a table last.
@@ -33,6 +35,7 @@ struct Args {
     height: u32,
     runs: usize,
     refine: RefineParams,
+    host_merge: bool,
 }
 
 fn parse() -> Result<Args, String> {
@@ -43,6 +46,7 @@ fn parse() -> Result<Args, String> {
         height: 384,
         runs: 3,
         refine: RefineParams::default(),
+        host_merge: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -56,8 +60,9 @@ fn parse() -> Result<Args, String> {
             "--runs" => a.runs = num(val()?)?.max(1.0) as usize,
             "--gather-error" => a.refine.tolerance = num(val()?)? as f32,
             "--gather-rounds" => a.refine.max_rounds = num(val()?)?.clamp(1.0, 64.0) as u32,
+            "--host-merge" => a.host_merge = true,
             "-h" | "--help" => {
-                println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N]");
+                println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N] [--host-merge]");
                 std::process::exit(0);
             }
             _ => return Err(format!("unknown flag {flag}")),
@@ -83,6 +88,7 @@ struct CallTime {
 struct CallTimes {
     gbuffer: CallTime,
     gather: CallTime,
+    records: CallTime,
     trace: CallTime,
     upload: CallTime,
     started: Option<Instant>,
@@ -93,6 +99,7 @@ impl CallTimes {
         match call {
             WatchedCall::GBuffer => &mut self.gbuffer,
             WatchedCall::Gather => &mut self.gather,
+            WatchedCall::GatherRecords => &mut self.records,
             WatchedCall::Trace => &mut self.trace,
             WatchedCall::UploadCache => &mut self.upload,
         }
@@ -138,6 +145,7 @@ struct Run {
     report: CacheReport,
     gbuffer: CallTime,
     gather: CallTime,
+    records: CallTime,
     trace: CallTime,
     upload: CallTime,
 }
@@ -168,6 +176,7 @@ fn run_once(
         report,
         gbuffer: t.gbuffer,
         gather: t.gather,
+        records: t.records,
         trace: t.trace,
         upload: t.upload,
     };
@@ -184,6 +193,7 @@ fn main() {
 fn run() -> Result<(), String> {
     let a = parse()?;
     let mut dev = WgpuDevice::new().map_err(|e| e.to_string())?;
+    dev.set_host_merge(a.host_merge);
     let adapter = dev.info().name;
     let mut table = Vec::new();
     for name in &a.names {
@@ -246,6 +256,7 @@ fn run() -> Result<(), String> {
         ));
         table.push(line("gbuffer", &r.gbuffer));
         table.push(line("gather", &r.gather));
+        table.push(line("records", &r.records));
         table.push(line("probes", &r.trace));
         table.push(line("upload", &r.upload));
         // GPU time per kernel of one more run, profiled (read-backs after every submission make
@@ -264,7 +275,11 @@ fn run() -> Result<(), String> {
             table.push(prof);
         }
     }
-    println!("cache phase, median of {} runs (times in ms)", a.runs);
+    println!(
+        "cache phase, median of {} runs (times in ms; rounds merged on the {})",
+        a.runs,
+        if a.host_merge { "host" } else { "GPU" }
+    );
     for l in &table {
         println!("{l}");
     }
