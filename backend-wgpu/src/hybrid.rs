@@ -5,7 +5,7 @@
 //! |---|---|---|
 //! | `gbuffer` | `gbuffer` kernel, one texel per pixel, read back in batches | `integrator::gbuffer_texel` |
 //! | `gather` | `gather_generate` (bit-identical random keys and strata), then the pt stages bounce by bounce (merged traversal, then stages 4–6 and the compaction fused in `bounce_tail` where the device allows, as in pt mode), `gather_first_hit` after the first traversal, `save_flush` + `gather_finish`; batches of the frame's lane capacity | `integrator::generate_gather` + the CPU backend's gather loop |
-//! | `gather_begin`, `gather_round`, `gather_end` | the gather batches of `gather`, each ending with `gather_merge` (samples summed ray by ray into the batch's sums, which stay on the GPU); `gather_round_stats` (first-round error and indirect luminance, read back) and `gather_records` (the records, read back); [`WgpuDevice::set_host_merge`] sends the samples to the host instead | `irradiance::GatherRounds` (the trait's default methods) |
+//! | `gather_begin`, `gather_rounds`, `gather_end` | the gather batches of `gather`, each ending with `gather_merge` (samples summed ray by ray into the batch's sums, which stay on the GPU); `gather_round_stats` (first-round error and indirect luminance, read back) and `gather_records` (the records, read back); [`WgpuDevice::set_host_merge`] sends the samples to the host instead | `irradiance::GatherRounds` (the trait's default methods) |
 //! | `upload_cache` | records, hash grid and [`CacheInfo`] to the GPU ([`CacheBuffers`]) | `IrradianceCache` |
 //! | `shade` (hybrid frame with a cache) | `shade_hybrid`: the shade stage plus the lookup of `irradiance.wgsl`, hits and misses counted in `ctrl` | `integrator::shade(.., Some(cache))` |
 //!
@@ -15,7 +15,7 @@
 
 use std::collections::HashSet;
 
-use candela_core::device::{host_gather_begin, host_gather_round, Device};
+use candela_core::device::{host_gather_begin, host_gather_rounds, Device};
 use candela_core::integrator::MODE_HYBRID;
 use candela_core::irradiance::{
     CachePoint, CacheRecord, FirstRound, GBufferTexel, GatherRounds, GatherSample, HashGrid,
@@ -166,15 +166,18 @@ enum BatchEnd<'a> {
 
 /// The merged gather batch begun by `gather_begin` (its sums, rounds and points live in the
 /// hybrid buffers until `gather_end`).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 struct MergedJob {
-    points: u32,
+    /// The batch's points (also in `gather_points[..n]`; kept here in case that buffer grows).
+    points: Vec<CachePoint>,
     strat: Stratification,
 }
 
 /// The merged gather's buffers.
 #[derive(Clone, Copy)]
 enum Buf {
+    /// `gather_points` (binding 22), the batch's points then a call's round points.
+    Points,
     /// `gather_sums` (binding 27), vec4 per (point, ray).
     Sums,
     /// `gather_meta` (binding 28), u32 words.
@@ -324,11 +327,61 @@ impl WgpuDevice {
     fn ensure_buffer(&mut self, which: Buf, elems: u64) -> Result<(), WgpuError> {
         let h = &mut self.hybrid;
         let (slot, what, bytes) = match which {
+            Buf::Points => (
+                &mut h.points,
+                "gather points",
+                std::mem::size_of::<CachePoint>() as u64,
+            ),
             Buf::Sums => (&mut h.sums, "gather sums", 16),
             Buf::Meta => (&mut h.meta, "gather meta", 4),
             Buf::Result => (&mut h.result, "gather results", 16),
         };
         Hybrid::ensure(&self.gpu, slot, &mut h.bound, what, elems, bytes)
+    }
+
+    /// Makes sure merged-gather buffer `which` holds at least `elems` elements, keeping what the
+    /// batch has stored in it: the points are uploaded again from the job's copy, and the round
+    /// counts copied over on the GPU.
+    fn grow_merged(&mut self, which: Buf, elems: u64) -> Result<(), WgpuError> {
+        let old = match which {
+            Buf::Points => self.hybrid.points.as_ref(),
+            Buf::Sums => self.hybrid.sums.as_ref(),
+            Buf::Meta => self.hybrid.meta.as_ref(),
+            Buf::Result => self.hybrid.result.as_ref(),
+        };
+        if old.is_some_and(|s| s.elems >= elems) {
+            return Ok(());
+        }
+        let kept = old.map(|s| s.buf.clone());
+        self.ensure_buffer(which, elems)?;
+        match which {
+            Buf::Points => {
+                if let (Some(job), Some(pts)) = (&self.hybrid.job, &self.hybrid.points) {
+                    self.gpu
+                        .queue
+                        .write_buffer(&pts.buf, 0, bytemuck::cast_slice(&job.points));
+                }
+            }
+            Buf::Meta => {
+                if let (Some(job), Some(old), Some(new)) =
+                    (&self.hybrid.job, kept, &self.hybrid.meta)
+                {
+                    let mut enc =
+                        self.gpu
+                            .device
+                            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                                label: Some("grow gather meta"),
+                            });
+                    let bytes = (job.points.len() as u64 * 4).div_ceil(4) * 4;
+                    if bytes > 0 {
+                        enc.copy_buffer_to_buffer(&old, 0, &new.buf, 0, bytes);
+                    }
+                    self.gpu.queue.submit([enc.finish()]);
+                }
+            }
+            Buf::Sums | Buf::Result => {}
+        }
+        Ok(())
     }
 
     fn ensure_samples(&mut self, elems: u64) -> Result<(), WgpuError> {
@@ -560,14 +613,15 @@ impl WgpuDevice {
             return Err(WgpuError::SizeMismatch("gather_begin statistics"));
         }
         let per = strat.rays() as u64;
-        // Slots: the batch's points, then one round's points (at most one per batch point).
-        self.ensure_points(2 * n as u64)?;
+        // Slots: the batch's points (and round counts), then a call's round points (and
+        // owners); `gather_rounds` grows them where a call brings more.
+        self.ensure_buffer(Buf::Points, 2 * n as u64)?;
         self.ensure_buffer(Buf::Sums, n as u64 * per)?;
         self.ensure_buffer(Buf::Meta, 2 * n as u64)?;
         self.ensure_buffer(Buf::Result, 9 * n as u64)?;
         if n == 0 {
             self.hybrid.job = Some(MergedJob {
-                points: 0,
+                points: Vec::new(),
                 strat: *strat,
             });
             return Ok(());
@@ -601,16 +655,16 @@ impl WgpuDevice {
             };
         }
         self.hybrid.job = Some(MergedJob {
-            points: n as u32,
+            points: points.to_vec(),
             strat: *strat,
         });
         Ok(())
     }
 
-    /// `Device::gather_round`: one more round for `owners` (distinct points of the batch), its
-    /// points in the slots after the batch's, folded into the sums on the GPU; nothing is read
-    /// back.
-    pub(crate) fn gather_round_impl(
+    /// `Device::gather_rounds`: more rounds for `owners` (points of the batch, each one's rounds
+    /// consecutive), their points in the slots after the batch's, folded into the sums on the
+    /// GPU in the order given; nothing is read back.
+    pub(crate) fn gather_rounds_impl(
         &mut self,
         points: &[CachePoint],
         owners: &[u32],
@@ -618,27 +672,29 @@ impl WgpuDevice {
         host: &mut GatherRounds<'_>,
     ) -> Result<(), WgpuError> {
         if self.host_merge {
-            return host_gather_round(self, points, owners, strat, host);
+            return host_gather_rounds(self, points, owners, strat, host);
         }
-        let job = self
-            .hybrid
-            .job
-            .ok_or(WgpuError::NotReady("gather_round (no gather_begin)"))?;
-        if job.strat != *strat {
-            return Err(WgpuError::SizeMismatch(
-                "gather_round stratification (not the batch's)",
-            ));
+        let n = match &self.hybrid.job {
+            Some(job) if job.strat != *strat => {
+                return Err(WgpuError::SizeMismatch(
+                    "gather_rounds stratification (not the batch's)",
+                ))
+            }
+            Some(job) => job.points.len(),
+            None => return Err(WgpuError::NotReady("gather_rounds (no gather_begin)")),
+        };
+        if owners.len() != points.len() {
+            return Err(WgpuError::SizeMismatch("gather_rounds owners"));
         }
-        if owners.len() != points.len() || owners.len() > job.points as usize {
-            return Err(WgpuError::SizeMismatch("gather_round owners"));
-        }
-        let mut seen = vec![false; job.points as usize];
-        for &o in owners {
-            match seen.get_mut(o as usize) {
-                Some(s) if !*s => *s = true,
+        // Each owner in range, and its rounds in one run (gather_merge adds a run in one lane).
+        let mut done = vec![false; n];
+        for (k, &o) in owners.iter().enumerate() {
+            let continues = k > 0 && owners[k - 1] == o;
+            match done.get_mut(o as usize) {
+                Some(d) if continues || !*d => *d = true,
                 _ => {
                     return Err(WgpuError::SizeMismatch(
-                        "gather_round owners (out of range or repeated)",
+                        "gather_rounds owners (out of range, or a point's rounds not consecutive)",
                     ))
                 }
             }
@@ -646,17 +702,21 @@ impl WgpuDevice {
         if points.is_empty() {
             return Ok(());
         }
-        let at = job.points;
+        let at = n as u64;
+        let m = points.len() as u64;
+        self.grow_merged(Buf::Points, at + m)?;
+        self.grow_merged(Buf::Meta, at + m)?;
         let pts = Self::sized(&self.hybrid.points, "gather points")?;
         self.gpu.queue.write_buffer(
             pts,
-            at as u64 * std::mem::size_of::<CachePoint>() as u64,
+            at * std::mem::size_of::<CachePoint>() as u64,
             bytemuck::cast_slice(points),
         );
         let meta = Self::sized(&self.hybrid.meta, "gather meta")?;
         self.gpu
             .queue
-            .write_buffer(meta, at as u64 * 4, bytemuck::cast_slice(owners));
+            .write_buffer(meta, at * 4, bytemuck::cast_slice(owners));
+        let at = at as u32;
         self.gather_batches(points.len(), at, strat, BatchEnd::Merge { owners_at: at })
     }
 
@@ -677,14 +737,20 @@ impl WgpuDevice {
             .job
             .take()
             .ok_or(WgpuError::NotReady("gather_end (no gather_begin)"))?;
-        if out.len() != job.points as usize {
+        if out.len() != job.points.len() {
             return Err(WgpuError::SizeMismatch("gather_end records"));
         }
         if out.is_empty() {
             return Ok(());
         }
+        let n = job.points.len() as u32;
+        // The batch's points again (a plain `gather` in between may have used the slots).
+        let pts = Self::sized(&self.hybrid.points, "gather points")?;
+        self.gpu
+            .queue
+            .write_buffer(pts, 0, bytemuck::cast_slice(&job.points));
         self.ensure_hybrid(&[Kernel::GatherRecords])?;
-        let mut p = gather_params(&job.strat, 0, job.points, 0, NO_OWNERS);
+        let mut p = gather_params(&job.strat, 0, n, 0, NO_OWNERS);
         p.record_flags = (if rp.estimate == RadiusEstimate::HarmonicMean {
             RECORD_HARMONIC_MEAN
         } else {
@@ -702,10 +768,7 @@ impl WgpuDevice {
         p.r_max = rp.r_max;
         p.sin_elevation = RecordBasis::sin_elevation(rp);
         self.write_hybrid_params(&p)?;
-        self.submit(
-            "gather records",
-            &[Op::Run(Kernel::GatherRecords, job.points)],
-        )?;
+        self.submit("gather records", &[Op::Run(Kernel::GatherRecords, n)])?;
         let buf = Self::sized(&self.hybrid.result, "gather results")?;
         self.gpu.read_into(buf, 0, bytemuck::cast_slice_mut(out))?;
         Ok(())

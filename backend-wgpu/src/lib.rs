@@ -237,7 +237,7 @@ impl WgpuDevice {
         self
     }
 
-    /// Where the merged gather (`Device::gather_begin`, `gather_round`, `gather_end`) merges
+    /// Where the merged gather (`Device::gather_begin`, `gather_rounds`, `gather_end`) merges
     /// its rounds and builds its records: on the GPU (the default; only statistics and records
     /// are read back), or, with `on`, on the host from read-back samples, as the trait's default
     /// methods do (for comparisons and benchmarks).
@@ -1155,14 +1155,14 @@ impl Device for WgpuDevice {
         self.gather_begin_impl(points, strat, host, first)
     }
 
-    fn gather_round(
+    fn gather_rounds(
         &mut self,
         points: &[CachePoint],
         owners: &[u32],
         strat: &Stratification,
         host: &mut GatherRounds<'_>,
     ) -> Result<(), WgpuError> {
-        self.gather_round_impl(points, owners, strat, host)
+        self.gather_rounds_impl(points, owners, strat, host)
     }
 
     fn gather_end(

@@ -126,14 +126,14 @@ impl Device for AnyDevice {
     ) -> Result<(), String> {
         both!(self, d => d.gather_begin(points, strat, host, first))
     }
-    fn gather_round(
+    fn gather_rounds(
         &mut self,
         points: &[CachePoint],
         owners: &[u32],
         strat: &Stratification,
         host: &mut GatherRounds<'_>,
     ) -> Result<(), String> {
-        both!(self, d => d.gather_round(points, owners, strat, host))
+        both!(self, d => d.gather_rounds(points, owners, strat, host))
     }
     fn gather_end(
         &mut self,

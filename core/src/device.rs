@@ -111,9 +111,9 @@ pub fn host_gather_begin<D: Device + ?Sized>(
     Ok(())
 }
 
-/// [`Device::gather_round`]'s default: one round through [`Device::gather`], merged on the
+/// [`Device::gather_rounds`]'s default: the rounds through [`Device::gather`], merged on the
 /// host.
-pub fn host_gather_round<D: Device + ?Sized>(
+pub fn host_gather_rounds<D: Device + ?Sized>(
     device: &mut D,
     points: &[CachePoint],
     owners: &[u32],
@@ -208,18 +208,19 @@ pub trait Device {
     ) -> Result<(), Self::Error> {
         host_gather_begin(self, points, strat, host, first)
     }
-    /// Merged gather, step 2 (any number of times): one more round for each of `owners`, the
-    /// batch's points (distinct within a call), `points[i]` being point `owners[i]` with the
-    /// round's own random stream ([`CachePoint::with_gather_stream`]). The rounds are summed
-    /// ray by ray into the batch's merge ([`crate::irradiance::RoundMerge`]).
-    fn gather_round(
+    /// Merged gather, step 2 (any number of times): more rounds, `points[i]` being a round of
+    /// the batch's point `owners[i]` with that round's own random stream
+    /// ([`CachePoint::with_gather_stream`]). A point's rounds must be consecutive in `owners`;
+    /// they are summed ray by ray into the batch's merge ([`crate::irradiance::RoundMerge`]) in
+    /// the order given, after the rounds of earlier calls.
+    fn gather_rounds(
         &mut self,
         points: &[CachePoint],
         owners: &[u32],
         strat: &Stratification,
         host: &mut GatherRounds<'_>,
     ) -> Result<(), Self::Error> {
-        host_gather_round(self, points, owners, strat, host)
+        host_gather_rounds(self, points, owners, strat, host)
     }
     /// Merged gather, step 3: the batch's records from every round merged
     /// ([`crate::irradiance::build_record_in`] with `rp`), one per point in batch order; ends
@@ -251,7 +252,7 @@ pub trait Device {
 pub enum WatchedCall {
     /// [`Device::gbuffer`].
     GBuffer,
-    /// [`Device::gather`], [`Device::gather_begin`] and [`Device::gather_round`] (items: the
+    /// [`Device::gather`], [`Device::gather_begin`] and [`Device::gather_rounds`] (items: the
     /// gather rays).
     Gather,
     /// [`Device::gather_end`] (items: the records).
@@ -373,7 +374,7 @@ impl<D: Device, W: CallWatcher> Device for Watched<D, W> {
             d.gather_begin(points, strat, host, first)
         })
     }
-    fn gather_round(
+    fn gather_rounds(
         &mut self,
         points: &[CachePoint],
         owners: &[u32],
@@ -382,7 +383,7 @@ impl<D: Device, W: CallWatcher> Device for Watched<D, W> {
     ) -> Result<(), Self::Error> {
         let items = points.len() * strat.rays() as usize;
         self.watch(WatchedCall::Gather, items, |d| {
-            d.gather_round(points, owners, strat, host)
+            d.gather_rounds(points, owners, strat, host)
         })
     }
     fn gather_end(

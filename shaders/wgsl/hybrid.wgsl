@@ -135,10 +135,16 @@ const RECORD_DAMP_TRANSLATION: u32 = 4u;
 // HybridParams::owners_at of round 0.
 const NO_OWNERS: u32 = 0xffffffffu;
 
+// 1/r as RoundMerge::add sums it: a NaN or negative distance (a miss is +inf) adds nothing.
+fn merge_inv_r(d: f32) -> f32 {
+    return select(0.0, 1.0 / fmax(d, 1e-12), d >= 0.0);
+}
+
 // After gather_finish: the batch's samples folded into the per-ray sums of their owners
-// (RoundMerge::add: rgb Σ L, w Σ 1/r, a NaN or negative distance adding nothing), and the
-// owners' round counts. Round 0 (owners_at = NO_OWNERS) starts the sums. The owners of one
-// call are distinct, so no two lanes write one slot.
+// (RoundMerge::add: rgb Σ L, w Σ 1/r), and the owners' round counts. Round 0
+// (owners_at = NO_OWNERS) starts the sums of its points. Later calls list each owner's rounds
+// consecutively: the lane of a run's first round in the batch adds the run's samples in order
+// (the host's order of additions), the others return, so no two lanes write one slot.
 @compute @workgroup_size(WG)
 fn gather_merge(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let i = lane_index(gid, nwg, WG);
@@ -149,21 +155,37 @@ fn gather_merge(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_work
     let g = hybrid.base + i;
     let p = g / per;
     let ray = g % per;
-    let s = gather_out[i];
-    let inv_r = select(0.0, 1.0 / fmax(s.w, 1e-12), s.w >= 0.0);
     if hybrid.owners_at == NO_OWNERS {
-        gather_sums[p * per + ray] = vec4<f32>(s.xyz, inv_r);
+        let s = gather_out[i];
+        gather_sums[p * per + ray] = vec4<f32>(s.xyz, merge_inv_r(s.w));
         if ray == 0u {
             gather_meta[p] = 1u;
         }
-    } else {
-        let owner = gather_meta[hybrid.owners_at + p];
-        let slot = owner * per + ray;
-        let acc = gather_sums[slot];
-        gather_sums[slot] = vec4<f32>(acc.xyz + s.xyz, acc.w + inv_r);
-        if ray == 0u {
-            gather_meta[owner] = gather_meta[owner] + 1u;
+        return;
+    }
+    let owner = gather_meta[hybrid.owners_at + p];
+    // The previous round of the same ray belongs to the same owner and to this batch: its lane
+    // adds this one.
+    if p > 0u && g >= hybrid.base + per && gather_meta[hybrid.owners_at + p - 1u] == owner {
+        return;
+    }
+    let end = hybrid.base + hybrid.count;
+    let slot = owner * per + ray;
+    var acc = gather_sums[slot];
+    var q = p;
+    var added = 0u;
+    loop {
+        let s = gather_out[q * per + ray - hybrid.base];
+        acc = vec4<f32>(acc.xyz + s.xyz, acc.w + merge_inv_r(s.w));
+        added += 1u;
+        q += 1u;
+        if q * per + ray >= end || gather_meta[hybrid.owners_at + q] != owner {
+            break;
         }
+    }
+    gather_sums[slot] = acc;
+    if ray == 0u {
+        gather_meta[owner] = gather_meta[owner] + added;
     }
 }
 

@@ -259,8 +259,9 @@ fn gather_matches_the_cpu_gather() {
     );
 }
 
-/// One merged gather of `points` (round 0 for all, round 1 for every second point, round 2
-/// for every fourth) through `dev`'s `gather_begin` / `gather_round` / `gather_end`.
+/// One merged gather of `points` through `dev`'s `gather_begin` / `gather_rounds` /
+/// `gather_end`: round 0 for all; then, in one call, round 1 for every second point and rounds
+/// 1 to 3 for every fifth (a point's rounds consecutive); then round 4 for every third point.
 fn merged_gather(
     dev: &mut WgpuDevice,
     points: &[CachePoint],
@@ -271,14 +272,26 @@ fn merged_gather(
     let mut first = vec![FirstRound::default(); points.len()];
     dev.gather_begin(points, strat, &mut host, &mut first)
         .unwrap();
-    for (round, step) in [(1u32, 2usize), (2, 4)] {
-        let owners: Vec<u32> = (0..points.len() as u32).step_by(step).collect();
-        let pts: Vec<CachePoint> = owners
-            .iter()
-            .map(|&i| points[i as usize].with_gather_stream(1000 + 3 * i + round))
-            .collect();
-        dev.gather_round(&pts, &owners, strat, &mut host).unwrap();
+    let round = |i: u32, r: u32| points[i as usize].with_gather_stream(1000 + 5 * i + r);
+    let mut owners = Vec::new();
+    let mut pts = Vec::new();
+    for i in 0..points.len() as u32 {
+        let rounds = if i % 5 == 0 {
+            3
+        } else if i % 2 == 0 {
+            1
+        } else {
+            0
+        };
+        for r in 1..=rounds {
+            owners.push(i);
+            pts.push(round(i, r));
+        }
     }
+    dev.gather_rounds(&pts, &owners, strat, &mut host).unwrap();
+    let owners: Vec<u32> = (0..points.len() as u32).step_by(3).collect();
+    let pts: Vec<CachePoint> = owners.iter().map(|&i| round(i, 4)).collect();
+    dev.gather_rounds(&pts, &owners, strat, &mut host).unwrap();
     let mut records = vec![CacheRecord::default(); points.len()];
     dev.gather_end(rp, &mut host, &mut records).unwrap();
     (first, records)
@@ -293,8 +306,8 @@ fn merged_gather(
 /// plus 1e-4 of their scale (`E` for ∇_r, `E / R⁻` for ∇_t: they are sums of differences
 /// around the hemisphere, which cancel, and `⟨tan θ⟩_j` goes through `asin` on the GPU).
 /// Both radius estimates are checked. Merged on the GPU, the records are bit-identical
-/// whatever the lane batch size. Bad owners and a missing `gather_begin` are errors, not
-/// panics.
+/// whatever the lane batch size. Bad owners (out of range, a point's rounds not consecutive)
+/// and a missing `gather_begin` are errors, not panics.
 #[test]
 fn merged_gather_on_the_gpu_matches_host_merging() {
     let Some(gpu) = device() else { return };
@@ -312,7 +325,7 @@ fn merged_gather_on_the_gpu_matches_host_merging() {
         .iter()
         .step_by(2)
         .enumerate()
-        .map(|(i, p)| p.with_gather_stream(1000 + 3 * i as u32))
+        .map(|(i, p)| p.with_gather_stream(1000 + 5 * i as u32))
         .collect();
     assert!(points.len() > 100, "too few points: {}", points.len());
     let strat = Stratification::new(8, 16).unwrap();
@@ -372,12 +385,12 @@ fn merged_gather_on_the_gpu_matches_host_merging() {
     let mut first = vec![FirstRound::default(); 2];
     gpu.gather_begin(&points[..2], &strat, &mut host, &mut first)
         .unwrap();
-    let twice = [points[0], points[0]];
+    let three = [points[0], points[1], points[0]];
     assert!(gpu
-        .gather_round(&twice, &[0, 0], &strat, &mut host)
+        .gather_rounds(&three, &[0, 1, 0], &strat, &mut host)
         .is_err());
     assert!(gpu
-        .gather_round(&points[..1], &[2], &strat, &mut host)
+        .gather_rounds(&points[..1], &[2], &strat, &mut host)
         .is_err());
     gpu.gather_end(&RecordParams::default(), &mut host, &mut rec)
         .unwrap();

@@ -76,7 +76,7 @@ pub struct CacheReport {
     pub gbuffer_s: f64,
     /// Seconds of the first pass's quadtree placement ([`place_points`]).
     pub placement_s: f64,
-    /// Seconds tracing and merging gather rounds (`Device::gather_begin` and `gather_round`,
+    /// Seconds tracing and merging gather rounds (`Device::gather_begin` and `gather_rounds`,
     /// the direct-light probes between them; the first pass and the coverage passes together).
     pub gather_s: f64,
     /// Seconds turning the merged gathers into records ([`Device::gather_end`], on the device
@@ -166,8 +166,8 @@ struct GatherJob<'a> {
 }
 
 /// Gathers `points` (their random streams numbered from `*next_stream`) and builds their
-/// records, through the device's merged gather ([`Device::gather_begin`], `gather_round`,
-/// `gather_end`): round 0 everywhere, then, round by round, the extra rounds
+/// records, through the device's merged gather ([`Device::gather_begin`], `gather_rounds`,
+/// `gather_end`): round 0 everywhere, then, in one call, the extra rounds
 /// [`RefineParams::allocate`] gives each batch from its points' weighed first-round errors
 /// ([`FirstRound::weighed_error`]). Adds the rounds (and the direct-light probes) to
 /// `report.gather_s`, the record building to `report.records_s`.
@@ -221,18 +221,16 @@ fn gather_records<D: Device, H: Host + ?Sized>(
             vec![1; chunk.len()]
         };
         report.refined_points += need.iter().filter(|&&k| k > 1).count();
-        // Round r for every point that needs more than r rounds: one call per round, so that
-        // no point has two rounds in one call.
-        let most = need.iter().copied().max().unwrap_or(1);
-        for round in 1..most {
-            let owners: Vec<u32> = (0..chunk.len() as u32)
-                .filter(|&i| need[i as usize] > round)
-                .collect();
-            let pts: Vec<CachePoint> = owners
-                .iter()
-                .map(|&i| chunk[i as usize].with_gather_stream(stream(i as usize, round)))
-                .collect();
-            device.gather_round(&pts, &owners, strat, &mut merged)?;
+        // Every extra round in one call, a point's rounds consecutive and in round order.
+        let (owners, pts): (Vec<u32>, Vec<CachePoint>) = need
+            .iter()
+            .enumerate()
+            .flat_map(|(i, &k)| {
+                (1..k).map(move |round| (i as u32, chunk[i].with_gather_stream(stream(i, round))))
+            })
+            .unzip();
+        if !owners.is_empty() {
+            device.gather_rounds(&pts, &owners, strat, &mut merged)?;
             report.gather_rays += (pts.len() * rays) as u64;
         }
         let t1 = host.now();

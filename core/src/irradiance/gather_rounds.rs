@@ -5,7 +5,7 @@
 //! every point, then, round by round, the points whose first round asks for more. Only the
 //! first round's error estimate ([`FirstRound`]) and the finished records have to reach the
 //! host; the samples in between are summed ray by ray ([`RoundMerge`]). A GPU does that in
-//! device memory (`Device::gather_begin`, `gather_round`, `gather_end`); the default
+//! device memory (`Device::gather_begin`, `gather_rounds`, `gather_end`); the default
 //! implementations of those methods do it here, through [`GatherRounds`], with the samples of
 //! `Device::gather`. Both sum the rounds in the same order, so a device's merged records agree
 //! with these up to the rounding of its own arithmetic.
@@ -54,7 +54,7 @@ impl FirstRound {
 }
 
 /// The host's merged gather: the points of the batch and each one's [`RoundMerge`]. The default
-/// `Device::gather_begin`, `gather_round` and `gather_end` keep their state here; a device that
+/// `Device::gather_begin`, `gather_rounds` and `gather_end` keep their state here; a device that
 /// merges on its own side leaves it empty.
 pub struct GatherRounds<'a> {
     join: &'a dyn Join,
@@ -123,8 +123,10 @@ impl<'a> GatherRounds<'a> {
         });
     }
 
-    /// Adds one more round: `samples` holds `rays` samples for each of `owners`, the batch's
-    /// point each round belongs to (distinct, so that a point gets at most one round per call).
+    /// Adds more rounds: `samples` holds `rays` samples for each of `owners`, the batch's point
+    /// each round belongs to. A point's rounds are added in the order they come (a device
+    /// merging on its own side asks for them to be consecutive, so that one pass over them
+    /// keeps that order).
     ///
     /// Panics if an owner is out of range or `samples` does not match.
     pub fn add(&mut self, owners: &[u32], samples: &[GatherSample]) {
@@ -134,18 +136,27 @@ impl<'a> GatherRounds<'a> {
         };
         let rays = strat.rays() as usize;
         assert_eq!(samples.len(), owners.len() * rays, "one sample per ray");
-        // where[i]: the position in `owners` of point i's round, if it has one.
-        let mut at = alloc::vec![u32::MAX; self.merges.len()];
+        let n = self.merges.len();
+        // The rounds of point i are order[starts[i]..starts[i + 1]] (a counting sort by owner
+        // that keeps the given order within a point).
+        let mut starts = alloc::vec![0usize; n + 1];
+        for &o in owners {
+            assert!((o as usize) < n, "owner {o} of a batch of {n} points");
+            starts[o as usize + 1] += 1;
+        }
+        for i in 0..n {
+            starts[i + 1] += starts[i];
+        }
+        let mut fill = starts.clone();
+        let mut order = alloc::vec![0usize; owners.len()];
         for (s, &o) in owners.iter().enumerate() {
-            let slot = &mut at[o as usize];
-            assert!(*slot == u32::MAX, "point {o} has two rounds in one call");
-            *slot = s as u32;
+            order[fill[o as usize]] = s;
+            fill[o as usize] += 1;
         }
         for_each_piece_mut(self.join, &mut self.merges, 16, &|off, piece| {
             for (k, m) in piece.iter_mut().enumerate() {
-                let s = at[off + k];
-                if s != u32::MAX {
-                    let s = s as usize;
+                let i = off + k;
+                for &s in &order[starts[i]..starts[i + 1]] {
                     m.add(&samples[s * rays..(s + 1) * rays]);
                 }
             }
@@ -215,13 +226,19 @@ mod tests {
             let want = FirstRound::of(&first[p * rays..(p + 1) * rays], &strat);
             assert_eq!(stats[p], want);
         }
-        // Round 1 for points 4, 1 and 3 (any order), round 2 for point 1.
+        // Round 1 for points 4, 1 and 3 (any order) in one call, round 2 for point 1 in the next;
+        // then rounds 2 and 3 of point 4 and round 3 of point 1 in one call.
         let r1: Vec<GatherSample> = [4, 1, 3].iter().flat_map(|&p| round(p, 1, rays)).collect();
         g.add(&[4, 1, 3], &r1);
         g.add(&[1], &round(1, 2, rays));
+        let r23: Vec<GatherSample> = [(4, 2), (4, 3), (1, 3)]
+            .iter()
+            .flat_map(|&(p, r)| round(p, r, rays))
+            .collect();
+        g.add(&[4, 4, 1], &r23);
         assert_eq!(
             (0..5).map(|i| g.rounds(i)).collect::<Vec<_>>(),
-            [1, 3, 1, 2, 2]
+            [1, 4, 1, 2, 4]
         );
         let rp = RecordParams::default();
         let mut out = vec![CacheRecord::default(); 5];
@@ -231,8 +248,9 @@ mod tests {
         for p in 0..5u32 {
             let mut m = RoundMerge::new(&round(p, 0, rays));
             let extra: &[u32] = match p {
-                1 => &[1, 2],
-                3 | 4 => &[1],
+                1 => &[1, 2, 3],
+                3 => &[1],
+                4 => &[1, 2, 3],
                 _ => &[],
             };
             for &r in extra {
@@ -244,8 +262,8 @@ mod tests {
     }
 
     #[test]
-    #[should_panic(expected = "two rounds in one call")]
-    fn a_point_gets_one_round_per_call() {
+    #[should_panic(expected = "owner 2 of a batch of 2 points")]
+    fn owners_must_be_points_of_the_batch() {
         let strat = Stratification::new(4, 8).unwrap();
         let rays = strat.rays() as usize;
         let mut g = GatherRounds::serial();
@@ -256,7 +274,7 @@ mod tests {
             &round(0, 0, 2 * rays),
             &mut stats,
         );
-        g.add(&[1, 1], &round(1, 1, 2 * rays));
+        g.add(&[1, 2], &round(1, 1, 2 * rays));
     }
 
     #[test]
