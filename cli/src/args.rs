@@ -64,16 +64,38 @@ impl Mode {
     }
 }
 
-/// The cache settings the `--gather-strata`, `--gather-error` and `--gather-rounds` flags ask
-/// for (the rest at their defaults).
-pub fn cache_settings(strata: (u32, u32), gather_error: f32, gather_rounds: u32) -> CacheSettings {
-    CacheSettings {
-        strata,
-        refine: RefineParams {
-            tolerance: gather_error,
-            max_rounds: gather_rounds,
-        },
-        ..CacheSettings::default()
+/// The hybrid mode's cache flags, shared by `render` and `bench`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct CacheArgs {
+    /// Hybrid mode: gather strata per cache record, MxN (M·N rays, a multiple of 32) [default: 8x16].
+    #[arg(long = "gather-strata", value_parser = parse_strata, default_value = "8x16")]
+    pub gather_strata: (u32, u32),
+    /// Hybrid mode: target RMS relative error of the cache records' irradiance (weighed by each
+    /// point's share of indirect light); the noisiest records are gathered again until it is
+    /// met (0 = one gather per record).
+    #[arg(long = "gather-error", value_parser = parse_gather_error, default_value = "0.03")]
+    pub gather_error: f32,
+    /// Hybrid mode: gathers per record at most (the first included), 1–64.
+    #[arg(long = "gather-rounds", default_value = "8", value_parser = clap::value_parser!(u32).range(1..=64), allow_negative_numbers = true)]
+    pub gather_rounds: u32,
+    /// Hybrid mode: coverage passes after the first gather, 0–2 (each adds records where the
+    /// cache leaves pixels uncovered; a lookup that still misses falls back to path tracing).
+    #[arg(long = "coverage-passes", default_value = "2", value_parser = clap::value_parser!(u32).range(0..=2), allow_negative_numbers = true)]
+    pub coverage_passes: u32,
+}
+
+impl CacheArgs {
+    /// The cache settings these flags ask for (the rest at their defaults).
+    pub fn settings(&self) -> CacheSettings {
+        CacheSettings {
+            strata: self.gather_strata,
+            refine: RefineParams {
+                tolerance: self.gather_error,
+                max_rounds: self.gather_rounds,
+            },
+            coverage_passes: self.coverage_passes,
+            ..CacheSettings::default()
+        }
     }
 }
 
@@ -160,17 +182,9 @@ pub struct RenderArgs {
     /// Shadow rays per path vertex [default: 1 in pt mode, 4 in hybrid mode (the paper's)].
     #[arg(long = "shadow-rays", value_parser = clap::value_parser!(u32).range(1..=32), allow_negative_numbers = true)]
     pub shadow_rays: Option<u32>,
-    /// Hybrid mode: gather strata per cache record, MxN (M·N rays, a multiple of 32) [default: 8x16].
-    #[arg(long = "gather-strata", value_parser = parse_strata, default_value = "8x16")]
-    pub gather_strata: (u32, u32),
-    /// Hybrid mode: target RMS relative error of the cache records' irradiance (weighed by each
-    /// point's share of indirect light); the noisiest records are gathered again until it is
-    /// met (0 = one gather per record).
-    #[arg(long = "gather-error", value_parser = parse_gather_error, default_value = "0.03")]
-    pub gather_error: f32,
-    /// Hybrid mode: gathers per record at most (the first included), 1–64.
-    #[arg(long = "gather-rounds", default_value = "8", value_parser = clap::value_parser!(u32).range(1..=64), allow_negative_numbers = true)]
-    pub gather_rounds: u32,
+    /// Hybrid mode: the irradiance cache's flags.
+    #[command(flatten)]
+    pub cache: CacheArgs,
     /// Tile edge in pixels.
     #[arg(long = "tile-size", default_value = "16", value_parser = parse_tile, allow_negative_numbers = true)]
     pub tile_size: u32,
@@ -388,17 +402,9 @@ pub struct BenchArgs {
     /// Shadow rays per path vertex [default: 1 in pt mode, 4 in hybrid mode (the paper's)].
     #[arg(long = "shadow-rays", value_parser = clap::value_parser!(u32).range(1..=32), allow_negative_numbers = true)]
     pub shadow_rays: Option<u32>,
-    /// Hybrid mode: gather strata per cache record, MxN (M·N rays, a multiple of 32) [default: 8x16].
-    #[arg(long = "gather-strata", value_parser = parse_strata, default_value = "8x16")]
-    pub gather_strata: (u32, u32),
-    /// Hybrid mode: target RMS relative error of the cache records' irradiance (weighed by each
-    /// point's share of indirect light); the noisiest records are gathered again until it is
-    /// met (0 = one gather per record).
-    #[arg(long = "gather-error", value_parser = parse_gather_error, default_value = "0.03")]
-    pub gather_error: f32,
-    /// Hybrid mode: gathers per record at most (the first included), 1–64.
-    #[arg(long = "gather-rounds", default_value = "8", value_parser = clap::value_parser!(u32).range(1..=64), allow_negative_numbers = true)]
-    pub gather_rounds: u32,
+    /// Hybrid mode: the irradiance cache's flags.
+    #[command(flatten)]
+    pub cache: CacheArgs,
     /// Time limit per point, seconds.
     #[arg(long = "time-limit", value_parser = parse_pos, allow_negative_numbers = true)]
     pub time_limit: Option<f32>,

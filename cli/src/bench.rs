@@ -19,7 +19,7 @@ use candela_core::metrics;
 use candela_core::parallel::Join;
 use candela_cpu::ThreadJoin;
 
-use crate::args::{cache_settings, BenchArgs, Mode};
+use crate::args::{BenchArgs, Mode};
 use crate::scene_setup;
 
 /// One measured point.
@@ -104,7 +104,7 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
             height: h,
             seed,
             shadow_rays: a.shadow_rays.unwrap_or(a.mode.default_shadow_rays()),
-            cache: cache_settings(a.gather_strata, a.gather_error, a.gather_rounds),
+            cache: a.cache.settings(),
             mode: a.mode.render_mode(),
             min_spp: a.min_spp,
             max_spp: a.max_spp,

@@ -6,7 +6,7 @@ use candela_core::device::{Device, TraversalMode};
 use candela_core::driver::{self, RenderSettings, StopReason};
 use candela_core::tiles::TileSize;
 
-use crate::args::{cache_settings, Mode, RenderArgs, Traversal};
+use crate::args::{Mode, RenderArgs, Traversal};
 use crate::progress::CliHost;
 use crate::scene_setup;
 use crate::stats::{to_json, Value};
@@ -53,7 +53,7 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
         seed: a.seed,
         max_depth: a.max_depth,
         shadow_rays: a.shadow_rays.unwrap_or(a.mode.default_shadow_rays()),
-        cache: cache_settings(a.gather_strata, a.gather_error, a.gather_rounds),
+        cache: a.cache.settings(),
         mode: a.mode.render_mode(),
         error: a.error,
         min_spp: a.min_spp,

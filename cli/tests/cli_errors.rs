@@ -378,6 +378,8 @@ fn absurd_bench_and_trace_flags_name_the_flag() {
         (&["--min-spp", "64", "--max-spp", "8"][..], "--min-spp"),
         (&["--gather-strata", "5x5"][..], "--gather-strata"),
         (&["--gather-strata", "16"][..], "--gather-strata"),
+        (&["--coverage-passes", "3"][..], "--coverage-passes"),
+        (&["--coverage-passes", "-1"][..], "--coverage-passes"),
     ] {
         let args: Vec<&str> = r.iter().chain(flags.iter()).copied().collect();
         fails(&dir, &args, &[needle]);

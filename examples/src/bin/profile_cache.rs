@@ -6,8 +6,12 @@
 //!
 //! ```text
 //! profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N]
-//!               [--gather-error E] [--gather-rounds N] [--host-merge]
+//!               [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N]
+//!               [--coverage-passes N] [--bounce-chunk N] [--calls]
 //! ```
+//! `--max-depth` sets the paths' depth (default the renderer's), `--bounce-chunk` the bounces
+//! recorded per submission (`WgpuDevice::set_bounce_chunk`), `--calls` lists every device call
+//! of the median run (kind, items, milliseconds).
 //! `--host-merge` merges the gather rounds and builds the records on the host from read-back
 //! samples (`WgpuDevice::set_host_merge`) instead of on the GPU.
 //! Defaults: `/work/shared/scenes`, cornell-teapot and conference, 512×384 (the references'
@@ -36,6 +40,10 @@ struct Args {
     runs: usize,
     refine: RefineParams,
     host_merge: bool,
+    max_depth: u32,
+    coverage_passes: u32,
+    bounce_chunk: Option<u32>,
+    list_calls: bool,
 }
 
 fn parse() -> Result<Args, String> {
@@ -47,6 +55,10 @@ fn parse() -> Result<Args, String> {
         runs: 3,
         refine: RefineParams::default(),
         host_merge: false,
+        max_depth: RenderSettings::default().max_depth,
+        coverage_passes: CacheSettings::default().coverage_passes,
+        bounce_chunk: None,
+        list_calls: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -61,8 +73,12 @@ fn parse() -> Result<Args, String> {
             "--gather-error" => a.refine.tolerance = num(val()?)? as f32,
             "--gather-rounds" => a.refine.max_rounds = num(val()?)?.clamp(1.0, 64.0) as u32,
             "--host-merge" => a.host_merge = true,
+            "--max-depth" => a.max_depth = num(val()?)?.max(1.0) as u32,
+            "--coverage-passes" => a.coverage_passes = num(val()?)?.clamp(0.0, 2.0) as u32,
+            "--bounce-chunk" => a.bounce_chunk = Some(num(val()?)?.max(0.0) as u32),
+            "--calls" => a.list_calls = true,
             "-h" | "--help" => {
-                println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N] [--host-merge]");
+                println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N] [--coverage-passes N] [--bounce-chunk N] [--calls]");
                 std::process::exit(0);
             }
             _ => return Err(format!("unknown flag {flag}")),
@@ -92,6 +108,9 @@ struct CallTimes {
     trace: CallTime,
     upload: CallTime,
     started: Option<Instant>,
+    /// Every call: kind, items, seconds.
+    log: Vec<(WatchedCall, usize, f64)>,
+    pending_items: usize,
 }
 
 impl CallTimes {
@@ -111,11 +130,14 @@ impl CallWatcher for CallTimes {
         let slot = self.slot(call);
         slot.calls += 1;
         slot.rays += items as u64;
+        self.pending_items = items;
         self.started = Some(Instant::now());
     }
     fn after(&mut self, call: WatchedCall) {
         if let Some(t) = self.started.take() {
-            self.slot(call).seconds += t.elapsed().as_secs_f64();
+            let dt = t.elapsed().as_secs_f64();
+            self.slot(call).seconds += dt;
+            self.log.push((call, self.pending_items, dt));
         }
     }
 }
@@ -148,6 +170,7 @@ struct Run {
     records: CallTime,
     trace: CallTime,
     upload: CallTime,
+    log: Vec<(WatchedCall, usize, f64)>,
 }
 
 /// (The device goes into the watching wrapper and comes back with the run.)
@@ -179,6 +202,7 @@ fn run_once(
         records: t.records,
         trace: t.trace,
         upload: t.upload,
+        log: t.log,
     };
     Ok((timed.inner, run))
 }
@@ -194,6 +218,9 @@ fn run() -> Result<(), String> {
     let a = parse()?;
     let mut dev = WgpuDevice::new().map_err(|e| e.to_string())?;
     dev.set_host_merge(a.host_merge);
+    if let Some(k) = a.bounce_chunk {
+        dev.set_bounce_chunk(k);
+    }
     let adapter = dev.info().name;
     let mut table = Vec::new();
     for name in &a.names {
@@ -211,8 +238,10 @@ fn run() -> Result<(), String> {
             error: 0.0,
             shadow_rays: 4,
             mode: RenderMode::Hybrid,
+            max_depth: a.max_depth,
             cache: CacheSettings {
                 refine: a.refine,
+                coverage_passes: a.coverage_passes,
                 ..CacheSettings::default()
             },
             ..RenderSettings::default()
@@ -259,6 +288,11 @@ fn run() -> Result<(), String> {
         table.push(line("records", &r.records));
         table.push(line("probes", &r.trace));
         table.push(line("upload", &r.upload));
+        if a.list_calls {
+            for (call, items, dt) in &r.log {
+                table.push(format!("    {call:?} {items} items {:.2} ms", dt * 1e3));
+            }
+        }
         // GPU time per kernel of one more run, profiled (read-backs after every submission make
         // its wall time meaningless).
         if dev.set_profiling(true).is_ok() {
