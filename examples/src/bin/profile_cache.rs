@@ -7,8 +7,11 @@
 //! ```text
 //! profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N]
 //!               [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N]
-//!               [--coverage-passes N] [--bounce-chunk N] [--calls]
+//!               [--coverage-passes N] [--bounce-chunk N] [--calls] [--spp N] [--pt]
 //! ```
+//! `--spp N` renders N samples per pixel after the cache phase (default 1) and `--pt` renders in
+//! pt mode (no cache phase); the median run's passes are listed (time since the render began,
+//! mean spp, rays per pixel).
 //! `--max-depth` sets the paths' depth (default the renderer's), `--bounce-chunk` the bounces
 //! recorded per submission (`WgpuDevice::set_bounce_chunk`), `--calls` lists every device call
 //! of the median run (kind, items, milliseconds).
@@ -25,7 +28,9 @@ use std::time::Instant;
 
 use candela_core::accel::KdParams;
 use candela_core::device::{CallWatcher, Device, Watched, WatchedCall};
-use candela_core::driver::{self, CacheReport, CacheSettings, Host, RenderMode, RenderSettings};
+use candela_core::driver::{
+    self, CacheReport, CacheSettings, Control, Host, Image, PassReport, RenderMode, RenderSettings,
+};
 use candela_core::irradiance::RefineParams;
 use candela_core::parallel::Join;
 use candela_core::scene::PreparedScene;
@@ -41,6 +46,8 @@ struct Args {
     refine: RefineParams,
     host_merge: bool,
     max_depth: u32,
+    spp: u32,
+    pt: bool,
     coverage_passes: u32,
     bounce_chunk: Option<u32>,
     list_calls: bool,
@@ -56,6 +63,8 @@ fn parse() -> Result<Args, String> {
         refine: RefineParams::default(),
         host_merge: false,
         max_depth: RenderSettings::default().max_depth,
+        spp: 1,
+        pt: false,
         coverage_passes: CacheSettings::default().coverage_passes,
         bounce_chunk: None,
         list_calls: false,
@@ -74,11 +83,13 @@ fn parse() -> Result<Args, String> {
             "--gather-rounds" => a.refine.max_rounds = num(val()?)?.clamp(1.0, 64.0) as u32,
             "--host-merge" => a.host_merge = true,
             "--max-depth" => a.max_depth = num(val()?)?.max(1.0) as u32,
+            "--spp" => a.spp = num(val()?)?.clamp(1.0, 65536.0) as u32,
+            "--pt" => a.pt = true,
             "--coverage-passes" => a.coverage_passes = num(val()?)?.clamp(0.0, 2.0) as u32,
             "--bounce-chunk" => a.bounce_chunk = Some(num(val()?)?.max(0.0) as u32),
             "--calls" => a.list_calls = true,
             "-h" | "--help" => {
-                println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N] [--coverage-passes N] [--bounce-chunk N] [--calls]");
+                println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N] [--coverage-passes N] [--bounce-chunk N] [--calls] [--spp N] [--pt]");
                 std::process::exit(0);
             }
             _ => return Err(format!("unknown flag {flag}")),
@@ -147,6 +158,8 @@ struct Clock {
     start: Instant,
     report: RefCell<Option<(CacheReport, f64)>>,
     join: ThreadJoin,
+    /// Per pass: seconds since the render began, mean spp, rays per pixel of the pass.
+    passes: Vec<(f64, f64, u32)>,
 }
 
 impl Host for Clock {
@@ -159,10 +172,21 @@ impl Host for Clock {
     fn on_cache(&mut self, report: &CacheReport, cache_s: f64) {
         *self.report.borrow_mut() = Some((*report, cache_s));
     }
+    fn on_pass(
+        &mut self,
+        report: &PassReport,
+        _snapshot: &mut dyn FnMut() -> Option<Image>,
+    ) -> Control {
+        self.passes
+            .push((report.elapsed_s, report.spp_mean, report.rays_per_pixel));
+        Control::Continue
+    }
 }
 
-/// One hybrid render of one sample per pixel, which is the cache phase and one pass.
+/// One render (hybrid: the cache phase, then the passes).
 struct Run {
+    render_s: f64,
+    passes: Vec<(f64, f64, u32)>,
     cache_s: f64,
     report: CacheReport,
     gbuffer: CallTime,
@@ -187,14 +211,16 @@ fn run_once(
         start: Instant::now(),
         report: RefCell::new(None),
         join: ThreadJoin::new(0),
+        passes: Vec::new(),
     };
-    driver::render(&mut timed, scene, settings, &mut host).map_err(|e| e.to_string())?;
-    let (report, cache_s) = host
-        .report
-        .into_inner()
-        .ok_or("the render ran no cache phase")?;
+    let (_, stats) =
+        driver::render(&mut timed, scene, settings, &mut host).map_err(|e| e.to_string())?;
+    // pt mode has no cache phase: its report stays empty.
+    let (report, cache_s) = host.report.into_inner().unwrap_or_default();
     let t = timed.watcher;
     let run = Run {
+        render_s: stats.render_s,
+        passes: host.passes,
         cache_s,
         report,
         gbuffer: t.gbuffer,
@@ -233,11 +259,16 @@ fn run() -> Result<(), String> {
             width: a.width,
             height: a.height,
             seed: 1,
-            min_spp: 1,
-            max_spp: 1,
+            min_spp: a.spp,
+            max_spp: a.spp,
             error: 0.0,
-            shadow_rays: 4,
-            mode: RenderMode::Hybrid,
+            // The CLI's defaults: 1 shadow ray per vertex in pt mode, the paper's 4 in hybrid.
+            shadow_rays: if a.pt { 1 } else { 4 },
+            mode: if a.pt {
+                RenderMode::Pt
+            } else {
+                RenderMode::Hybrid
+            },
             max_depth: a.max_depth,
             cache: CacheSettings {
                 refine: a.refine,
@@ -254,7 +285,11 @@ fn run() -> Result<(), String> {
             dev = d;
             runs.push(run);
         }
-        runs.sort_by(|x, y| x.cache_s.total_cmp(&y.cache_s));
+        if a.pt {
+            runs.sort_by(|x, y| x.render_s.total_cmp(&y.render_s));
+        } else {
+            runs.sort_by(|x, y| x.cache_s.total_cmp(&y.cache_s));
+        }
         let r = &runs[runs.len() / 2];
         let rep = &r.report;
         let line = |label: &str, c: &CallTime| {
@@ -288,6 +323,15 @@ fn run() -> Result<(), String> {
         table.push(line("records", &r.records));
         table.push(line("probes", &r.trace));
         table.push(line("upload", &r.upload));
+        table.push(format!(
+            "  render {:.1} ms, passes (ms since start / spp / rays per pixel): {}",
+            r.render_s * 1e3,
+            r.passes
+                .iter()
+                .map(|(t, spp, rpp)| format!("{:.1}/{spp:.0}/{rpp}", t * 1e3))
+                .collect::<Vec<_>>()
+                .join(" ")
+        ));
         if a.list_calls {
             for (call, items, dt) in &r.log {
                 table.push(format!("    {call:?} {items} items {:.2} ms", dt * 1e3));
