@@ -234,3 +234,51 @@ fn cache_phase_host_threads_change_nothing() {
     assert_eq!(serial_report, threaded_report);
     assert_eq!(serial.records, threaded.records);
 }
+
+/// Coverage passes (`CacheSettings::coverage_passes`, `--coverage-passes`): each pass keeps the
+/// records before it unchanged and adds records, and leaves fewer G-buffer texels uncovered
+/// (`Σw < w_min`); with none, the cache is the first pass's alone.
+#[test]
+fn coverage_passes_add_records_where_pixels_are_uncovered() {
+    let scene = scene();
+    let build = |passes: u32| {
+        let mut s = settings(RefineParams::OFF);
+        s.cache.coverage_passes = passes;
+        let mut dev = CpuDevice::new(0);
+        begin(&mut dev, &scene, &s);
+        let mut gbuf = vec![GBufferTexel::MISS; (W * H) as usize];
+        dev.gbuffer(&mut gbuf).unwrap();
+        let (cache, report) = build_cache(&mut dev, &scene, W, H, s.seed, &s.cache).unwrap();
+        let uncovered = gbuf
+            .iter()
+            .filter(|t| t.valid() && cache.coverage(t.p(), t.n()) < cache.params.w_min)
+            .count();
+        (cache, report, uncovered)
+    };
+    let runs: Vec<_> = (0..=2).map(build).collect();
+    for (p, (_, r, u)) in runs.iter().enumerate() {
+        eprintln!(
+            "{p} coverage passes: {} records ({} from coverage), {u} texels uncovered",
+            r.points, r.coverage_points
+        );
+    }
+    let (c0, r0, u0) = &runs[0];
+    assert_eq!(r0.coverage_points, 0);
+    assert!(
+        *u0 > 0,
+        "the first pass alone covers everything: nothing to test"
+    );
+    for k in 1..=2 {
+        let (prev, rp, up) = &runs[k - 1];
+        let (cur, rc, uc) = &runs[k];
+        assert!(rc.points >= rp.points && rc.coverage_points >= rp.coverage_points);
+        assert_eq!(
+            &cur.records[..prev.records.len()],
+            &prev.records[..],
+            "pass {k}"
+        );
+        assert!(uc <= up, "pass {k}: {uc} uncovered texels, {up} before");
+    }
+    assert!(runs[1].1.coverage_points > 0 && runs[1].2 < *u0);
+    assert_eq!(c0.records.len(), r0.points);
+}
