@@ -10,9 +10,9 @@ use crate::device::{Device, TraversalMode};
 use crate::geometry::Hit;
 use crate::integrator::cache_stages::direct_probe;
 use crate::irradiance::{
-    clamp_neighbours_with, coverage_pass_with, place_points, CachePoint, CacheRecord, FirstRound,
-    GBufferTexel, GatherRounds, InterpParams, IrradianceCache, LookupKind, PlacementParams,
-    RecordParams, RefineParams, Stratification,
+    clamp_neighbours_with, coverage_pass_with, place_points_with, CachePoint, CacheRecord,
+    FirstRound, GBufferTexel, GatherRounds, InterpParams, IrradianceCache, LookupKind,
+    PlacementParams, RecordParams, RefineParams, Stratification,
 };
 use crate::scene::lights::luminance;
 use crate::scene::PreparedScene;
@@ -74,7 +74,8 @@ pub struct CacheReport {
     pub error_points: usize,
     /// Seconds rendering and reading back the G-buffer (`Device::gbuffer`).
     pub gbuffer_s: f64,
-    /// Seconds of the first pass's quadtree placement ([`place_points`]).
+    /// Seconds of the edge map and the first pass's quadtree placement
+    /// ([`crate::irradiance::place_points_with`]).
     pub placement_s: f64,
     /// Seconds tracing and merging gather rounds (`Device::gather_begin` and `gather_rounds`,
     /// the direct-light probes between them; the first pass and the coverage passes together).
@@ -84,9 +85,8 @@ pub struct CacheReport {
     /// structures
     /// ([`IrradianceCache::for_kind`] and [`IrradianceCache::extend_with`]), over all passes.
     pub records_s: f64,
-    /// Seconds of the coverage passes' CPU placement ([`coverage_pass_with`], and the edge map
-    /// they share); their gathers count in
-    /// `gather_s` and their records in `records_s`.
+    /// Seconds of the coverage passes' CPU placement ([`coverage_pass_with`], on the placement's
+    /// edge map); their gathers count in `gather_s` and their records in `records_s`.
     pub coverage_s: f64,
     /// Seconds uploading the cache to the device (`Device::upload_cache`).
     pub upload_s: f64,
@@ -278,7 +278,9 @@ pub fn build_cache_timed<D: Device, H: Host + ?Sized>(
     // Stratification::new refuses counts that are not whole warps; fall back to 8 × 16.
     let strat = Stratification::new(s.strata.0, s.strata.1)
         .unwrap_or_else(|| Stratification::new(8, 16).expect("8 x 16 = 128 rays is valid"));
-    let points = place_points(&gbuf, width, height, &s.placement, seed);
+    // One edge map for the placement and the coverage passes.
+    let edges = s.placement.edge_map_with(&gbuf, width, height, host.join());
+    let points = place_points_with(&gbuf, &edges, &s.placement, seed);
     report.placement_s = host.now() - t1;
     let job = GatherJob {
         scene,
@@ -293,11 +295,9 @@ pub fn build_cache_timed<D: Device, H: Host + ?Sized>(
     let mut cache = IrradianceCache::for_kind(records, s.interp, s.lookup, host.join());
     report.records_s += host.now() - t0;
     report.points = points.len();
-    let mut edges = None;
     for _ in 0..s.coverage_passes.min(2) {
         let t0 = host.now();
-        let edges = edges.get_or_insert_with(|| s.placement.edge_map(&gbuf, width, height));
-        let extra = coverage_pass_with(&cache, &gbuf, edges, &s.placement, host.join());
+        let extra = coverage_pass_with(&cache, &gbuf, &edges, &s.placement, host.join());
         report.coverage_s += host.now() - t0;
         if extra.is_empty() {
             break;

@@ -8,6 +8,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
 use crate::math;
+use crate::parallel::{for_each_piece_mut, Join, Serial};
 
 /// One G-buffer texel (row-major `y·W + x`): the first camera-ray hit through the pixel centre.
 /// 32 bytes; WGSL: `struct GBufferTexel { position: vec4<f32>, normal: vec4<f32> }`.
@@ -105,6 +106,19 @@ impl EdgeMap {
         depth_tol: f32,
         crease_cos: f32,
     ) -> EdgeMap {
+        EdgeMap::new_with(gbuf, width, height, depth_tol, crease_cos, &Serial)
+    }
+
+    /// [`EdgeMap::new`], the pixels classified in bands of rows on `join`'s threads (the same
+    /// map whatever the threads).
+    pub fn new_with(
+        gbuf: &[GBufferTexel],
+        width: u32,
+        height: u32,
+        depth_tol: f32,
+        crease_cos: f32,
+        join: &dyn Join,
+    ) -> EdgeMap {
         let (w, h) = (width as usize, height as usize);
         assert_eq!(
             gbuf.len(),
@@ -130,27 +144,32 @@ impl EdgeMap {
                 }
             }
         };
-        for y in 0..h {
-            for x in 0..w {
-                let a = &gbuf[y * w + x];
-                let mut f = if a.valid() { EDGE_NONE } else { EDGE_INVALID };
-                if a.valid() {
-                    if x > 0 {
-                        f |= pair(a, &gbuf[y * w + x - 1]);
-                    }
-                    if x + 1 < w {
-                        f |= pair(a, &gbuf[y * w + x + 1]);
-                    }
-                    if y > 0 {
-                        f |= pair(a, &gbuf[(y - 1) * w + x]);
-                    }
-                    if y + 1 < h {
-                        f |= pair(a, &gbuf[(y + 1) * w + x]);
-                    }
+        let classify = |i: usize| -> u8 {
+            let (x, y) = (i % w, i / w);
+            let a = &gbuf[i];
+            let mut f = if a.valid() { EDGE_NONE } else { EDGE_INVALID };
+            if a.valid() {
+                if x > 0 {
+                    f |= pair(a, &gbuf[i - 1]);
                 }
-                flags[y * w + x] = f;
+                if x + 1 < w {
+                    f |= pair(a, &gbuf[i + 1]);
+                }
+                if y > 0 {
+                    f |= pair(a, &gbuf[i - w]);
+                }
+                if y + 1 < h {
+                    f |= pair(a, &gbuf[i + w]);
+                }
             }
-        }
+            f
+        };
+        // Bands of 16 rows per piece.
+        for_each_piece_mut(join, &mut flags, (16 * w).max(1), &|off, band| {
+            for (k, f) in band.iter_mut().enumerate() {
+                *f = classify(off + k);
+            }
+        });
         let sat = |pred: &dyn Fn(usize) -> bool| -> Vec<u32> {
             let mut s = vec![0u32; (w + 1) * (h + 1)];
             for y in 0..h {

@@ -62,7 +62,8 @@ pub use interpolate::{
 };
 pub use octree::{Octree, OctreeNode, OCTREE_MAX_DEPTH};
 pub use placement::{
-    place_points, CachePoint, PlacementParams, POINT_COVERAGE, POINT_EXTRA, POINT_QUADTREE,
+    place_points, place_points_with, CachePoint, PlacementParams, POINT_COVERAGE, POINT_EXTRA,
+    POINT_QUADTREE,
 };
 pub use record::{
     build_record, build_record_in, build_record_with, CacheRecord, GatherSample, RadiusEstimate,

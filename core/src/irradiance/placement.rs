@@ -19,6 +19,7 @@
 //! size limit") get `extra_per_leaf` jittered extra points on average, drawn from the node grown
 //! by `extra_margin_px`, deterministically from the seed.
 
+use crate::parallel::{Join, Serial};
 use alloc::vec;
 use alloc::vec::Vec;
 
@@ -145,12 +146,24 @@ impl Default for PlacementParams {
 impl PlacementParams {
     /// The discontinuity map these parameters define for `gbuf`.
     pub fn edge_map(&self, gbuf: &[GBufferTexel], width: u32, height: u32) -> EdgeMap {
-        EdgeMap::new(
+        self.edge_map_with(gbuf, width, height, &Serial)
+    }
+
+    /// [`PlacementParams::edge_map`] on `join`'s threads (the same map).
+    pub fn edge_map_with(
+        &self,
+        gbuf: &[GBufferTexel],
+        width: u32,
+        height: u32,
+        join: &dyn Join,
+    ) -> EdgeMap {
+        EdgeMap::new_with(
             gbuf,
             width,
             height,
             self.depth_tol,
             math::cos(self.crease_deg.to_radians()),
+            join,
         )
     }
 }
@@ -173,7 +186,24 @@ pub fn place_points(
     p: &PlacementParams,
     seed: u32,
 ) -> Vec<CachePoint> {
-    let edges = p.edge_map(gbuf, width, height);
+    place_points_with(gbuf, &p.edge_map(gbuf, width, height), p, seed)
+}
+
+/// [`place_points`] on an edge map already computed for `gbuf` with `p`
+/// ([`PlacementParams::edge_map`]; its size is the G-buffer's), so that the cache phase computes
+/// it once for the placement and the coverage passes.
+pub fn place_points_with(
+    gbuf: &[GBufferTexel],
+    edges: &EdgeMap,
+    p: &PlacementParams,
+    seed: u32,
+) -> Vec<CachePoint> {
+    let (width, height) = (edges.width, edges.height);
+    assert_eq!(
+        gbuf.len(),
+        (width * height) as usize,
+        "G-buffer size does not match the edge map"
+    );
     let min = p.min_node_px.max(1);
     let root = p.root_px.max(min);
     let one_minus_cos = 1.0 - math::cos(p.normal_deg.to_radians());
@@ -233,7 +263,7 @@ pub fn place_points(
                 }
                 let cx = nd.x0 + (x1 - nd.x0) / 2;
                 let cy = nd.y0 + (y1 - nd.y0) / 2;
-                if let Some((x, y)) = nearest_clean(&edges, nd.x0, nd.y0, x1, y1, cx, cy) {
+                if let Some((x, y)) = nearest_clean(edges, nd.x0, nd.y0, x1, y1, cx, cy) {
                     used[(y * width + x) as usize] = true;
                     out.push(CachePoint::from_texel(
                         &gbuf[(y * width + x) as usize],

@@ -139,8 +139,8 @@ fn run() -> Result<(), String> {
     time("IrradianceCache::new (both)", &mut |j| {
         cache = IrradianceCache::new_with(records.clone(), s.cache.interp, j);
     });
-    time("edge map", &mut |_| {
-        std::hint::black_box(s.cache.placement.edge_map(&gbuf, width, height));
+    time("edge map", &mut |j| {
+        std::hint::black_box(s.cache.placement.edge_map_with(&gbuf, width, height, j));
     });
     let edges = s.cache.placement.edge_map(&gbuf, width, height);
     let mut extra = 0;
