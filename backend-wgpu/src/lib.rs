@@ -67,6 +67,10 @@ pub const DEFAULT_MAX_PATHS: u32 = 1 << 20;
 /// `rays_per_pixel` to reach 4 at 1024×768, so each pass keeps the whole GPU busy.
 pub const LARGE_GPU_MAX_PATHS: u32 = 1 << 22;
 
+/// Default of [`WgpuDevice::set_tail_lanes`]: a quarter of the threads an H100 keeps resident,
+/// so that the tail kernel's lanes all run at once.
+pub const DEFAULT_TAIL_LANES: u32 = 1 << 16;
+
 /// Workgroup width of the per-lane kernels (`WG` in `bindings.wgsl`).
 const WG: u32 = 64;
 /// Workgroup width of the compaction kernels (`SCAN_WG`).
@@ -139,6 +143,8 @@ pub struct WgpuDevice {
     bounce_chunk: u32,
     /// `run_bounces` shades with the fused `bounce_tail` kernel where it is compiled.
     fused_tail: bool,
+    /// Live lanes at or below which the fused bounce loop hands its paths to `bounce_finish`.
+    tail_lanes: u32,
     /// How the kernels are compiled (runtime checks, mailbox).
     options: KernelOptions,
     profiler: Option<Profiler>,
@@ -223,6 +229,7 @@ impl WgpuDevice {
             invalid: 0,
             bounce_chunk: 4,
             fused_tail: true,
+            tail_lanes: DEFAULT_TAIL_LANES,
             options: KernelOptions::default(),
             profiler: None,
             host_merge: false,
@@ -299,6 +306,15 @@ impl WgpuDevice {
     /// and a device allowing fewer always runs the separate kernels.
     pub fn set_fused_tail(&mut self, on: bool) {
         self.fused_tail = on;
+    }
+
+    /// Live lanes at or below which the fused bounce loop stops dispatching bounce by bounce
+    /// and runs each remaining path to its end in one thread (`bounce_finish`; the same image
+    /// bit for bit). In a closed, lit scene a few paths of a batch survive Russian roulette to
+    /// the depth cap, and each of those last bounces costs the latency of its dispatches for a
+    /// handful of rays. 0 turns it off; default [`DEFAULT_TAIL_LANES`].
+    pub fn set_tail_lanes(&mut self, lanes: u32) {
+        self.tail_lanes = lanes;
     }
 
     /// Whether [`Device::run_bounces`] runs the fused `bounce_tail` kernel in pt mode (on, and
@@ -846,6 +862,16 @@ impl WgpuDevice {
     ) -> Result<(), WgpuError> {
         // The fused tail is the pt shade stage's; the hybrid shade keeps the separate kernels.
         let fused = shade == Kernel::Shade && self.uses_fused_tail();
+        // The tail kernel runs a path until it ends, at most to the depth cap: allowed when
+        // `bounces` reaches the cap from the current bounce (run_bounces from the first bounce,
+        // the gather from its second).
+        let max_depth = self.params.map_or(0, |p| p.max_depth);
+        let finish_allowed = self.tail_lanes > 0
+            && bounces + 1 >= max_depth
+            && self
+                .programs
+                .as_ref()
+                .is_some_and(|p| p.has(Kernel::BounceFinish));
         let mut done = 0;
         let mut previous = None;
         while done < bounces {
@@ -865,7 +891,15 @@ impl WgpuDevice {
             done += k;
             let probe = self.probe_alive()?;
             if let Some(p) = previous.replace(probe) {
-                if self.read_probe(p)? == 0 {
+                let alive = self.read_probe(p)?;
+                if alive == 0 {
+                    break;
+                }
+                // Few paths left (at most `alive`, counted a chunk ago): each runs to its end in
+                // one thread. Only where these bounces are the paths' last (they end at the
+                // depth cap anyway), so that the tail kernel cannot run past `bounces`.
+                if fused && done < bounces && alive <= self.tail_lanes && finish_allowed {
+                    self.submit("bounce finish", &WgpuDevice::BOUNCE_FINISH)?;
                     break;
                 }
             }
@@ -873,6 +907,14 @@ impl WgpuDevice {
         self.split_fresh = true;
         Ok(())
     }
+
+    /// The bounce loop's tail ([`WgpuDevice::set_tail_lanes`]): `bounce_finish` over the live
+    /// lanes, then a lane count of 0 (`compact_finish` with nothing appended).
+    const BOUNCE_FINISH: [Op; 3] = [
+        Op::RunIndirect(Kernel::BounceFinish, dispatch::LANES),
+        Op::Clear(ctrl::NEXT),
+        Op::Run(Kernel::CompactFinish, 1),
+    ];
 
     // ---- host hooks (tests, debugging) ----
 

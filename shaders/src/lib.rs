@@ -220,6 +220,8 @@ pub enum Kernel {
     Save,
     /// Stages 4–6 fused, appending the surviving lanes (compaction without the scan kernels).
     BounceTail,
+    /// The bounce loop's tail: each remaining path traced to its end in one thread.
+    BounceFinish,
     /// Hybrid mode: one G-buffer texel per pixel of a batch.
     GBuffer,
     /// Hybrid mode: the gather paths of a batch (`integrator::generate_gather`).
@@ -277,9 +279,10 @@ impl Kernel {
         Kernel::CacheProbe,
     ];
 
-    /// Kernels compiled only where the device allows their 10 storage buffers (more than
-    /// WebGPU's default limit of 8); without them the bounce loop runs the separate stages.
-    pub const FUSED: [Kernel; 1] = [Kernel::BounceTail];
+    /// Kernels of the fused bounce loop, compiled only where the device allows `bounce_tail`'s
+    /// 10 storage buffers (more than WebGPU's default limit of 8; `bounce_finish`, its tail,
+    /// binds 7); without them the bounce loop runs the separate stages.
+    pub const FUSED: [Kernel; 2] = [Kernel::BounceTail, Kernel::BounceFinish];
 
     /// Whether the kernel is one of [`Kernel::HYBRID`].
     pub fn is_hybrid(self) -> bool {
@@ -315,6 +318,7 @@ impl Kernel {
             Kernel::SaveFlush => "save_flush",
             Kernel::Save => "save",
             Kernel::BounceTail => "bounce_tail",
+            Kernel::BounceFinish => "bounce_finish",
             Kernel::GBuffer => "gbuffer",
             Kernel::GatherGenerate => "gather_generate",
             Kernel::GatherFirstHit => "gather_first_hit",
@@ -343,7 +347,7 @@ impl Kernel {
             Kernel::Shade => SHADE,
             Kernel::Materials => MATERIALS,
             Kernel::SaveFlush | Kernel::Save => SAVE,
-            Kernel::BounceTail => BOUNCE,
+            Kernel::BounceTail | Kernel::BounceFinish => BOUNCE,
             Kernel::GBuffer
             | Kernel::GatherGenerate
             | Kernel::GatherFirstHit
@@ -378,6 +382,7 @@ impl Kernel {
             Kernel::SaveFlush => &[3, 9, 11],
             Kernel::Save => &[0, 3, 7, 8, 9],
             Kernel::BounceTail => &[0, 2, 3, 4, 5, 6, 9, 10, 11, 12, 16, 17],
+            Kernel::BounceFinish => &[0, 2, 3, 4, 5, 6, 9, 10, 11],
             Kernel::GBuffer => &[0, 1, 2, 4, 5, 6, 20, 21],
             Kernel::GatherGenerate => &[0, 10, 11, 20, 22],
             Kernel::GatherFirstHit => &[3, 11, 12, 23],

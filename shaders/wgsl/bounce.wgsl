@@ -102,3 +102,46 @@ fn bounce_tail(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
         }
     }
 }
+
+// The tail of the indirect bounce loop: once few paths are left, each live lane runs its path to
+// the end in one thread (trace, then bounce_lane, until it stops), so the last bounces do not
+// each pay the launch and barrier latency of a bounce's dispatches. The lanes stay where they
+// are (no compaction); every path writes its radiance by path id when it ends, and the rays are
+// counted as compact_finish and bounce_tail count them (continuations, shadow rays). The
+// arithmetic is bounce_tail's and the traversal traverse_intersect's, so the image is bit for
+// bit that of the bounce-by-bounce loop. Afterwards the lane count must be set to 0
+// (compact_finish with CTRL_NEXT cleared).
+@compute @workgroup_size(WG)
+fn bounce_finish(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = lane_index(gid, nwg, WG);
+    if i >= lane_count() {
+        return;
+    }
+    var path = paths[i];
+    if (path.flags & PATH_ALIVE) == 0u {
+        return;
+    }
+    var ray = rays[i];
+    var continued = 0u;
+    var shadow = 0u;
+    // continue_path ends every path by max_depth; the bound only makes that visible.
+    for (var b = 0u; b <= frame.max_depth; b++) {
+        let out = bounce_lane(path, ray, kd_trace(ray, false));
+        shadow += out.traced;
+        path = out.path;
+        if !out.keep {
+            break;
+        }
+        ray = out.ray;
+        continued += 1u;
+    }
+    if path.id < arrayLength(&results) {
+        results[path.id] = vec4<f32>(path.radiance, 0.0);
+    }
+    if continued > 0u {
+        atomicAdd(&ctrl[CTRL_RAYS], continued);
+    }
+    if shadow > 0u {
+        atomicAdd(&ctrl[CTRL_SHADOW], shadow);
+    }
+}

@@ -110,7 +110,8 @@ fn gpu_render_matches_mitsuba_reference() {
 }
 
 /// The indirect-dispatch bounce loop (chunks of 1, 3 and 4 bounces per submission, with stages
-/// 4–6 fused into `bounce_tail` or as separate kernels) does the same arithmetic on the same
+/// 4–6 fused into `bounce_tail` or as separate kernels, the fused loop's last paths run to the
+/// end by `bounce_finish` or not) does the same arithmetic on the same
 /// paths as the stage-by-stage loop that reads the lane count back before every bounce, so the
 /// images, pass counts and ray counts are bit-identical (the fused kernel's lane order differs
 /// between workgroups, but every path writes its result by id).
@@ -127,18 +128,27 @@ fn indirect_bounce_loop_matches_stepwise_loop_bit_for_bit() {
     };
     gpu.set_bounce_chunk(0);
     let (step_img, step_stats) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
-    for fused in [true, false] {
+    // The fused loop hands its last paths to `bounce_finish` once at most `tail` lanes are
+    // left: never (0), at the first lane count it reads (u32::MAX), and by default.
+    for (fused, tail) in [
+        (true, 0),
+        (true, u32::MAX),
+        (true, candela_wgpu::DEFAULT_TAIL_LANES),
+        (false, 0),
+    ] {
         gpu.set_fused_tail(fused);
+        gpu.set_tail_lanes(tail);
         for chunk in [1, 3, 4] {
             gpu.set_bounce_chunk(chunk);
             let (img, stats) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
-            let case = format!("fused {fused}, chunk {chunk}");
+            let case = format!("fused {fused}, tail {tail}, chunk {chunk}");
             assert_eq!(stats.rays, step_stats.rays, "{case}: rays");
             assert_eq!(stats.passes, step_stats.passes, "{case}: passes");
             assert!(img.pixels == step_img.pixels, "{case}: images differ");
         }
     }
     gpu.set_fused_tail(true);
+    gpu.set_tail_lanes(candela_wgpu::DEFAULT_TAIL_LANES);
 }
 
 /// Kernel profiling: every kernel of a pt render is timed once per dispatch, with positive GPU

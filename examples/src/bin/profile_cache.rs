@@ -7,13 +7,16 @@
 //! ```text
 //! profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N]
 //!               [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N]
-//!               [--coverage-passes N] [--bounce-chunk N] [--calls] [--spp N] [--pt]
+//!               [--coverage-passes N] [--bounce-chunk N] [--tail-lanes N] [--calls] [--spp N]
+//!               [--pt]
 //! ```
 //! `--spp N` renders N samples per pixel after the cache phase (default 1) and `--pt` renders in
 //! pt mode (no cache phase); the median run's passes are listed (time since the render began,
 //! mean spp, rays per pixel).
 //! `--max-depth` sets the paths' depth (default the renderer's), `--bounce-chunk` the bounces
-//! recorded per submission (`WgpuDevice::set_bounce_chunk`), `--calls` lists every device call
+//! recorded per submission (`WgpuDevice::set_bounce_chunk`), `--tail-lanes` the lane count at
+//! which the bounce loop's last paths run to the end in one kernel (`WgpuDevice::set_tail_lanes`,
+//! 0 = off), `--calls` lists every device call
 //! of the median run (kind, items, milliseconds).
 //! `--host-merge` merges the gather rounds and builds the records on the host from read-back
 //! samples (`WgpuDevice::set_host_merge`) instead of on the GPU.
@@ -50,6 +53,7 @@ struct Args {
     pt: bool,
     coverage_passes: u32,
     bounce_chunk: Option<u32>,
+    tail_lanes: Option<u32>,
     list_calls: bool,
 }
 
@@ -67,6 +71,7 @@ fn parse() -> Result<Args, String> {
         pt: false,
         coverage_passes: CacheSettings::default().coverage_passes,
         bounce_chunk: None,
+        tail_lanes: None,
         list_calls: false,
     };
     let mut it = std::env::args().skip(1);
@@ -87,9 +92,10 @@ fn parse() -> Result<Args, String> {
             "--pt" => a.pt = true,
             "--coverage-passes" => a.coverage_passes = num(val()?)?.clamp(0.0, 2.0) as u32,
             "--bounce-chunk" => a.bounce_chunk = Some(num(val()?)?.max(0.0) as u32),
+            "--tail-lanes" => a.tail_lanes = Some(num(val()?)?.clamp(0.0, u32::MAX as f64) as u32),
             "--calls" => a.list_calls = true,
             "-h" | "--help" => {
-                println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N] [--coverage-passes N] [--bounce-chunk N] [--calls] [--spp N] [--pt]");
+                println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N] [--coverage-passes N] [--bounce-chunk N] [--tail-lanes N] [--calls] [--spp N] [--pt]");
                 std::process::exit(0);
             }
             _ => return Err(format!("unknown flag {flag}")),
@@ -246,6 +252,9 @@ fn run() -> Result<(), String> {
     dev.set_host_merge(a.host_merge);
     if let Some(k) = a.bounce_chunk {
         dev.set_bounce_chunk(k);
+    }
+    if let Some(t) = a.tail_lanes {
+        dev.set_tail_lanes(t);
     }
     let adapter = dev.info().name;
     let mut table = Vec::new();
