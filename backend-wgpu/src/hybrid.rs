@@ -414,7 +414,8 @@ impl WgpuDevice {
         if !hybrid_frame || self.hybrid.cache.is_none() {
             return Ok(Kernel::Shade);
         }
-        self.ensure_hybrid(&[Kernel::ShadeHybrid])?;
+        // (With the bounce loop's tail kernel of the hybrid shade stage.)
+        self.ensure_hybrid(&[Kernel::ShadeHybrid, Kernel::BounceFinishHybrid])?;
         Ok(Kernel::ShadeHybrid)
     }
 

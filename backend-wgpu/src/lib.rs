@@ -308,9 +308,9 @@ impl WgpuDevice {
         self.fused_tail = on;
     }
 
-    /// Live lanes at or below which the fused bounce loop stops dispatching bounce by bounce
-    /// and runs each remaining path to its end in one thread (`bounce_finish`; the same image
-    /// bit for bit). In a closed, lit scene a few paths of a batch survive Russian roulette to
+    /// Live lanes at or below which the indirect bounce loop (fused pt, or hybrid shading) stops
+    /// dispatching bounce by bounce and runs each remaining path to its end in one thread
+    /// (`bounce_finish`, `bounce_finish_hybrid`; the same image bit for bit). In a closed, lit scene a few paths of a batch survive Russian roulette to
     /// the depth cap, and each of those last bounces costs the latency of its dispatches for a
     /// handful of rays. 0 turns it off; default [`DEFAULT_TAIL_LANES`].
     pub fn set_tail_lanes(&mut self, lanes: u32) {
@@ -862,16 +862,19 @@ impl WgpuDevice {
     ) -> Result<(), WgpuError> {
         // The fused tail is the pt shade stage's; the hybrid shade keeps the separate kernels.
         let fused = shade == Kernel::Shade && self.uses_fused_tail();
+        // The tail kernel of this shade stage: pt shading in the fused loop, or the hybrid
+        // shade stage (whose kernel `shade_kernel` has made sure of).
+        let finish = match shade {
+            Kernel::Shade if fused => Some(Kernel::BounceFinish),
+            Kernel::ShadeHybrid => Some(Kernel::BounceFinishHybrid),
+            _ => None,
+        }
+        .filter(|&k| self.programs.as_ref().is_some_and(|p| p.has(k)));
         // The tail kernel runs a path until it ends, at most to the depth cap: allowed when
         // `bounces` reaches the cap from the current bounce (run_bounces from the first bounce,
         // the gather from its second).
         let max_depth = self.params.map_or(0, |p| p.max_depth);
-        let finish_allowed = self.tail_lanes > 0
-            && bounces + 1 >= max_depth
-            && self
-                .programs
-                .as_ref()
-                .is_some_and(|p| p.has(Kernel::BounceFinish));
+        let finish = finish.filter(|_| self.tail_lanes > 0 && bounces + 1 >= max_depth);
         let mut done = 0;
         let mut previous = None;
         while done < bounces {
@@ -898,8 +901,10 @@ impl WgpuDevice {
                 // Few paths left (at most `alive`, counted a chunk ago): each runs to its end in
                 // one thread. Only where these bounces are the paths' last (they end at the
                 // depth cap anyway), so that the tail kernel cannot run past `bounces`.
-                if fused && done < bounces && alive <= self.tail_lanes && finish_allowed {
-                    self.submit("bounce finish", &WgpuDevice::BOUNCE_FINISH)?;
+                if let (Some(k), true) = (finish, done < bounces && alive <= self.tail_lanes) {
+                    let mut ops = WgpuDevice::BOUNCE_FINISH;
+                    ops[0] = Op::RunIndirect(k, dispatch::LANES);
+                    self.submit("bounce finish", &ops)?;
                     break;
                 }
             }
@@ -908,8 +913,9 @@ impl WgpuDevice {
         Ok(())
     }
 
-    /// The bounce loop's tail ([`WgpuDevice::set_tail_lanes`]): `bounce_finish` over the live
-    /// lanes, then a lane count of 0 (`compact_finish` with nothing appended).
+    /// The bounce loop's tail ([`WgpuDevice::set_tail_lanes`]): `bounce_finish` (or
+    /// `bounce_finish_hybrid`) over the live lanes, then a lane count of 0 (`compact_finish` with
+    /// nothing appended).
     const BOUNCE_FINISH: [Op; 3] = [
         Op::RunIndirect(Kernel::BounceFinish, dispatch::LANES),
         Op::Clear(ctrl::NEXT),

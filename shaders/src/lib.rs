@@ -238,6 +238,9 @@ pub enum Kernel {
     GatherRecords,
     /// Hybrid mode, stage 5: shading with irradiance-cache lookups.
     ShadeHybrid,
+    /// Hybrid mode: the bounce loop's tail with the cache lookups (each remaining path traced to
+    /// its end in one thread).
+    BounceFinishHybrid,
     /// Hybrid mode: cache lookups at host-given points (tests, debugging).
     CacheProbe,
 }
@@ -267,7 +270,7 @@ impl Kernel {
 
     /// The hybrid mode's kernels (stage file `hybrid`), built only once a render needs them.
     /// [`Kernel::ShadeHybrid`] binds 10 storage buffers, more than WebGPU's default limit of 8.
-    pub const HYBRID: [Kernel; 9] = [
+    pub const HYBRID: [Kernel; 10] = [
         Kernel::GBuffer,
         Kernel::GatherGenerate,
         Kernel::GatherFirstHit,
@@ -276,6 +279,7 @@ impl Kernel {
         Kernel::GatherRoundStats,
         Kernel::GatherRecords,
         Kernel::ShadeHybrid,
+        Kernel::BounceFinishHybrid,
         Kernel::CacheProbe,
     ];
 
@@ -327,6 +331,7 @@ impl Kernel {
             Kernel::GatherRoundStats => "gather_round_stats",
             Kernel::GatherRecords => "gather_records",
             Kernel::ShadeHybrid => "shade_hybrid",
+            Kernel::BounceFinishHybrid => "bounce_finish_hybrid",
             Kernel::CacheProbe => "cache_probe",
         }
     }
@@ -356,6 +361,7 @@ impl Kernel {
             | Kernel::GatherRoundStats
             | Kernel::GatherRecords
             | Kernel::ShadeHybrid
+            | Kernel::BounceFinishHybrid
             | Kernel::CacheProbe => HYBRID,
         }
     }
@@ -391,6 +397,7 @@ impl Kernel {
             Kernel::GatherRoundStats => &[20, 27, 29],
             Kernel::GatherRecords => &[20, 22, 27, 28, 29],
             Kernel::ShadeHybrid => &[0, 2, 3, 4, 5, 6, 10, 11, 12, 13, 24, 25, 26],
+            Kernel::BounceFinishHybrid => &[0, 2, 3, 4, 5, 6, 9, 10, 11, 24, 25, 26],
             Kernel::CacheProbe => &[20, 22, 23, 24, 25, 26],
         }
     }

@@ -44,7 +44,9 @@ fn kernel_binding_lists_are_exact() {
             .count();
         assert_eq!(storage, k.storage_bindings(), "{k:?}");
         // Beyond WebGPU's default of 8 only where the device is checked first.
-        let limit = if k == Kernel::ShadeHybrid || Kernel::FUSED.contains(&k) {
+        let limit = if matches!(k, Kernel::ShadeHybrid | Kernel::BounceFinishHybrid)
+            || Kernel::FUSED.contains(&k)
+        {
             10
         } else {
             8

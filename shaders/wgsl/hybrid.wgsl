@@ -451,6 +451,76 @@ fn shade_hybrid(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_work
     }
 }
 
+// The bounce loop's tail in a hybrid frame (bounce.wgsl's bounce_finish with this file's stage
+// 5): each live lane runs its path to the end in one thread — trace, the light samples
+// (shadow_mask), emission, the cache lookup at a Lambertian vertex (the path ends there on a
+// hit), the direct light, the continuation — with the arithmetic of the shadow, shade_hybrid
+// and materials kernels, so the image and the counts are bit for bit those of the
+// bounce-by-bounce loop. Afterwards the lane count must be set to 0.
+@compute @workgroup_size(WG)
+fn bounce_finish_hybrid(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = lane_index(gid, nwg, WG);
+    if i >= lane_count() {
+        return;
+    }
+    var path = paths[i];
+    if (path.flags & PATH_ALIVE) == 0u {
+        return;
+    }
+    var ray = rays[i];
+    var continued = 0u;
+    var shadow = 0u;
+    var cache_hits = 0u;
+    var cache_misses = 0u;
+    // continue_path ends every path by max_depth; the bound only makes that visible.
+    for (var b = 0u; b <= frame.max_depth; b++) {
+        let hit = kd_trace(ray, false);
+        if hit.triangle == NO_HIT {
+            break;
+        }
+        let v = make_vertex(ray, hit);
+        let sm = shadow_mask(path, v);
+        shadow += sm.traced;
+        var l = add_emission(path.radiance, path, ray, hit, v);
+        var cached = false;
+        if frame.mode == MODE_HYBRID && v.material.kind == KIND_LAMBERT {
+            let n = select(v.sp.ns, -v.sp.ns, v.wo.z < 0.0);
+            let c = cache_lookup(v.sp.p, n);
+            if c.hit {
+                l += path.throughput * v.material.albedo.xyz * FRAC_1_PI * c.e;
+                path.flags = path.flags | PATH_CACHED;
+                cached = true;
+                cache_hits += 1u;
+            } else {
+                cache_misses += 1u;
+            }
+        }
+        path.radiance = add_direct(l, path, v, sm.mask, cached);
+        let c = continue_path(path, v);
+        if !c.ok {
+            break;
+        }
+        path = c.path;
+        ray = c.ray;
+        continued += 1u;
+    }
+    if path.id < arrayLength(&results) {
+        results[path.id] = vec4<f32>(path.radiance, 0.0);
+    }
+    if continued > 0u {
+        atomicAdd(&ctrl[CTRL_RAYS], continued);
+    }
+    if shadow > 0u {
+        atomicAdd(&ctrl[CTRL_SHADOW], shadow);
+    }
+    if cache_hits > 0u {
+        atomicAdd(&ctrl[CTRL_CACHE_HITS], cache_hits);
+    }
+    if cache_misses > 0u {
+        atomicAdd(&ctrl[CTRL_CACHE_MISSES], cache_misses);
+    }
+}
+
 // ---- probe (tests, debugging) ----
 
 // Query i of the batch is (gather_points[i].position.xyz, gather_points[i].normal.xyz); the

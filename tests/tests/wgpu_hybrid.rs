@@ -10,6 +10,7 @@
 //! | shade | `shade_hybrid` vs `integrator::shade(.., Some(cache))` per lane, hit/miss counts | see [`hybrid_shade_stage_matches_the_cpu_stage`] |
 //! | render | the driver's hybrid render, GPU vs CPU, same seed | see [`hybrid_render_matches_cpu_render_of_the_same_seed`] |
 //! | empty cache | no record, every lookup misses and falls back to pt | see [`hybrid_render_with_an_empty_cache_falls_back_to_path_tracing`] |
+//! | tail kernels | the bounce loop's tail in one kernel vs bounce by bounce, bit for bit | see [`hybrid_tail_kernels_match_the_bounce_by_bounce_loop`] |
 //!
 //! Why not bit-identical: the random numbers, strata, traversal and the hash grid's cells are
 //! identical on both sides, but `sin`, `cos`, `tan`, `atan2`, square roots and divisions may
@@ -394,6 +395,43 @@ fn merged_gather_on_the_gpu_matches_host_merging() {
         .is_err());
     gpu.gather_end(&RecordParams::default(), &mut host, &mut rec)
         .unwrap();
+}
+
+/// The bounce loop's tail kernels (`bounce_finish` in the gather, `bounce_finish_hybrid` in the
+/// hybrid passes) change nothing: with them off, at the first lane count read, and by default,
+/// the hybrid render's image, rays and cache hits and misses are bit-identical (lookups that
+/// miss make paths that go on past the first vertex, so the tail has work).
+#[test]
+fn hybrid_tail_kernels_match_the_bounce_by_bounce_loop() {
+    let Some(mut gpu) = device() else { return };
+    let scene = builtin();
+    gpu.load_scene(&scene).unwrap();
+    let s = RenderSettings {
+        min_spp: 4,
+        max_spp: 4,
+        error: 0.0,
+        ..settings(6)
+    };
+    gpu.set_tail_lanes(0);
+    gpu.set_bounce_chunk(1);
+    let (want, ws) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
+    assert!(ws.cache_hits > 0 && ws.cache_misses > 0, "{ws:?}");
+    for tail in [u32::MAX, candela_wgpu::DEFAULT_TAIL_LANES] {
+        for chunk in [1, 4] {
+            gpu.set_tail_lanes(tail);
+            gpu.set_bounce_chunk(chunk);
+            let (img, st) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
+            let case = format!("tail {tail}, chunk {chunk}");
+            assert!(img.pixels == want.pixels, "{case}: images differ");
+            assert_eq!(
+                (st.rays, st.cache_hits, st.cache_misses, st.cache_points),
+                (ws.rays, ws.cache_hits, ws.cache_misses, ws.cache_points),
+                "{case}"
+            );
+        }
+    }
+    gpu.set_tail_lanes(candela_wgpu::DEFAULT_TAIL_LANES);
+    gpu.set_bounce_chunk(4);
 }
 
 /// Queries at every valid G-buffer texel, at points a few footprints off them with tilted
