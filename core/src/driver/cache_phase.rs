@@ -1,6 +1,7 @@
-//! The hybrid mode's cache phase (PAPER §5.2, ALGORITHMS §9): G-buffer → quadtree placement →
-//! gather (with more rounds where a gather's own error estimate asks for them) → records →
-//! neighbour clamping → lookup structures → coverage passes → upload.
+//! The hybrid mode's cache phase (PAPER §5.2, ALGORITHMS §9): G-buffer → edge map and quadtree
+//! placement → merged gather (round 0, then more rounds where a gather's own error estimate asks
+//! for them, merged where they are traced) → records → neighbour clamping → lookup structures →
+//! coverage passes → upload.
 
 use alloc::vec;
 use alloc::vec::Vec;
@@ -82,8 +83,8 @@ pub struct CacheReport {
     pub gather_s: f64,
     /// Seconds turning the merged gathers into records ([`Device::gather_end`], on the device
     /// or the host), clamping neighbours ([`clamp_neighbours_with`]) and building the lookup
-    /// structures
-    /// ([`IrradianceCache::for_kind`] and [`IrradianceCache::extend_with`]), over all passes.
+    /// structures ([`IrradianceCache::for_kind`] and [`IrradianceCache::extend_with`]), over all
+    /// passes.
     pub records_s: f64,
     /// Seconds of the coverage passes' CPU placement ([`coverage_pass_with`], on the placement's
     /// edge map); their gathers count in `gather_s` and their records in `records_s`.
@@ -116,8 +117,8 @@ impl CacheReport {
     }
 }
 
-/// Gather samples per `Device::gather` call at most (4 Mi rays: enough paths to fill a large
-/// GPU, 64 MiB of samples).
+/// Gather rays per merged-gather batch at most (4 Mi rays: enough paths to fill a large GPU;
+/// a device keeps 64 MiB of per-ray sums for them).
 const GATHER_BATCH_SAMPLES: usize = 1 << 22;
 
 /// Light samples per point of the direct-light probe that weighs a record's noise.
