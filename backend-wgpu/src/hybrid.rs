@@ -173,10 +173,11 @@ struct MergedJob {
     strat: Stratification,
 }
 
-/// The merged gather's buffers.
+/// The gather's buffers that the merged gather sizes itself.
 #[derive(Clone, Copy)]
 enum Buf {
-    /// `gather_points` (binding 22), the batch's points then a call's round points.
+    /// `gather_points` (binding 22): a gather's points; in a merged gather the batch's points,
+    /// then a call's round points.
     Points,
     /// `gather_sums` (binding 27), vec4 per (point, ray).
     Sums,
@@ -312,18 +313,11 @@ impl WgpuDevice {
     }
 
     fn ensure_points(&mut self, elems: u64) -> Result<(), WgpuError> {
-        let h = &mut self.hybrid;
-        Hybrid::ensure(
-            &self.gpu,
-            &mut h.points,
-            &mut h.bound,
-            "gather points",
-            elems,
-            std::mem::size_of::<CachePoint>() as u64,
-        )
+        self.ensure_buffer(Buf::Points, elems)
     }
 
-    /// Makes sure merged-gather buffer `which` holds at least `elems` elements.
+    /// Makes sure gather buffer `which` holds at least `elems` elements (a new buffer starts
+    /// empty; [`WgpuDevice::grow_merged`] keeps the contents).
     fn ensure_buffer(&mut self, which: Buf, elems: u64) -> Result<(), WgpuError> {
         let h = &mut self.hybrid;
         let (slot, what, bytes) = match which {
