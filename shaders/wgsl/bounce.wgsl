@@ -135,13 +135,5 @@ fn bounce_finish(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wor
         ray = out.ray;
         continued += 1u;
     }
-    if path.id < arrayLength(&results) {
-        results[path.id] = vec4<f32>(path.radiance, 0.0);
-    }
-    if continued > 0u {
-        atomicAdd(&ctrl[CTRL_RAYS], continued);
-    }
-    if shadow > 0u {
-        atomicAdd(&ctrl[CTRL_SHADOW], shadow);
-    }
+    end_tail_lane(path, continued, shadow);
 }

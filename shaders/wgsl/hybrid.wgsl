@@ -504,15 +504,7 @@ fn bounce_finish_hybrid(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(
         ray = c.ray;
         continued += 1u;
     }
-    if path.id < arrayLength(&results) {
-        results[path.id] = vec4<f32>(path.radiance, 0.0);
-    }
-    if continued > 0u {
-        atomicAdd(&ctrl[CTRL_RAYS], continued);
-    }
-    if shadow > 0u {
-        atomicAdd(&ctrl[CTRL_SHADOW], shadow);
-    }
+    end_tail_lane(path, continued, shadow);
     if cache_hits > 0u {
         atomicAdd(&ctrl[CTRL_CACHE_HITS], cache_hits);
     }

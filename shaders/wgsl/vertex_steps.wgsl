@@ -1,6 +1,6 @@
 // The per-vertex work of stages 4 and 6, shared by the separate kernels (`shadow`,
-// `materials`) and the fused `bounce_tail`, so both run the same arithmetic (integrator::shadow
-// and integrator::materials).
+// `materials`), the fused `bounce_tail` and the tail kernels, so all run the same arithmetic
+// (integrator::shadow and integrator::materials).
 
 struct ShadowMask {
     // Bit k: light sample k is unoccluded.
@@ -75,4 +75,20 @@ fn continue_path(path_in: PathState, v: Vertex) -> Continuation {
     out.path = path;
     out.ok = true;
     return out;
+}
+
+// The end of a path that a tail kernel (bounce_finish, bounce_finish_hybrid) ran to its end in
+// one thread: its radiance by path id, and the rays it traced counted as the bounce-by-bounce
+// loop counts them (`continued` continuation rays as compact_finish adds them, `shadow` shadow
+// rays as bounce_tail does).
+fn end_tail_lane(path: PathState, continued: u32, shadow: u32) {
+    if path.id < arrayLength(&results) {
+        results[path.id] = vec4<f32>(path.radiance, 0.0);
+    }
+    if continued > 0u {
+        atomicAdd(&ctrl[CTRL_RAYS], continued);
+    }
+    if shadow > 0u {
+        atomicAdd(&ctrl[CTRL_SHADOW], shadow);
+    }
 }
