@@ -247,7 +247,8 @@ pub trait Device {
     ) -> Result<(), Self::Error>;
 }
 
-/// The calls a [`Watched`] device reports: those of the hybrid cache phase, and `trace`.
+/// The calls a [`Watched`] device reports: those of the hybrid cache phase, `trace`, and the
+/// driver's per-pass calls.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum WatchedCall {
     /// [`Device::gbuffer`].
@@ -261,6 +262,20 @@ pub enum WatchedCall {
     Trace,
     /// [`Device::upload_cache`].
     UploadCache,
+    /// [`Device::begin_pass`] (items: the pass's tiles).
+    BeginPass,
+    /// [`Device::generate_rays`].
+    GenerateRays,
+    /// [`Device::run_bounces`] (items: the bounces asked for).
+    RunBounces,
+    /// [`Device::save`].
+    Save,
+    /// [`Device::read_tiles`] (items: the tiles).
+    ReadTiles,
+    /// [`Device::read_film`] (items: the film slots).
+    ReadFilm,
+    /// [`Device::counters`].
+    Counters,
 }
 
 /// What a [`Watched`] device tells around each [`WatchedCall`] (for timing or instrumenting a
@@ -308,10 +323,12 @@ impl<D: Device, W: CallWatcher> Device for Watched<D, W> {
         self.inner.begin_frame(frame, camera, slots)
     }
     fn begin_pass(&mut self, frame: &FrameParams, tiles: &[TileRecord]) -> Result<(), Self::Error> {
-        self.inner.begin_pass(frame, tiles)
+        self.watch(WatchedCall::BeginPass, tiles.len(), |d| {
+            d.begin_pass(frame, tiles)
+        })
     }
     fn generate_rays(&mut self) -> Result<(), Self::Error> {
-        self.inner.generate_rays()
+        self.watch(WatchedCall::GenerateRays, 0, |d| d.generate_rays())
     }
     fn traverse(&mut self) -> Result<(), Self::Error> {
         self.inner.traverse()
@@ -335,19 +352,21 @@ impl<D: Device, W: CallWatcher> Device for Watched<D, W> {
         self.inner.alive_paths()
     }
     fn save(&mut self) -> Result<(), Self::Error> {
-        self.inner.save()
+        self.watch(WatchedCall::Save, 0, |d| d.save())
     }
     fn run_bounces(&mut self, bounces: u32, traversal: TraversalMode) -> Result<(), Self::Error> {
-        self.inner.run_bounces(bounces, traversal)
+        self.watch(WatchedCall::RunBounces, bounces as usize, |d| {
+            d.run_bounces(bounces, traversal)
+        })
     }
     fn read_tiles(&mut self, out: &mut [TileRecord]) -> Result<(), Self::Error> {
-        self.inner.read_tiles(out)
+        self.watch(WatchedCall::ReadTiles, out.len(), |d| d.read_tiles(out))
     }
     fn read_film(&mut self, out: &mut [FilmPixel]) -> Result<(), Self::Error> {
-        self.inner.read_film(out)
+        self.watch(WatchedCall::ReadFilm, out.len(), |d| d.read_film(out))
     }
     fn counters(&mut self) -> Result<DeviceCounters, Self::Error> {
-        self.inner.counters()
+        self.watch(WatchedCall::Counters, 0, |d| d.counters())
     }
     fn gbuffer(&mut self, out: &mut [GBufferTexel]) -> Result<(), Self::Error> {
         self.watch(WatchedCall::GBuffer, out.len(), |d| d.gbuffer(out))

@@ -62,7 +62,8 @@ impl CallWatcher for SlowCache {
                 RECORDS
             }
             WatchedCall::UploadCache => UPLOAD,
-            WatchedCall::Trace => 0.0,
+            // Tracing and the passes' calls take no time on this clock.
+            _ => 0.0,
         };
         self.clock.set(self.clock.get() + s);
     }

@@ -43,14 +43,26 @@ pub struct Schedule {
 }
 
 impl Schedule {
-    /// Every tile of a grid with `tile_count` tiles starts active, at one ray per pixel.
+    /// Every tile of a grid with `tile_count` tiles starts active.
+    ///
+    /// The first pass starts at one ray per pixel, doubled (as after every pass) while the whole
+    /// image is less than half the budget, but never past `min_spp`: no tile can stop before it,
+    /// so those samples are needed anyway, and a small image does not spend a pass of fixed
+    /// costs at 1 spp before the rule would double it.
     pub fn new(tile_count: u32, settings: ScheduleSettings) -> Schedule {
         let settings = settings.sanitised();
+        let mut rays_per_pixel = 1u32;
+        while rays_per_pixel < settings.max_rays_per_pixel
+            && rays_per_pixel * 2 <= settings.min_spp
+            && (tile_count as usize) * (rays_per_pixel as usize) < (settings.tmax / 2) as usize
+        {
+            rays_per_pixel *= 2;
+        }
         Schedule {
             settings,
             active: (0..tile_count).map(TileRecord::new).collect(),
             done: Vec::new(),
-            rays_per_pixel: 1,
+            rays_per_pixel,
         }
     }
 
@@ -189,11 +201,32 @@ mod tests {
 
     #[test]
     fn counters_stay_even_after_rpp_doubles() {
-        // 4 tiles and TMAX 16: rpp jumps to 4 after the first pass (counter 1), and the tiles
+        // 4 tiles and TMAX 16: rpp is 2 from the first pass (4 · 1 < 16 / 2), and the tiles
         // must still reach an even counter and stop at min spp.
         let (tiles, rpps) = run(4, 16, |_, _| 0.0);
         assert!(rpps.iter().any(|&r| r > 1));
         assert!(tiles.iter().all(|t| t.counter == 16), "{tiles:?}");
+    }
+
+    #[test]
+    fn the_first_pass_fills_the_budget_up_to_min_spp() {
+        // 4 tiles, TMAX 64: the image is 4 tiles at 1 spp, so the first pass doubles while
+        // 4·rpp < 32, to 8, and below min spp (16).
+        let (tiles, rpps) = run(4, 64, |_, _| 0.0);
+        assert_eq!(rpps[0], 8);
+        assert!(tiles.iter().all(|t| t.counter == 16), "{tiles:?}");
+        // min spp caps it: the first pass never takes more than a tile needs before it may stop.
+        let mut s = Schedule::new(
+            4,
+            ScheduleSettings {
+                min_spp: 4,
+                ..settings(1024)
+            },
+        );
+        assert_eq!(s.rays_per_pixel(), 4);
+        assert!(s.next_batch().iter().all(|t| t.samples == 4));
+        // A large image (8 tiles at TMAX 16) starts at one ray per pixel.
+        assert_eq!(Schedule::new(8, settings(16)).rays_per_pixel(), 1);
     }
 
     #[test]

@@ -37,8 +37,9 @@ use candela_core::driver::{
 use candela_core::irradiance::RefineParams;
 use candela_core::parallel::Join;
 use candela_core::scene::PreparedScene;
+use candela_core::tiles::TileGrid;
 use candela_cpu::ThreadJoin;
-use candela_wgpu::WgpuDevice;
+use candela_wgpu::{KernelTime, WgpuDevice};
 
 struct Args {
     scenes: PathBuf,
@@ -124,6 +125,8 @@ struct CallTimes {
     records: CallTime,
     trace: CallTime,
     upload: CallTime,
+    /// The driver's per-pass calls, by kind, in first-call order.
+    pass_calls: Vec<(WatchedCall, CallTime)>,
     started: Option<Instant>,
     /// Every call: kind, items, seconds.
     log: Vec<(WatchedCall, usize, f64)>,
@@ -138,6 +141,16 @@ impl CallTimes {
             WatchedCall::GatherRecords => &mut self.records,
             WatchedCall::Trace => &mut self.trace,
             WatchedCall::UploadCache => &mut self.upload,
+            pass_call => {
+                let at = match self.pass_calls.iter().position(|(c, _)| *c == pass_call) {
+                    Some(at) => at,
+                    None => {
+                        self.pass_calls.push((pass_call, CallTime::default()));
+                        self.pass_calls.len() - 1
+                    }
+                };
+                &mut self.pass_calls[at].1
+            }
         }
     }
 }
@@ -200,6 +213,7 @@ struct Run {
     records: CallTime,
     trace: CallTime,
     upload: CallTime,
+    pass_calls: Vec<(WatchedCall, CallTime)>,
     log: Vec<(WatchedCall, usize, f64)>,
 }
 
@@ -234,9 +248,55 @@ fn run_once(
         records: t.records,
         trace: t.trace,
         upload: t.upload,
+        pass_calls: t.pass_calls,
         log: t.log,
     };
     Ok((timed.inner, run))
+}
+
+/// One line of GPU time per kernel, largest first (kernels under 0.05 ms left out).
+fn gpu_time_line(label: &str, times: &mut [(&'static str, KernelTime)]) -> String {
+    times.sort_by(|x, y| y.1.seconds.total_cmp(&x.1.seconds));
+    let total: f64 = times.iter().map(|(_, t)| t.seconds).sum();
+    let dispatches: u64 = times.iter().map(|(_, t)| t.dispatches).sum();
+    let mut line = format!(
+        "  {label} {:.1} ms in {dispatches} dispatches:",
+        total * 1e3
+    );
+    for (k, t) in times.iter().filter(|(_, t)| t.seconds >= 0.5e-4) {
+        let _ = write!(line, " {k} {:.1}", t.seconds * 1e3);
+    }
+    line
+}
+
+/// The start of a hybrid render up to the end of its cache phase (for profiling it alone).
+fn cache_phase_only(
+    mut dev: WgpuDevice,
+    scene: &PreparedScene,
+    settings: &RenderSettings,
+) -> Result<WgpuDevice, String> {
+    let grid = TileGrid::new(settings.width, settings.height, settings.tile_size);
+    let frame = driver::frame_params(scene, settings, &grid);
+    let camera = scene.camera.frame(grid.width, grid.height);
+    let host = Clock {
+        start: Instant::now(),
+        report: RefCell::new(None),
+        join: ThreadJoin::new(0),
+        passes: Vec::new(),
+    };
+    dev.begin_frame(&frame, &camera, grid.slot_count())
+        .map_err(|e| e.to_string())?;
+    driver::build_cache_timed(
+        &mut dev,
+        scene,
+        grid.width,
+        grid.height,
+        settings.seed,
+        &settings.cache,
+        &host,
+    )
+    .map_err(|e| e.to_string())?;
+    Ok(dev)
 }
 
 fn main() {
@@ -341,6 +401,12 @@ fn run() -> Result<(), String> {
                 .collect::<Vec<_>>()
                 .join(" ")
         ));
+        let pass_calls: Vec<String> = r
+            .pass_calls
+            .iter()
+            .map(|(call, c)| format!("{call:?} {}/{:.1}", c.calls, c.seconds * 1e3))
+            .collect();
+        table.push(format!("  pass calls (calls/ms): {}", pass_calls.join(" ")));
         if a.list_calls {
             for (call, items, dt) in &r.log {
                 table.push(format!("    {call:?} {items} items {:.2} ms", dt * 1e3));
@@ -352,14 +418,21 @@ fn run() -> Result<(), String> {
             dev.reset_kernel_times();
             dev = run_once(dev, &scene, &settings)?.0;
             let mut times = dev.kernel_times();
-            dev.set_profiling(false).map_err(|e| e.to_string())?;
-            times.sort_by(|x, y| y.1.seconds.total_cmp(&x.1.seconds));
-            let total: f64 = times.iter().map(|(_, t)| t.seconds).sum();
-            let mut prof = format!("  GPU time {:.1} ms:", total * 1e3);
-            for (k, t) in &times {
-                let _ = write!(prof, " {k} {:.1}", t.seconds * 1e3);
+            table.push(gpu_time_line("GPU time", &mut times));
+            if !a.pt {
+                // The passes alone: the profiled render less a profiled cache phase.
+                dev.reset_kernel_times();
+                dev = cache_phase_only(dev, &scene, &settings)?;
+                let cache_times = dev.kernel_times();
+                for (k, t) in times.iter_mut() {
+                    if let Some((_, c)) = cache_times.iter().find(|(ck, _)| ck == k) {
+                        t.seconds -= c.seconds;
+                        t.dispatches = t.dispatches.saturating_sub(c.dispatches);
+                    }
+                }
+                table.push(gpu_time_line("GPU time of the passes", &mut times));
             }
-            table.push(prof);
+            dev.set_profiling(false).map_err(|e| e.to_string())?;
         }
     }
     println!(
