@@ -247,6 +247,13 @@ impl WgpuDevice {
             .ok_or(WgpuError::NotReady("hybrid pipelines"))?;
         if !Kernel::HYBRID.iter().all(|&k| programs.has(k)) {
             programs.add(&self.gpu, &Kernel::HYBRID)?;
+            // The fused bounce where the device allows its storage buffers (else the hybrid
+            // passes run the separate stages).
+            let fused: Vec<Kernel> = Kernel::HYBRID_FUSED
+                .into_iter()
+                .filter(|k| k.storage_bindings() as u32 <= allowed)
+                .collect();
+            programs.add(&self.gpu, &fused)?;
         }
         let programs = self
             .programs
@@ -408,8 +415,16 @@ impl WgpuDevice {
         if !hybrid_frame || self.hybrid.cache.is_none() {
             return Ok(Kernel::Shade);
         }
-        // (With the bounce loop's tail kernel of the hybrid shade stage.)
+        // (With the bounce loop's tail kernel of the hybrid shade stage, and its fused bounce
+        // where compiled.)
         self.ensure_hybrid(&[Kernel::ShadeHybrid, Kernel::BounceFinishHybrid])?;
+        if self
+            .programs
+            .as_ref()
+            .is_some_and(|p| p.has(Kernel::BounceTailHybrid))
+        {
+            self.ensure_hybrid(&[Kernel::BounceTailHybrid])?;
+        }
         Ok(Kernel::ShadeHybrid)
     }
 

@@ -301,9 +301,10 @@ impl WgpuDevice {
     }
 
     /// Whether the indirect bounce loop runs stages 4–6 and the compaction as one kernel
-    /// (`bounce_tail`, default on) or as the five separate kernels (kept for comparison). Both
-    /// give the same image bit for bit; the fused kernel needs 10 storage buffers per stage,
-    /// and a device allowing fewer always runs the separate kernels.
+    /// (`bounce_tail`, or `bounce_tail_hybrid` in the hybrid passes; default on) or as the
+    /// five separate kernels (kept for comparison). Both give the same image bit for bit; the
+    /// fused kernels need 10 (hybrid: 12) storage buffers per stage, and a device allowing
+    /// fewer always runs the separate kernels.
     pub fn set_fused_tail(&mut self, on: bool) {
         self.fused_tail = on;
     }
@@ -325,6 +326,17 @@ impl WgpuDevice {
                 .programs
                 .as_ref()
                 .is_some_and(|p| p.has(Kernel::BounceTail))
+    }
+
+    /// Whether the hybrid passes run the fused `bounce_tail_hybrid` kernel (on with
+    /// [`WgpuDevice::set_fused_tail`], and compiled: the device allows its 12 storage buffers,
+    /// and a hybrid render has built the hybrid kernels).
+    pub fn uses_fused_hybrid(&self) -> bool {
+        self.fused_tail
+            && self
+                .programs
+                .as_ref()
+                .is_some_and(|p| p.has(Kernel::BounceTailHybrid))
     }
 
     /// Compiles the kernels without wgpu's shader runtime checks (injected bounds checks and
@@ -860,12 +872,16 @@ impl WgpuDevice {
         bounces: u32,
         shade: Kernel,
     ) -> Result<(), WgpuError> {
-        // The fused tail is the pt shade stage's; the hybrid shade keeps the separate kernels.
-        let fused = shade == Kernel::Shade && self.uses_fused_tail();
+        // The fused bounce of this shade stage: `bounce_tail` (pt) or `bounce_tail_hybrid`.
+        let fused = match shade {
+            Kernel::Shade if self.uses_fused_tail() => Some(Kernel::BounceTail),
+            Kernel::ShadeHybrid if self.uses_fused_hybrid() => Some(Kernel::BounceTailHybrid),
+            _ => None,
+        };
         // The tail kernel of this shade stage: pt shading in the fused loop, or the hybrid
         // shade stage (whose kernel `shade_kernel` has made sure of).
         let finish = match shade {
-            Kernel::Shade if fused => Some(Kernel::BounceFinish),
+            Kernel::Shade if fused.is_some() => Some(Kernel::BounceFinish),
             Kernel::ShadeHybrid => Some(Kernel::BounceFinishHybrid),
             _ => None,
         }
@@ -879,8 +895,14 @@ impl WgpuDevice {
         let mut previous = None;
         while done < bounces {
             let k = self.bounce_chunk.min(bounces - done);
-            let ops: Vec<Op> = if fused {
-                (0..k).flat_map(|_| WgpuDevice::BOUNCE_FUSED).collect()
+            let ops: Vec<Op> = if let Some(fused) = fused {
+                (0..k)
+                    .flat_map(|_| WgpuDevice::BOUNCE_FUSED)
+                    .map(|op| match op {
+                        Op::RunIndirect(Kernel::BounceTail, at) => Op::RunIndirect(fused, at),
+                        op => op,
+                    })
+                    .collect()
             } else {
                 (0..k)
                     .flat_map(|_| WgpuDevice::BOUNCE_INDIRECT)

@@ -19,14 +19,15 @@
 //! | `bsdf.wgsl` | the five material models |
 //! | `surface.wgsl` | scene access: materials, surface points |
 //! | `lights.wgsl` | emitter sampling, next-event samples, MIS |
-//! | `vertex_steps.wgsl` | stages 4 and 6 at one vertex (shadow mask, continuation), for the separate and the fused kernels |
+//! | `vertex_steps.wgsl` | stages 4 and 6 at one vertex (shadow mask, continuation), for the separate and the fused kernels; the fused kernels' compacting append |
 //! | `bindings.wgsl` | every buffer binding (a kernel binds the subset it uses, [`Kernel::bindings`]) |
 //! | `irradiance.wgsl` | hybrid mode only ([`HYBRID_SHARED`]): the irradiance-cache lookup (hash grid, weights, selection) |
 //!
 //! Stage files: `generate`, `compact`, `trace_merged`, `trace_persistent`, `traverse`,
 //! `intersect`, `shadow`, `shade`, `materials`, `save`, `bounce` (stages 4–6 fused with the
 //! compaction, [`Kernel::FUSED`]), and `hybrid` (the hybrid mode's G-buffer,
-//! gather, cached-shading and probe kernels, [`Kernel::HYBRID`]).
+//! gather, cached-shading and probe kernels, [`Kernel::HYBRID`], and its fused bounce,
+//! [`Kernel::HYBRID_FUSED`]).
 
 pub mod records;
 
@@ -243,6 +244,9 @@ pub enum Kernel {
     BounceFinishHybrid,
     /// Hybrid mode: cache lookups at host-given points (tests, debugging).
     CacheProbe,
+    /// Hybrid mode: stages 4–6 fused with the cache lookups, appending the surviving lanes
+    /// ([`Kernel::BounceTail`] with the hybrid shade stage).
+    BounceTailHybrid,
 }
 
 impl Kernel {
@@ -288,9 +292,13 @@ impl Kernel {
     /// binds 7); without them the bounce loop runs the separate stages.
     pub const FUSED: [Kernel; 2] = [Kernel::BounceTail, Kernel::BounceFinish];
 
-    /// Whether the kernel is one of [`Kernel::HYBRID`].
+    /// The hybrid mode's fused bounce kernel, compiled only where the device allows its 12
+    /// storage buffers; without it the hybrid passes run the separate stages.
+    pub const HYBRID_FUSED: [Kernel; 1] = [Kernel::BounceTailHybrid];
+
+    /// Whether the kernel is one of [`Kernel::HYBRID`] or [`Kernel::HYBRID_FUSED`].
     pub fn is_hybrid(self) -> bool {
-        Kernel::HYBRID.contains(&self)
+        Kernel::HYBRID.contains(&self) || Kernel::HYBRID_FUSED.contains(&self)
     }
 
     /// Storage buffers (not uniforms) the kernel binds.
@@ -333,6 +341,7 @@ impl Kernel {
             Kernel::ShadeHybrid => "shade_hybrid",
             Kernel::BounceFinishHybrid => "bounce_finish_hybrid",
             Kernel::CacheProbe => "cache_probe",
+            Kernel::BounceTailHybrid => "bounce_tail_hybrid",
         }
     }
 
@@ -362,7 +371,8 @@ impl Kernel {
             | Kernel::GatherRecords
             | Kernel::ShadeHybrid
             | Kernel::BounceFinishHybrid
-            | Kernel::CacheProbe => HYBRID,
+            | Kernel::CacheProbe
+            | Kernel::BounceTailHybrid => HYBRID,
         }
     }
 
@@ -399,6 +409,7 @@ impl Kernel {
             Kernel::ShadeHybrid => &[0, 2, 3, 4, 5, 6, 10, 11, 12, 13, 24, 25, 26],
             Kernel::BounceFinishHybrid => &[0, 2, 3, 4, 5, 6, 9, 10, 11, 24, 25, 26],
             Kernel::CacheProbe => &[20, 22, 23, 24, 25, 26],
+            Kernel::BounceTailHybrid => &[0, 2, 3, 4, 5, 6, 9, 10, 11, 12, 16, 17, 24, 25, 26],
         }
     }
 }

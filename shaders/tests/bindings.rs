@@ -1,7 +1,8 @@
 //! Each kernel's declared binding list ([`Kernel::bindings`]) is exactly what naga finds the
 //! entry point using, no path-tracing kernel binds more storage buffers than the default limit
 //! (8), and only the hybrid kernels bind the hybrid-mode buffers (the hybrid shade stage binds
-//! 10 storage buffers; the wgpu backend checks the adapter's limit before building it).
+//! 10 storage buffers, its fused bounce 12; the wgpu backend checks the adapter's limit before
+//! building them).
 
 use std::collections::BTreeSet;
 
@@ -15,6 +16,7 @@ fn kernel_binding_lists_are_exact() {
         .into_iter()
         .chain(Kernel::FUSED)
         .chain(Kernel::HYBRID)
+        .chain(Kernel::HYBRID_FUSED)
     {
         let src = source(k.module(), DEFAULT_STACK);
         let module = naga::front::wgsl::parse_str(&src).unwrap();
@@ -44,7 +46,9 @@ fn kernel_binding_lists_are_exact() {
             .count();
         assert_eq!(storage, k.storage_bindings(), "{k:?}");
         // Beyond WebGPU's default of 8 only where the device is checked first.
-        let limit = if matches!(k, Kernel::ShadeHybrid | Kernel::BounceFinishHybrid)
+        let limit = if Kernel::HYBRID_FUSED.contains(&k) {
+            12
+        } else if matches!(k, Kernel::ShadeHybrid | Kernel::BounceFinishHybrid)
             || Kernel::FUSED.contains(&k)
         {
             10

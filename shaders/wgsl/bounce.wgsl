@@ -1,38 +1,10 @@
 // Stages 4–6 fused for the indirect bounce loop (pt mode, the GPU twin of the CPU device's
 // fused `run_bounces`): shadow, shade and materials of one lane in one thread from one surface
 // point (the steps of vertex_steps.wgsl), then the surviving lanes are appended to the other
-// half of the ping-pong buffers — in lane order within the workgroup (a 64-wide scan), one
-// atomic per workgroup for its base.
+// half of the ping-pong buffers (vertex_steps.wgsl's append_tail_lane).
 // Workgroups land in the order they finish; no result depends on it, since every path writes
 // its radiance by path id. The arithmetic is `shadow`, `shade` and `materials`' own, so the
 // image is bit for bit that of the stage-by-stage loop.
-
-var<workgroup> tail_scan: array<u32, WG>;
-var<workgroup> tail_base: u32;
-var<workgroup> tail_shadow: atomic<u32>;
-
-// Inclusive Hillis–Steele scan of `v` over the workgroup.
-fn tail_inclusive_scan(lid: u32, v: u32) -> u32 {
-    tail_scan[lid] = v;
-    workgroupBarrier();
-    for (var off = 1u; off < WG; off = off * 2u) {
-        var add = 0u;
-        if lid >= off {
-            add = tail_scan[lid - off];
-        }
-        workgroupBarrier();
-        tail_scan[lid] = tail_scan[lid] + add;
-        workgroupBarrier();
-    }
-    return tail_scan[lid];
-}
-
-struct TailOut {
-    keep: bool,
-    path: PathState,
-    ray: Ray,
-    traced: u32,
-}
 
 // Shadow, shade and materials of one live lane; `keep` says whether the path continues with
 // `ray`, otherwise `path.radiance` is final.
@@ -65,9 +37,7 @@ fn bounce_lane(path_in: PathState, ray: Ray, hit: Hit) -> TailOut {
 fn bounce_tail(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                @builtin(local_invocation_index) lid: u32) {
     let i = lane_index(gid, nwg, WG);
-    if lid == 0u {
-        atomicStore(&tail_shadow, 0u);
-    }
+    begin_tail_group(lid);
     var out: TailOut;
     out.keep = false;
     out.traced = 0u;
@@ -79,28 +49,7 @@ fn bounce_tail(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
             out = bounce_lane(path, rays[i], hits[i]);
         }
     }
-    let flag = select(0u, 1u, out.keep);
-    let inclusive = tail_inclusive_scan(lid, flag);
-    if lid == WG - 1u && inclusive > 0u {
-        tail_base = atomicAdd(&ctrl[CTRL_NEXT], inclusive);
-    }
-    if out.traced > 0u {
-        atomicAdd(&tail_shadow, out.traced);
-    }
-    workgroupBarrier();
-    if out.keep {
-        let dst = tail_base + inclusive - 1u;
-        paths_out[dst] = out.path;
-        rays_out[dst] = out.ray;
-    } else if live && out.path.id < arrayLength(&results) {
-        results[out.path.id] = vec4<f32>(out.path.radiance, 0.0);
-    }
-    if lid == 0u {
-        let t = atomicLoad(&tail_shadow);
-        if t > 0u {
-            atomicAdd(&ctrl[CTRL_SHADOW], t);
-        }
-    }
+    append_tail_lane(lid, live, out);
 }
 
 // The tail of the indirect bounce loop: once few paths are left, each live lane runs its path to

@@ -451,12 +451,104 @@ fn shade_hybrid(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_work
     }
 }
 
-// The bounce loop's tail in a hybrid frame (bounce.wgsl's bounce_finish with this file's stage
-// 5): each live lane runs its path to the end in one thread — trace, the light samples
-// (shadow_mask), emission, the cache lookup at a Lambertian vertex (the path ends there on a
-// hit), the direct light, the continuation — with the arithmetic of the shadow, shade_hybrid
-// and materials kernels, so the image and the counts are bit for bit those of the
-// bounce-by-bounce loop. Afterwards the lane count must be set to 0.
+// What a hybrid bounce did at one lane's vertex besides bounce_lane's work.
+const CACHE_NONE: u32 = 0u;
+const CACHE_HIT: u32 = 1u;
+const CACHE_MISS: u32 = 2u;
+
+struct HybridLaneOut {
+    lane: TailOut,
+    // CACHE_NONE (no lookup), CACHE_HIT or CACHE_MISS.
+    cache: u32,
+}
+
+// bounce.wgsl's bounce_lane with this file's stage 5: the light samples (shadow_mask),
+// emission, at a Lambertian vertex the cache lookup (on a hit the path ends there:
+// PATH_CACHED), the direct light, the continuation — the arithmetic of the shadow,
+// shade_hybrid and materials kernels.
+fn bounce_lane_hybrid(path_in: PathState, ray: Ray, hit: Hit) -> HybridLaneOut {
+    var path = path_in;
+    var out = HybridLaneOut(TailOut(false, path, ray, 0u), CACHE_NONE);
+    if hit.triangle == NO_HIT {
+        return out;
+    }
+    let v = make_vertex(ray, hit);
+    let sm = shadow_mask(path, v);
+    out.lane.traced = sm.traced;
+    var l = add_emission(path.radiance, path, ray, hit, v);
+    var cached = false;
+    if frame.mode == MODE_HYBRID && v.material.kind == KIND_LAMBERT {
+        let n = select(v.sp.ns, -v.sp.ns, v.wo.z < 0.0);
+        let c = cache_lookup(v.sp.p, n);
+        if c.hit {
+            l += path.throughput * v.material.albedo.xyz * FRAC_1_PI * c.e;
+            path.flags = path.flags | PATH_CACHED;
+            cached = true;
+            out.cache = CACHE_HIT;
+        } else {
+            out.cache = CACHE_MISS;
+        }
+    }
+    path.radiance = add_direct(l, path, v, sm.mask, cached);
+    out.lane.path = path;
+    let c = continue_path(path, v);
+    if c.ok {
+        out.lane.keep = true;
+        out.lane.path = c.path;
+        out.lane.ray = c.ray;
+    }
+    return out;
+}
+
+// Stages 4–6 fused in a hybrid frame (bounce.wgsl's bounce_tail with bounce_lane_hybrid): one
+// kernel a bounce instead of shadow, shade_hybrid, materials and the compaction, with the same
+// image, rays and cache counts bit for bit. CTRL_NEXT must be 0 before the first workgroup
+// runs; compact_finish publishes it.
+@compute @workgroup_size(WG)
+fn bounce_tail_hybrid(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                      @builtin(local_invocation_index) lid: u32) {
+    let i = lane_index(gid, nwg, WG);
+    begin_tail_group(lid);
+    if lid == 0u {
+        atomicStore(&wg_cache_hits, 0u);
+        atomicStore(&wg_cache_misses, 0u);
+    }
+    workgroupBarrier();
+    var out: HybridLaneOut;
+    out.lane.keep = false;
+    out.lane.traced = 0u;
+    out.cache = CACHE_NONE;
+    let live = i < lane_count();
+    if live {
+        let path = paths[i];
+        out.lane.path = path;
+        if (path.flags & PATH_ALIVE) != 0u {
+            out = bounce_lane_hybrid(path, rays[i], hits[i]);
+        }
+    }
+    if out.cache == CACHE_HIT {
+        atomicAdd(&wg_cache_hits, 1u);
+    } else if out.cache == CACHE_MISS {
+        atomicAdd(&wg_cache_misses, 1u);
+    }
+    // Its barriers order the counts above before lane 0 reads them below.
+    append_tail_lane(lid, live, out.lane);
+    if lid == 0u {
+        let h = atomicLoad(&wg_cache_hits);
+        let m = atomicLoad(&wg_cache_misses);
+        if h > 0u {
+            atomicAdd(&ctrl[CTRL_CACHE_HITS], h);
+        }
+        if m > 0u {
+            atomicAdd(&ctrl[CTRL_CACHE_MISSES], m);
+        }
+    }
+}
+
+// The bounce loop's tail in a hybrid frame (bounce.wgsl's bounce_finish with
+// bounce_lane_hybrid): each live lane runs its path to the end in one thread, so the image and
+// the counts are bit for bit those of the bounce-by-bounce loop. Afterwards the lane count must
+// be set to 0.
 @compute @workgroup_size(WG)
 fn bounce_finish_hybrid(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let i = lane_index(gid, nwg, WG);
@@ -474,34 +566,15 @@ fn bounce_finish_hybrid(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(
     var cache_misses = 0u;
     // continue_path ends every path by max_depth; the bound only makes that visible.
     for (var b = 0u; b <= frame.max_depth; b++) {
-        let hit = kd_trace(ray, false);
-        if hit.triangle == NO_HIT {
+        let out = bounce_lane_hybrid(path, ray, kd_trace(ray, false));
+        shadow += out.lane.traced;
+        cache_hits += select(0u, 1u, out.cache == CACHE_HIT);
+        cache_misses += select(0u, 1u, out.cache == CACHE_MISS);
+        path = out.lane.path;
+        if !out.lane.keep {
             break;
         }
-        let v = make_vertex(ray, hit);
-        let sm = shadow_mask(path, v);
-        shadow += sm.traced;
-        var l = add_emission(path.radiance, path, ray, hit, v);
-        var cached = false;
-        if frame.mode == MODE_HYBRID && v.material.kind == KIND_LAMBERT {
-            let n = select(v.sp.ns, -v.sp.ns, v.wo.z < 0.0);
-            let c = cache_lookup(v.sp.p, n);
-            if c.hit {
-                l += path.throughput * v.material.albedo.xyz * FRAC_1_PI * c.e;
-                path.flags = path.flags | PATH_CACHED;
-                cached = true;
-                cache_hits += 1u;
-            } else {
-                cache_misses += 1u;
-            }
-        }
-        path.radiance = add_direct(l, path, v, sm.mask, cached);
-        let c = continue_path(path, v);
-        if !c.ok {
-            break;
-        }
-        path = c.path;
-        ray = c.ray;
+        ray = out.lane.ray;
         continued += 1u;
     }
     end_tail_lane(path, continued, shadow);

@@ -1,6 +1,7 @@
 // The per-vertex work of stages 4 and 6, shared by the separate kernels (`shadow`,
-// `materials`), the fused `bounce_tail` and the tail kernels, so all run the same arithmetic
-// (integrator::shadow and integrator::materials).
+// `materials`), the fused kernels (`bounce_tail`, `bounce_tail_hybrid`) and the tail kernels,
+// so all run the same arithmetic (integrator::shadow and integrator::materials); and the fused
+// kernels' compacting append.
 
 struct ShadowMask {
     // Bit k: light sample k is unoccluded.
@@ -90,5 +91,73 @@ fn end_tail_lane(path: PathState, continued: u32, shadow: u32) {
     }
     if shadow > 0u {
         atomicAdd(&ctrl[CTRL_SHADOW], shadow);
+    }
+}
+
+// ---- the fused kernels' compacting append ----
+// A fused bounce kernel (bounce_tail, bounce_tail_hybrid) runs stages 4–6 of one lane, then
+// appends the surviving lanes to the other half of the ping-pong buffers, in lane order within
+// the workgroup (a WG-wide scan) and one atomic per workgroup for its base.
+
+var<workgroup> tail_scan: array<u32, WG>;
+var<workgroup> tail_base: u32;
+var<workgroup> tail_shadow: atomic<u32>;
+
+// Inclusive Hillis–Steele scan of `v` over the workgroup.
+fn tail_inclusive_scan(lid: u32, v: u32) -> u32 {
+    tail_scan[lid] = v;
+    workgroupBarrier();
+    for (var off = 1u; off < WG; off = off * 2u) {
+        var add = 0u;
+        if lid >= off {
+            add = tail_scan[lid - off];
+        }
+        workgroupBarrier();
+        tail_scan[lid] = tail_scan[lid] + add;
+        workgroupBarrier();
+    }
+    return tail_scan[lid];
+}
+
+struct TailOut {
+    keep: bool,
+    path: PathState,
+    ray: Ray,
+    traced: u32,
+}
+
+// Call first in a fused kernel, from uniform control flow.
+fn begin_tail_group(lid: u32) {
+    if lid == 0u {
+        atomicStore(&tail_shadow, 0u);
+    }
+}
+
+// The end of a fused kernel, from uniform control flow: lane `lid`'s `out` appended when it
+// continues, otherwise its radiance written by path id (when `live`); its shadow rays counted
+// once per workgroup. CTRL_NEXT must be 0 before the first workgroup runs; compact_finish
+// publishes it.
+fn append_tail_lane(lid: u32, live: bool, out: TailOut) {
+    let flag = select(0u, 1u, out.keep);
+    let inclusive = tail_inclusive_scan(lid, flag);
+    if lid == WG - 1u && inclusive > 0u {
+        tail_base = atomicAdd(&ctrl[CTRL_NEXT], inclusive);
+    }
+    if out.traced > 0u {
+        atomicAdd(&tail_shadow, out.traced);
+    }
+    workgroupBarrier();
+    if out.keep {
+        let dst = tail_base + inclusive - 1u;
+        paths_out[dst] = out.path;
+        rays_out[dst] = out.ray;
+    } else if live && out.path.id < arrayLength(&results) {
+        results[out.path.id] = vec4<f32>(out.path.radiance, 0.0);
+    }
+    if lid == 0u {
+        let t = atomicLoad(&tail_shadow);
+        if t > 0u {
+            atomicAdd(&ctrl[CTRL_SHADOW], t);
+        }
     }
 }

@@ -397,12 +397,14 @@ fn merged_gather_on_the_gpu_matches_host_merging() {
         .unwrap();
 }
 
-/// The bounce loop's tail kernels (`bounce_finish` in the gather, `bounce_finish_hybrid` in the
-/// hybrid passes) change nothing: with them off, at the first lane count read, and by default,
-/// the hybrid render's image, rays and cache hits and misses are bit-identical (lookups that
-/// miss make paths that go on past the first vertex, so the tail has work).
+/// The fused bounce kernels (`bounce_tail`, `bounce_tail_hybrid`) and the bounce loop's tail
+/// kernels (`bounce_finish` in the gather, `bounce_finish_hybrid` in the hybrid passes) change
+/// nothing: against the separate stage kernels bounce by bounce, the hybrid render's image,
+/// rays and cache hits and misses are bit-identical with the fused kernels, and with the tail
+/// kernels at the first lane count read and by default (lookups that miss make paths that go on
+/// past the first vertex, so the tail has work).
 #[test]
-fn hybrid_tail_kernels_match_the_bounce_by_bounce_loop() {
+fn hybrid_fused_and_tail_kernels_match_the_separate_stages() {
     let Some(mut gpu) = device() else { return };
     let scene = builtin();
     gpu.load_scene(&scene).unwrap();
@@ -412,16 +414,22 @@ fn hybrid_tail_kernels_match_the_bounce_by_bounce_loop() {
         error: 0.0,
         ..settings(6)
     };
+    gpu.set_fused_tail(false);
     gpu.set_tail_lanes(0);
     gpu.set_bounce_chunk(1);
     let (want, ws) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
+    assert!(!gpu.uses_fused_hybrid());
     assert!(ws.cache_hits > 0 && ws.cache_misses > 0, "{ws:?}");
-    for tail in [u32::MAX, candela_wgpu::DEFAULT_TAIL_LANES] {
+    gpu.set_fused_tail(true);
+    for tail in [0, u32::MAX, candela_wgpu::DEFAULT_TAIL_LANES] {
         for chunk in [1, 4] {
             gpu.set_tail_lanes(tail);
             gpu.set_bounce_chunk(chunk);
             let (img, st) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
-            let case = format!("tail {tail}, chunk {chunk}");
+            // The fused hybrid bounce runs wherever the device allows its storage buffers.
+            let allowed = gpu.limits().max_storage_buffers_per_shader_stage;
+            assert_eq!(gpu.uses_fused_hybrid(), allowed >= 12, "{allowed}");
+            let case = format!("fused, tail {tail}, chunk {chunk}");
             assert!(img.pixels == want.pixels, "{case}: images differ");
             assert_eq!(
                 (st.rays, st.cache_hits, st.cache_misses, st.cache_points),
