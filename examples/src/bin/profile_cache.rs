@@ -8,7 +8,7 @@
 //! profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N]
 //!               [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N]
 //!               [--coverage-passes N] [--bounce-chunk N] [--tail-lanes N] [--calls] [--spp N]
-//!               [--pt]
+//!               [--pt] [--separate]
 //! ```
 //! `--spp N` renders N samples per pixel after the cache phase (default 1) and `--pt` renders in
 //! pt mode (no cache phase); the median run's passes are listed (time since the render began,
@@ -16,7 +16,9 @@
 //! `--max-depth` sets the paths' depth (default the renderer's), `--bounce-chunk` the bounces
 //! recorded per submission (`WgpuDevice::set_bounce_chunk`), `--tail-lanes` the lane count at
 //! which the bounce loop's last paths run to the end in one kernel (`WgpuDevice::set_tail_lanes`,
-//! 0 = off), `--calls` lists every device call
+//! 0 = off), `--separate` runs the bounce loops' separate stage kernels instead of the fused
+//! `bounce_tail` and `bounce_tail_hybrid` (`WgpuDevice::set_fused_tail`), `--calls` lists every
+//! device call
 //! of the median run (kind, items, milliseconds).
 //! `--host-merge` merges the gather rounds and builds the records on the host from read-back
 //! samples (`WgpuDevice::set_host_merge`) instead of on the GPU.
@@ -56,6 +58,7 @@ struct Args {
     bounce_chunk: Option<u32>,
     tail_lanes: Option<u32>,
     list_calls: bool,
+    separate: bool,
 }
 
 fn parse() -> Result<Args, String> {
@@ -74,6 +77,7 @@ fn parse() -> Result<Args, String> {
         bounce_chunk: None,
         tail_lanes: None,
         list_calls: false,
+        separate: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -95,6 +99,7 @@ fn parse() -> Result<Args, String> {
             "--bounce-chunk" => a.bounce_chunk = Some(num(val()?)?.max(0.0) as u32),
             "--tail-lanes" => a.tail_lanes = Some(num(val()?)?.clamp(0.0, u32::MAX as f64) as u32),
             "--calls" => a.list_calls = true,
+            "--separate" => a.separate = true,
             "-h" | "--help" => {
                 println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N] [--coverage-passes N] [--bounce-chunk N] [--tail-lanes N] [--calls] [--spp N] [--pt]");
                 std::process::exit(0);
@@ -316,6 +321,7 @@ fn run() -> Result<(), String> {
     if let Some(t) = a.tail_lanes {
         dev.set_tail_lanes(t);
     }
+    dev.set_fused_tail(!a.separate);
     let adapter = dev.info().name;
     let mut table = Vec::new();
     for name in &a.names {
