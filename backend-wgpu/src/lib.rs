@@ -891,27 +891,23 @@ impl WgpuDevice {
         // the gather from its second).
         let max_depth = self.params.map_or(0, |p| p.max_depth);
         let finish = finish.filter(|_| self.tail_lanes > 0 && bounces + 1 >= max_depth);
+        // One bounce's ops, with this frame's kernel in the template's shading slot.
+        let (template, slot, kernel): (&[Op], Kernel, Kernel) = match fused {
+            Some(f) => (&WgpuDevice::BOUNCE_FUSED, Kernel::BounceTail, f),
+            None => (&WgpuDevice::BOUNCE_INDIRECT, Kernel::Shade, shade),
+        };
+        let bounce: Vec<Op> = template
+            .iter()
+            .map(|&op| match op {
+                Op::RunIndirect(k, at) if k == slot => Op::RunIndirect(kernel, at),
+                op => op,
+            })
+            .collect();
         let mut done = 0;
         let mut previous = None;
         while done < bounces {
             let k = self.bounce_chunk.min(bounces - done);
-            let ops: Vec<Op> = if let Some(fused) = fused {
-                (0..k)
-                    .flat_map(|_| WgpuDevice::BOUNCE_FUSED)
-                    .map(|op| match op {
-                        Op::RunIndirect(Kernel::BounceTail, at) => Op::RunIndirect(fused, at),
-                        op => op,
-                    })
-                    .collect()
-            } else {
-                (0..k)
-                    .flat_map(|_| WgpuDevice::BOUNCE_INDIRECT)
-                    .map(|op| match op {
-                        Op::RunIndirect(Kernel::Shade, at) => Op::RunIndirect(shade, at),
-                        op => op,
-                    })
-                    .collect()
-            };
+            let ops: Vec<Op> = (0..k).flat_map(|_| bounce.iter().copied()).collect();
             self.submit("bounces", &ops)?;
             done += k;
             let probe = self.probe_alive()?;

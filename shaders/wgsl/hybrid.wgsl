@@ -397,6 +397,71 @@ fn clamp_f(x: f32, lo: f32, hi: f32) -> f32 {
 var<workgroup> wg_cache_hits: atomic<u32>;
 var<workgroup> wg_cache_misses: atomic<u32>;
 
+// What a lookup did at a vertex.
+const CACHE_NONE: u32 = 0u;
+const CACHE_HIT: u32 = 1u;
+const CACHE_MISS: u32 = 2u;
+
+struct CachedLight {
+    // The cached secondary light at the vertex, (ρ/π)·E weighed by the path's throughput (only
+    // with CACHE_HIT).
+    light: vec3<f32>,
+    // CACHE_NONE (no lookup: not a Lambertian vertex of a hybrid frame), CACHE_HIT or
+    // CACHE_MISS (the path goes on tracing at this vertex).
+    cache: u32,
+}
+
+// The cache lookup of stage 5 at vertex `v` of `path` (shade_hybrid and the fused kernels).
+fn cached_light(path: PathState, v: Vertex) -> CachedLight {
+    var out = CachedLight(vec3<f32>(0.0), CACHE_NONE);
+    if frame.mode == MODE_HYBRID && v.material.kind == KIND_LAMBERT {
+        let n = select(v.sp.ns, -v.sp.ns, v.wo.z < 0.0);
+        let c = cache_lookup(v.sp.p, n);
+        if c.hit {
+            out.light = path.throughput * v.material.albedo.xyz * FRAC_1_PI * c.e;
+            out.cache = CACHE_HIT;
+        } else {
+            out.cache = CACHE_MISS;
+        }
+    }
+    return out;
+}
+
+// Counts one lane's lookup in its workgroup's totals (flushed by flush_cache_counts).
+fn count_cache_answer(cache: u32) {
+    if cache == CACHE_HIT {
+        atomicAdd(&wg_cache_hits, 1u);
+    } else if cache == CACHE_MISS {
+        atomicAdd(&wg_cache_misses, 1u);
+    }
+}
+
+// Adds lookups that hit and missed to the frame's counters.
+fn add_cache_counts(hits: u32, misses: u32) {
+    if hits > 0u {
+        atomicAdd(&ctrl[CTRL_CACHE_HITS], hits);
+    }
+    if misses > 0u {
+        atomicAdd(&ctrl[CTRL_CACHE_MISSES], misses);
+    }
+}
+
+// Zeroes the workgroup's lookup totals (lane 0; a barrier must follow before lanes count).
+fn begin_cache_counts(lid: u32) {
+    if lid == 0u {
+        atomicStore(&wg_cache_hits, 0u);
+        atomicStore(&wg_cache_misses, 0u);
+    }
+}
+
+// Lane 0 adds the workgroup's lookup totals to the frame's (after a barrier that follows every
+// lane's count).
+fn flush_cache_counts(lid: u32) {
+    if lid == 0u {
+        add_cache_counts(atomicLoad(&wg_cache_hits), atomicLoad(&wg_cache_misses));
+    }
+}
+
 // integrator::shade with a cache, lane i: emission, then at a Lambertian vertex (ρ/π)·E from
 // the cache (the path ends there: PATH_CACHED) or, on a miss, path tracing at that vertex; then
 // the direct light, at full weight where the cache answered.
@@ -409,18 +474,13 @@ fn shade_hybrid_lane(i: u32) {
     let ray = rays[i];
     let v = make_vertex(ray, hit);
     var l = add_emission(path.radiance, path, ray, hit, v);
-    if frame.mode == MODE_HYBRID && v.material.kind == KIND_LAMBERT {
-        let n = select(v.sp.ns, -v.sp.ns, v.wo.z < 0.0);
-        let c = cache_lookup(v.sp.p, n);
-        if c.hit {
-            l += path.throughput * v.material.albedo.xyz * FRAC_1_PI * c.e;
-            path.flags = path.flags | PATH_CACHED;
-            atomicAdd(&wg_cache_hits, 1u);
-        } else {
-            atomicAdd(&wg_cache_misses, 1u);
-        }
+    let c = cached_light(path, v);
+    count_cache_answer(c.cache);
+    if c.cache == CACHE_HIT {
+        l += c.light;
+        path.flags = path.flags | PATH_CACHED;
     }
-    path.radiance = add_direct(l, path, v, masks[i], (path.flags & PATH_CACHED) != 0u);
+    path.radiance = add_direct(l, path, v, masks[i], c.cache == CACHE_HIT);
     paths[i] = path;
 }
 
@@ -430,32 +490,16 @@ fn shade_hybrid_lane(i: u32) {
 fn shade_hybrid(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
                 @builtin(local_invocation_index) lid: u32) {
     let i = lane_index(gid, nwg, WG);
-    if lid == 0u {
-        atomicStore(&wg_cache_hits, 0u);
-        atomicStore(&wg_cache_misses, 0u);
-    }
+    begin_cache_counts(lid);
     workgroupBarrier();
     if i < lane_count() {
         shade_hybrid_lane(i);
     }
     workgroupBarrier();
-    if lid == 0u {
-        let h = atomicLoad(&wg_cache_hits);
-        let m = atomicLoad(&wg_cache_misses);
-        if h > 0u {
-            atomicAdd(&ctrl[CTRL_CACHE_HITS], h);
-        }
-        if m > 0u {
-            atomicAdd(&ctrl[CTRL_CACHE_MISSES], m);
-        }
-    }
+    flush_cache_counts(lid);
 }
 
-// What a hybrid bounce did at one lane's vertex besides bounce_lane's work.
-const CACHE_NONE: u32 = 0u;
-const CACHE_HIT: u32 = 1u;
-const CACHE_MISS: u32 = 2u;
-
+// A hybrid bounce at one lane: bounce_lane's result and what the lookup did.
 struct HybridLaneOut {
     lane: TailOut,
     // CACHE_NONE (no lookup), CACHE_HIT or CACHE_MISS.
@@ -476,20 +520,13 @@ fn bounce_lane_hybrid(path_in: PathState, ray: Ray, hit: Hit) -> HybridLaneOut {
     let sm = shadow_mask(path, v);
     out.lane.traced = sm.traced;
     var l = add_emission(path.radiance, path, ray, hit, v);
-    var cached = false;
-    if frame.mode == MODE_HYBRID && v.material.kind == KIND_LAMBERT {
-        let n = select(v.sp.ns, -v.sp.ns, v.wo.z < 0.0);
-        let c = cache_lookup(v.sp.p, n);
-        if c.hit {
-            l += path.throughput * v.material.albedo.xyz * FRAC_1_PI * c.e;
-            path.flags = path.flags | PATH_CACHED;
-            cached = true;
-            out.cache = CACHE_HIT;
-        } else {
-            out.cache = CACHE_MISS;
-        }
+    let cached = cached_light(path, v);
+    out.cache = cached.cache;
+    if cached.cache == CACHE_HIT {
+        l += cached.light;
+        path.flags = path.flags | PATH_CACHED;
     }
-    path.radiance = add_direct(l, path, v, sm.mask, cached);
+    path.radiance = add_direct(l, path, v, sm.mask, cached.cache == CACHE_HIT);
     out.lane.path = path;
     let c = continue_path(path, v);
     if c.ok {
@@ -509,10 +546,7 @@ fn bounce_tail_hybrid(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(nu
                       @builtin(local_invocation_index) lid: u32) {
     let i = lane_index(gid, nwg, WG);
     begin_tail_group(lid);
-    if lid == 0u {
-        atomicStore(&wg_cache_hits, 0u);
-        atomicStore(&wg_cache_misses, 0u);
-    }
+    begin_cache_counts(lid);
     workgroupBarrier();
     var out: HybridLaneOut;
     out.lane.keep = false;
@@ -526,23 +560,10 @@ fn bounce_tail_hybrid(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(nu
             out = bounce_lane_hybrid(path, rays[i], hits[i]);
         }
     }
-    if out.cache == CACHE_HIT {
-        atomicAdd(&wg_cache_hits, 1u);
-    } else if out.cache == CACHE_MISS {
-        atomicAdd(&wg_cache_misses, 1u);
-    }
+    count_cache_answer(out.cache);
     // Its barriers order the counts above before lane 0 reads them below.
     append_tail_lane(lid, live, out.lane);
-    if lid == 0u {
-        let h = atomicLoad(&wg_cache_hits);
-        let m = atomicLoad(&wg_cache_misses);
-        if h > 0u {
-            atomicAdd(&ctrl[CTRL_CACHE_HITS], h);
-        }
-        if m > 0u {
-            atomicAdd(&ctrl[CTRL_CACHE_MISSES], m);
-        }
-    }
+    flush_cache_counts(lid);
 }
 
 // The bounce loop's tail in a hybrid frame (bounce.wgsl's bounce_finish with
@@ -578,12 +599,7 @@ fn bounce_finish_hybrid(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(
         continued += 1u;
     }
     end_tail_lane(path, continued, shadow);
-    if cache_hits > 0u {
-        atomicAdd(&ctrl[CTRL_CACHE_HITS], cache_hits);
-    }
-    if cache_misses > 0u {
-        atomicAdd(&ctrl[CTRL_CACHE_MISSES], cache_misses);
-    }
+    add_cache_counts(cache_hits, cache_misses);
 }
 
 // ---- probe (tests, debugging) ----

@@ -51,13 +51,7 @@ impl Schedule {
     /// costs at 1 spp before the rule would double it.
     pub fn new(tile_count: u32, settings: ScheduleSettings) -> Schedule {
         let settings = settings.sanitised();
-        let mut rays_per_pixel = 1u32;
-        while rays_per_pixel < settings.max_rays_per_pixel
-            && rays_per_pixel * 2 <= settings.min_spp
-            && (tile_count as usize) * (rays_per_pixel as usize) < (settings.tmax / 2) as usize
-        {
-            rays_per_pixel *= 2;
-        }
+        let rays_per_pixel = doubled_rpp(&settings, 1, tile_count as usize, settings.min_spp);
         Schedule {
             settings,
             active: (0..tile_count).map(TileRecord::new).collect(),
@@ -130,19 +124,32 @@ impl Schedule {
                 self.active.push_back(t);
             }
         }
-        let half = (self.settings.tmax / 2) as usize;
-        while self.rays_per_pixel < self.settings.max_rays_per_pixel
-            && !self.active.is_empty()
-            && self.active.len() * (self.rays_per_pixel as usize) < half
-        {
-            self.rays_per_pixel *= 2;
-        }
+        self.rays_per_pixel = doubled_rpp(
+            &self.settings,
+            self.rays_per_pixel,
+            self.active.len(),
+            u32::MAX,
+        );
     }
 
     /// Stops every active tile (time limit, interrupt).
     pub fn stop_all(&mut self) {
         self.done.extend(self.active.drain(..));
     }
+}
+
+/// The doubling rule: `rpp` doubled while it is below `max_rays_per_pixel`, the doubled value is
+/// at most `up_to`, and `tiles` (at least one) at `rpp` are under half the budget.
+fn doubled_rpp(s: &ScheduleSettings, mut rpp: u32, tiles: usize, up_to: u32) -> u32 {
+    let half = (s.tmax / 2) as usize;
+    while rpp < s.max_rays_per_pixel
+        && rpp.saturating_mul(2) <= up_to
+        && tiles > 0
+        && tiles * (rpp as usize) < half
+    {
+        rpp *= 2;
+    }
+    rpp
 }
 
 #[cfg(test)]

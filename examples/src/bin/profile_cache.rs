@@ -186,6 +186,18 @@ struct Clock {
     passes: Vec<(f64, f64, u32)>,
 }
 
+impl Clock {
+    /// Starts the clock now, with all cores for the host-side steps.
+    fn new() -> Clock {
+        Clock {
+            start: Instant::now(),
+            report: RefCell::new(None),
+            join: ThreadJoin::new(0),
+            passes: Vec::new(),
+        }
+    }
+}
+
 impl Host for Clock {
     fn now(&self) -> f64 {
         self.start.elapsed().as_secs_f64()
@@ -232,12 +244,7 @@ fn run_once(
         inner: dev,
         watcher: CallTimes::default(),
     };
-    let mut host = Clock {
-        start: Instant::now(),
-        report: RefCell::new(None),
-        join: ThreadJoin::new(0),
-        passes: Vec::new(),
-    };
+    let mut host = Clock::new();
     let (_, stats) =
         driver::render(&mut timed, scene, settings, &mut host).map_err(|e| e.to_string())?;
     // pt mode has no cache phase: its report stays empty.
@@ -283,12 +290,7 @@ fn cache_phase_only(
     let grid = TileGrid::new(settings.width, settings.height, settings.tile_size);
     let frame = driver::frame_params(scene, settings, &grid);
     let camera = scene.camera.frame(grid.width, grid.height);
-    let host = Clock {
-        start: Instant::now(),
-        report: RefCell::new(None),
-        join: ThreadJoin::new(0),
-        passes: Vec::new(),
-    };
+    let host = Clock::new();
     dev.begin_frame(&frame, &camera, grid.slot_count())
         .map_err(|e| e.to_string())?;
     driver::build_cache_timed(
