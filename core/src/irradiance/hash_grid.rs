@@ -22,6 +22,7 @@ use alloc::vec::Vec;
 
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
+use hashbrown::HashSet;
 
 use super::interpolate::{covers_with, CacheLookup, InterpParams, Selection};
 use super::record::CacheRecord;
@@ -139,8 +140,8 @@ impl HashGrid {
         }
         let c0 = r_min * scale;
         let inv_c0 = 1.0 / c0;
-        // (key, ref) pairs, key = (level, cell).
-        let mut pairs: Vec<([i32; 4], u32)> = Vec::new();
+        // (cell key, reference) pairs, in record order; key = (level, cell).
+        let mut pairs: Vec<([i32; 4], u32)> = Vec::with_capacity(records.len() * 8);
         let mut level_mask = 0u32;
         for (i, (r, &ri)) in records.iter().zip(&infl).enumerate() {
             if !(ri > 0.0) {
@@ -165,32 +166,45 @@ impl HashGrid {
                 }
             }
         }
-        pairs.sort_unstable_by_key(|p| p.0);
-        let mut occupied = 0usize;
-        for (i, p) in pairs.iter().enumerate() {
-            if i == 0 || pairs[i - 1].0 != p.0 {
-                occupied += 1;
-            }
-        }
-        let buckets = ((occupied as f32 * hp.load.max(0.25)) as usize)
+        // Occupied cells size the table.
+        let mut occupied: HashSet<[i32; 4]> = HashSet::with_capacity(pairs.len());
+        occupied.extend(pairs.iter().map(|p| p.0));
+        let buckets = ((occupied.len() as f32 * hp.load.max(0.25)) as usize)
             .max(1)
             .next_power_of_two();
         let mask = buckets as u32 - 1;
-        let mut by_bucket: Vec<(u32, u32)> = pairs
+        // A counting sort by bucket (stable, so a bucket's references stay in record order),
+        // then each bucket's few references sorted and de-duplicated in place.
+        let keyed: Vec<u32> = pairs
             .iter()
-            .map(|(k, r)| (bucket(k[1], k[2], k[3], k[0] as u32, mask), *r))
+            .map(|(k, _)| bucket(k[1], k[2], k[3], k[0] as u32, mask))
             .collect();
-        by_bucket.sort_unstable();
-        by_bucket.dedup();
+        let mut start = vec![0u32; buckets + 1];
+        for &b in &keyed {
+            start[b as usize + 1] += 1;
+        }
+        for b in 0..buckets {
+            start[b + 1] += start[b];
+        }
+        let mut fill = start.clone();
+        let mut sorted = vec![0u32; pairs.len()];
+        for (&b, (_, r)) in keyed.iter().zip(&pairs) {
+            sorted[fill[b as usize] as usize] = *r;
+            fill[b as usize] += 1;
+        }
         let mut cells = vec![[0u32, 0u32]; buckets];
-        let mut refs = Vec::with_capacity(by_bucket.len());
-        for (b, r) in by_bucket {
-            let cell = &mut cells[b as usize];
-            if cell[1] == 0 {
-                cell[0] = refs.len() as u32;
+        let mut refs = Vec::with_capacity(sorted.len());
+        for (b, cell) in cells.iter_mut().enumerate() {
+            let list = &mut sorted[start[b] as usize..start[b + 1] as usize];
+            list.sort_unstable();
+            let first = refs.len() as u32;
+            for (k, &r) in list.iter().enumerate() {
+                if k == 0 || list[k - 1] != r {
+                    refs.push(r);
+                }
             }
-            cell[1] += 1;
-            refs.push(r);
+            let count = refs.len() as u32 - first;
+            *cell = [if count > 0 { first } else { 0 }, count];
         }
         HashGrid {
             cells,
