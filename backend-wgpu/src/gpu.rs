@@ -165,6 +165,48 @@ impl Gpu {
         self.map_read_into(&staging, index, dst)
     }
 
+    /// [`Gpu::read_into`] for several ranges at once: every `(src, offset, dst)` is copied into
+    /// one staging buffer in one submission, and mapped once, so the host waits for the GPU once.
+    /// Sizes and offsets must be multiples of 4 bytes.
+    pub fn read_many_into(
+        &self,
+        ranges: &mut [(&wgpu::Buffer, u64, &mut [u8])],
+    ) -> Result<(), WgpuError> {
+        let total: u64 = ranges.iter().map(|r| r.2.len() as u64).sum();
+        if total == 0 {
+            return Ok(());
+        }
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: total,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("readback"),
+            });
+        let mut at = 0u64;
+        for (src, offset, dst) in ranges.iter() {
+            let size = dst.len() as u64;
+            if size > 0 {
+                enc.copy_buffer_to_buffer(src, *offset, &staging, at, size);
+            }
+            at += size;
+        }
+        let index = self.queue.submit([enc.finish()]);
+        let mut bytes = vec![0u8; total as usize];
+        self.map_read_into(&staging, index, &mut bytes)?;
+        let mut at = 0usize;
+        for (_, _, dst) in ranges.iter_mut() {
+            let size = dst.len();
+            dst.copy_from_slice(&bytes[at..at + size]);
+            at += size;
+        }
+        Ok(())
+    }
+
     /// Maps `staging` (a `MAP_READ` buffer written by submission `index`), waiting for that
     /// submission only, and returns its bytes.
     pub fn map_read(

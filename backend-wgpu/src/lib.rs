@@ -735,11 +735,17 @@ impl WgpuDevice {
             return Ok(());
         }
         let c = self.read_ctrl()?;
+        self.account_ctrl(&c);
+        Ok(())
+    }
+
+    /// Adds the pass's counters, read from the ctrl words `c`, to the frame totals and closes
+    /// the pass.
+    fn account_ctrl(&mut self, c: &[u32; ctrl::WORDS]) {
         self.rays += c[ctrl::RAYS] as u64 + c[ctrl::SHADOW] as u64;
         self.invalid += c[ctrl::INVALID] as u64;
-        self.hybrid.account(&c);
+        self.hybrid.account(c);
         self.pass_open = false;
-        Ok(())
     }
 
     /// Traces the `n` rays already uploaded to the ray buffer with the merged kernel or the
@@ -1173,9 +1179,19 @@ impl Device for WgpuDevice {
             return Err(WgpuError::SizeMismatch("read_tiles output"));
         }
         let f = self.frame_ref("read_tiles")?;
-        self.gpu
-            .read_into(&f.tiles, 0, bytemuck::cast_slice_mut(out))?;
-        self.account_pass()
+        if !self.pass_open {
+            return self
+                .gpu
+                .read_into(&f.tiles, 0, bytemuck::cast_slice_mut(out));
+        }
+        // The tiles and the pass's counters in one read-back: the host waits for the GPU once.
+        let mut c = [0u32; ctrl::WORDS];
+        self.gpu.read_many_into(&mut [
+            (&f.tiles, 0, bytemuck::cast_slice_mut(out)),
+            (&f.ctrl, 0, bytemuck::cast_slice_mut(&mut c)),
+        ])?;
+        self.account_ctrl(&c);
+        Ok(())
     }
 
     fn read_film(&mut self, out: &mut [FilmPixel]) -> Result<(), WgpuError> {
