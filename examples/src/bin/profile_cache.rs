@@ -8,7 +8,7 @@
 //! profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N]
 //!               [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N]
 //!               [--coverage-passes N] [--bounce-chunk N] [--tail-lanes N] [--calls] [--spp N]
-//!               [--pt] [--separate]
+//!               [--pt] [--separate] [--lookups]
 //! ```
 //! `--spp N` renders N samples per pixel after the cache phase (default 1) and `--pt` renders in
 //! pt mode (no cache phase); the median run's passes are listed (time since the render began,
@@ -19,7 +19,10 @@
 //! 0 = off), `--separate` runs the bounce loops' separate stage kernels instead of the fused
 //! `bounce_tail` and `bounce_tail_hybrid` (`WgpuDevice::set_fused_tail`), `--calls` lists every
 //! device call
-//! of the median run (kind, items, milliseconds).
+//! of the median run (kind, items, milliseconds). `--lookups` measures what a cache lookup costs
+//! against a ray: the GPU time of `cache_probe` at every valid G-buffer texel against that of
+//! tracing one cosine-distributed bounce ray from each (closest hit), and the same on one host
+//! thread for both lookup structures (hashed grid, octree) against the kd-tree walk.
 //! `--host-merge` merges the gather rounds and builds the records on the host from read-back
 //! samples (`WgpuDevice::set_host_merge`) instead of on the GPU.
 //! Defaults: `/work/shared/scenes`, cornell-teapot and conference, 512×384 (the references'
@@ -32,14 +35,18 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use candela_core::accel::KdParams;
-use candela_core::device::{CallWatcher, Device, Watched, WatchedCall};
+use candela_core::device::{CallWatcher, Device, TraversalMode, Watched, WatchedCall};
 use candela_core::driver::{
     self, CacheReport, CacheSettings, Control, Host, Image, PassReport, RenderMode, RenderSettings,
 };
-use candela_core::irradiance::RefineParams;
+use candela_core::geometry::{offset_ray_origin, Hit, Ray};
+use candela_core::irradiance::{GBufferTexel, IrradianceCache, LookupKind, RefineParams};
 use candela_core::parallel::Join;
+use candela_core::sampling::rng::{pcg_hash, to_unit_float};
+use candela_core::sampling::{cosine_hemisphere, orthonormal_basis};
 use candela_core::scene::PreparedScene;
 use candela_core::tiles::TileGrid;
+use candela_core::Vec3;
 use candela_cpu::ThreadJoin;
 use candela_wgpu::{KernelTime, WgpuDevice};
 
@@ -59,6 +66,7 @@ struct Args {
     tail_lanes: Option<u32>,
     list_calls: bool,
     separate: bool,
+    lookups: bool,
 }
 
 fn parse() -> Result<Args, String> {
@@ -78,6 +86,7 @@ fn parse() -> Result<Args, String> {
         tail_lanes: None,
         list_calls: false,
         separate: false,
+        lookups: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -100,8 +109,9 @@ fn parse() -> Result<Args, String> {
             "--tail-lanes" => a.tail_lanes = Some(num(val()?)?.clamp(0.0, u32::MAX as f64) as u32),
             "--calls" => a.list_calls = true,
             "--separate" => a.separate = true,
+            "--lookups" => a.lookups = true,
             "-h" | "--help" => {
-                println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N] [--coverage-passes N] [--bounce-chunk N] [--tail-lanes N] [--calls] [--spp N] [--pt]");
+                println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N] [--coverage-passes N] [--bounce-chunk N] [--tail-lanes N] [--calls] [--spp N] [--pt] [--separate] [--lookups]");
                 std::process::exit(0);
             }
             _ => return Err(format!("unknown flag {flag}")),
@@ -281,19 +291,20 @@ fn gpu_time_line(label: &str, times: &mut [(&'static str, KernelTime)]) -> Strin
     line
 }
 
-/// The start of a hybrid render up to the end of its cache phase (for profiling it alone).
+/// The start of a hybrid render up to the end of its cache phase (for profiling it alone), and
+/// the cache it built.
 fn cache_phase_only(
     mut dev: WgpuDevice,
     scene: &PreparedScene,
     settings: &RenderSettings,
-) -> Result<WgpuDevice, String> {
+) -> Result<(WgpuDevice, IrradianceCache), String> {
     let grid = TileGrid::new(settings.width, settings.height, settings.tile_size);
     let frame = driver::frame_params(scene, settings, &grid);
     let camera = scene.camera.frame(grid.width, grid.height);
     let host = Clock::new();
     dev.begin_frame(&frame, &camera, grid.slot_count())
         .map_err(|e| e.to_string())?;
-    driver::build_cache_timed(
+    let (cache, _) = driver::build_cache_timed(
         &mut dev,
         scene,
         grid.width,
@@ -303,7 +314,107 @@ fn cache_phase_only(
         &host,
     )
     .map_err(|e| e.to_string())?;
-    Ok(dev)
+    Ok((dev, cache))
+}
+
+/// GPU seconds of the kernels whose names start with `prefix`, in `times`.
+fn kernel_seconds(times: &[(&'static str, KernelTime)], prefix: &str) -> f64 {
+    times
+        .iter()
+        .filter(|(k, _)| k.starts_with(prefix))
+        .map(|(_, t)| t.seconds)
+        .sum()
+}
+
+/// Best of 3 single-thread wall times of `f` over `n` items, in ns per item.
+fn host_ns_per_item(n: usize, mut f: impl FnMut() -> usize) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..3 {
+        let t = Instant::now();
+        std::hint::black_box(f());
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    best * 1e9 / n.max(1) as f64
+}
+
+/// What a cache lookup costs against a ray (`--lookups`; the device must be profiling). The
+/// queries are the frame's valid G-buffer texels; the rays are one cosine-distributed bounce
+/// ray from each, traced to the closest hit.
+fn lookup_cost(
+    dev: WgpuDevice,
+    scene: &PreparedScene,
+    settings: &RenderSettings,
+) -> Result<(WgpuDevice, Vec<String>), String> {
+    let e = |e: candela_wgpu::WgpuError| e.to_string();
+    let (mut dev, cache) = cache_phase_only(dev, scene, settings)?;
+    let mut gbuf = vec![GBufferTexel::MISS; (settings.width * settings.height) as usize];
+    dev.gbuffer(&mut gbuf).map_err(e)?;
+    let queries: Vec<(Vec3, Vec3)> = gbuf
+        .iter()
+        .filter(|t| t.valid())
+        .map(|t| (t.p(), t.n()))
+        .collect();
+    let rays: Vec<Ray> = queries
+        .iter()
+        .enumerate()
+        .map(|(i, &(p, n))| {
+            let h1 = pcg_hash(i as u32 ^ 0x5bd1_e995);
+            let h2 = pcg_hash(h1);
+            let l = cosine_hemisphere(to_unit_float(h1), to_unit_float(h2));
+            let (t, b) = orthonormal_basis(n);
+            let d = t * l.x + b * l.y + n * l.z;
+            Ray::new(offset_ray_origin(p, n), d, 0.0, f32::INFINITY)
+        })
+        .collect();
+    let n = queries.len();
+    // A warm-up probe and trace first (first use of their pipelines and buffers).
+    dev.probe_cache(&queries).map_err(e)?;
+    let mut hits = vec![Hit::MISS; n];
+    dev.trace(&rays, &mut hits, TraversalMode::Merged)
+        .map_err(e)?;
+    dev.reset_kernel_times();
+    let answers = dev.probe_cache(&queries).map_err(e)?;
+    let gpu_lookup = kernel_seconds(&dev.kernel_times(), "cache_probe");
+    dev.reset_kernel_times();
+    dev.trace(&rays, &mut hits, TraversalMode::Merged)
+        .map_err(e)?;
+    let gpu_ray = kernel_seconds(&dev.kernel_times(), "traverse_intersect");
+    let found = answers.iter().filter(|a| a.hit).count();
+    let per = |s: f64| s * 1e9 / n.max(1) as f64;
+    let mut lines = vec![format!(
+        "  lookups at {n} texels ({:.1} % found a record): GPU cache_probe {:.3} ms = {:.2} ns each, bounce rays {:.3} ms = {:.2} ns each: a lookup costs {:.2} rays",
+        100.0 * found as f64 / n.max(1) as f64,
+        gpu_lookup * 1e3,
+        per(gpu_lookup),
+        gpu_ray * 1e3,
+        per(gpu_ray),
+        gpu_lookup / gpu_ray.max(1e-12)
+    )];
+    // The host, one thread: both lookup structures against the kd-tree walk.
+    let octree = IrradianceCache::for_kind(
+        cache.records.clone(),
+        cache.params,
+        LookupKind::Octree,
+        &candela_core::parallel::Serial,
+    );
+    let ray_ns = host_ns_per_item(n, || {
+        rays.iter()
+            .filter(|r| scene.tree.intersect(&scene.tris, r).is_hit())
+            .count()
+    });
+    for (label, c) in [("hashed grid", &cache), ("octree", &octree)] {
+        let ns = host_ns_per_item(n, || {
+            queries
+                .iter()
+                .filter(|(x, nn)| c.lookup(*x, *nn).is_some())
+                .count()
+        });
+        lines.push(format!(
+            "  host, one thread: {label} lookup {ns:.0} ns, bounce ray {ray_ns:.0} ns: a lookup costs {:.2} rays",
+            ns / ray_ns.max(1e-9)
+        ));
+    }
+    Ok((dev, lines))
 }
 
 fn main() {
@@ -430,7 +541,7 @@ fn run() -> Result<(), String> {
             if !a.pt {
                 // The passes alone: the profiled render less a profiled cache phase.
                 dev.reset_kernel_times();
-                dev = cache_phase_only(dev, &scene, &settings)?;
+                dev = cache_phase_only(dev, &scene, &settings)?.0;
                 let cache_times = dev.kernel_times();
                 for (k, t) in times.iter_mut() {
                     if let Some((_, c)) = cache_times.iter().find(|(ck, _)| ck == k) {
@@ -439,6 +550,11 @@ fn run() -> Result<(), String> {
                     }
                 }
                 table.push(gpu_time_line("GPU time of the passes", &mut times));
+            }
+            if a.lookups && !a.pt {
+                let lines;
+                (dev, lines) = lookup_cost(dev, &scene, &settings)?;
+                table.extend(lines);
             }
             dev.set_profiling(false).map_err(|e| e.to_string())?;
         }
