@@ -1,0 +1,25 @@
+#!/bin/bash
+# Session 8, call B (call A trimmed to fit what failed starts left of the device budget), at
+# 42ce4f0: cornell-teapot time to error at 512x384 and 1024x768, hybrid against pt; the calls of a
+# cheap-cache hybrid render with the lookup cost; conference hybrid against pt.
+set -u
+for f in .gl/*.deb; do dpkg -x $f / >/dev/null 2>&1; done; ldconfig
+cd .gpu
+nvidia-smi --query-gpu=name --format=csv,noheader
+T=scenes/cornell-teapot/cornell-teapot.obj; C=scenes/conference/conference.obj
+RT=references/cornell-teapot/512x384/reference.exr; RC=references/conference/512x384/reference.exr
+RT2=references/cornell-teapot/1024x768/reference.exr
+B="./candela bench --backend wgpu --width 512 --height 384 --time-limit 20"
+B2="./candela bench --backend wgpu --width 1024 --height 768 --time-limit 20"
+run() { n=$1; shift; timeout 30 $B "$@" -o $OUT/$n > $OUT/$n.log 2>&1; echo "== $n"; grep -E "^spp|cache" $OUT/$n.log | tail -8; }
+run2() { n=$1; shift; timeout 30 $B2 "$@" -o $OUT/$n > $OUT/$n.log 2>&1; echo "== $n"; grep -E "^spp|cache" $OUT/$n.log | tail -8; }
+run hy-teapot-cheap $T --reference $RT --mode hybrid --spp 2,4,6,8,16 --gather-rounds 1 --coverage-passes 0
+run pt-teapot $T --reference $RT --mode pt --spp 32,48,64,128
+run2 hy-teapot-1024 $T --reference $RT2 --mode hybrid --spp 1,2,4,8
+run2 pt-teapot-1024 $T --reference $RT2 --mode pt --spp 32,48,64,128
+run hy-teapot $T --reference $RT --mode hybrid --spp 2,4,8,16
+run2 hy-teapot-1024-cheap $T --reference $RT2 --mode hybrid --spp 1,2,4,8 --gather-rounds 1 --coverage-passes 0
+echo "== pc cheap --calls --lookups"; timeout 60 ./profile_cache --scenes scenes --scene cornell-teapot --calls --runs 1 --spp 8 --gather-rounds 1 --coverage-passes 0 --lookups > $OUT/pc-1.txt 2> $OUT/pc-1.log; grep -E "cache phase [0-9]|steps|render |pass calls|GPU time|lookup" $OUT/pc-1.txt
+run hy-conf $C --reference $RC --mode hybrid --spp 64,128,192,256
+run pt-conf $C --reference $RC --mode pt --spp 1024,1536
+rm -f $OUT/*.png $OUT/*.exr $OUT/*.csv
