@@ -145,24 +145,7 @@ impl Gpu {
         offset: u64,
         dst: &mut [u8],
     ) -> Result<(), WgpuError> {
-        let size = dst.len() as u64;
-        if size == 0 {
-            return Ok(());
-        }
-        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let mut enc = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("readback"),
-            });
-        enc.copy_buffer_to_buffer(src, offset, &staging, 0, size);
-        let index = self.queue.submit([enc.finish()]);
-        self.map_read_into(&staging, index, dst)
+        self.read_many_into(&mut [(src, offset, dst)])
     }
 
     /// [`Gpu::read_into`] for several ranges at once: every `(src, offset, dst)` is copied into
@@ -196,15 +179,8 @@ impl Gpu {
             at += size;
         }
         let index = self.queue.submit([enc.finish()]);
-        let mut bytes = vec![0u8; total as usize];
-        self.map_read_into(&staging, index, &mut bytes)?;
-        let mut at = 0usize;
-        for (_, _, dst) in ranges.iter_mut() {
-            let size = dst.len();
-            dst.copy_from_slice(&bytes[at..at + size]);
-            at += size;
-        }
-        Ok(())
+        let mut parts: Vec<&mut [u8]> = ranges.iter_mut().map(|r| &mut *r.2).collect();
+        self.map_read_parts(&staging, index, &mut parts)
     }
 
     /// Maps `staging` (a `MAP_READ` buffer written by submission `index`), waiting for that
@@ -227,7 +203,19 @@ impl Gpu {
         index: wgpu::SubmissionIndex,
         dst: &mut [u8],
     ) -> Result<(), WgpuError> {
-        let size = dst.len() as u64;
+        self.map_read_parts(staging, index, &mut [dst])
+    }
+
+    /// Maps as many bytes of `staging` (written by submission `index`) as `parts` hold in all,
+    /// waiting for that submission only, copies them into the parts one after another, and
+    /// unmaps.
+    fn map_read_parts(
+        &self,
+        staging: &wgpu::Buffer,
+        index: wgpu::SubmissionIndex,
+        parts: &mut [&mut [u8]],
+    ) -> Result<(), WgpuError> {
+        let size: u64 = parts.iter().map(|p| p.len() as u64).sum();
         let (tx, rx) = std::sync::mpsc::channel();
         staging.map_async(wgpu::MapMode::Read, ..size, move |r| {
             let _ = tx.send(r);
@@ -243,12 +231,17 @@ impl Gpu {
             Ok(Err(e)) => return Err(WgpuError::Device(format!("map failed: {e}"))),
             Err(_) => return Err(WgpuError::Device("map callback never ran".into())),
         }
-        dst.copy_from_slice(
-            &staging
+        {
+            let view = staging
                 .slice(..size)
                 .get_mapped_range()
-                .map_err(|e| WgpuError::Device(e.to_string()))?,
-        );
+                .map_err(|e| WgpuError::Device(e.to_string()))?;
+            let mut at = 0usize;
+            for p in parts.iter_mut() {
+                p.copy_from_slice(&view[at..at + p.len()]);
+                at += p.len();
+            }
+        }
         staging.unmap();
         Ok(())
     }
