@@ -1,5 +1,5 @@
-//! Example programs for Candela (see `src/bin/`), and the ray sets they share
-//! ([`ray_sets`]).
+//! Example programs for Candela (see `src/bin/`), and what they share: the ray sets
+//! ([`ray_sets`]) and a best-of-runs timer ([`best_seconds`]).
 //!
 //! | binary | shows |
 //! |---|---|
@@ -12,8 +12,20 @@
 //! | `bench_cache_lookup` | irradiance-cache lookup cost per structure (benchmark) |
 //! | `profile_cache` | where the hybrid mode's cache phase spends its time on the GPU (analysis) |
 //! | `bench_cache_host` | the cache phase's host-side steps, serial against threaded (benchmark) |
+//! | `lane_census` | live paths after each bounce of a pass, pt against hybrid (analysis) |
 //! | `error_map` | where an image's error against a reference comes from (analysis) |
 //! | `host_wgpu` | a host that already owns a `wgpu::Device` and `Queue` |
 //! | `downsample_exr` | box-downsampling an EXR by an integer factor (a reference at a smaller size) |
 
 pub mod ray_sets;
+
+/// The shortest wall time of `runs` calls of `f` (at least one), in seconds.
+pub fn best_seconds(runs: usize, mut f: impl FnMut()) -> f64 {
+    (0..runs.max(1))
+        .map(|_| {
+            let t = std::time::Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}

@@ -9,8 +9,6 @@
 //! ```
 //! Defaults: the built-in scene, 512×384, every core. Prints the best of 5 runs per step, in ms.
 
-use std::time::Instant;
-
 use candela_core::accel::KdParams;
 use candela_core::device::Device;
 use candela_core::driver::{frame_params, RenderMode, RenderSettings};
@@ -23,17 +21,7 @@ use candela_core::parallel::{fill_with, Join, Serial};
 use candela_core::scene::PreparedScene;
 use candela_core::tiles::TileGrid;
 use candela_cpu::{CpuDevice, ThreadJoin};
-
-/// Best of `runs` wall times of `f`, in ms.
-fn best_ms(runs: usize, mut f: impl FnMut()) -> f64 {
-    (0..runs)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64() * 1e3
-        })
-        .fold(f64::INFINITY, f64::min)
-}
+use candela_examples::best_seconds;
 
 fn main() {
     if let Err(e) = run() {
@@ -113,7 +101,7 @@ fn run() -> Result<(), String> {
     let mut time = |label: &'static str, f: &mut dyn FnMut(&dyn Join)| {
         let mut t = [0.0; 2];
         for (k, j) in joins.iter().enumerate() {
-            t[k] = best_ms(5, || f(*j));
+            t[k] = best_seconds(5, || f(*j)) * 1e3;
         }
         rows.push((label, t));
     };

@@ -43,11 +43,12 @@ use candela_core::geometry::{offset_ray_origin, Hit, Ray};
 use candela_core::irradiance::{GBufferTexel, IrradianceCache, LookupKind, RefineParams};
 use candela_core::parallel::Join;
 use candela_core::sampling::rng::{pcg_hash, to_unit_float};
-use candela_core::sampling::{cosine_hemisphere, orthonormal_basis};
+use candela_core::sampling::{cosine_hemisphere, Frame};
 use candela_core::scene::PreparedScene;
 use candela_core::tiles::TileGrid;
 use candela_core::Vec3;
 use candela_cpu::ThreadJoin;
+use candela_examples::best_seconds;
 use candela_wgpu::{KernelTime, WgpuDevice};
 
 struct Args {
@@ -328,13 +329,10 @@ fn kernel_seconds(times: &[(&'static str, KernelTime)], prefix: &str) -> f64 {
 
 /// Best of 3 single-thread wall times of `f` over `n` items, in ns per item.
 fn host_ns_per_item(n: usize, mut f: impl FnMut() -> usize) -> f64 {
-    let mut best = f64::INFINITY;
-    for _ in 0..3 {
-        let t = Instant::now();
+    best_seconds(3, || {
         std::hint::black_box(f());
-        best = best.min(t.elapsed().as_secs_f64());
-    }
-    best * 1e9 / n.max(1) as f64
+    }) * 1e9
+        / n.max(1) as f64
 }
 
 /// What a cache lookup costs against a ray (`--lookups`; the device must be profiling). The
@@ -361,8 +359,7 @@ fn lookup_cost(
             let h1 = pcg_hash(i as u32 ^ 0x5bd1_e995);
             let h2 = pcg_hash(h1);
             let l = cosine_hemisphere(to_unit_float(h1), to_unit_float(h2));
-            let (t, b) = orthonormal_basis(n);
-            let d = t * l.x + b * l.y + n * l.z;
+            let d = Frame::new(n).to_world(l);
             Ray::new(offset_ray_origin(p, n), d, 0.0, f32::INFINITY)
         })
         .collect();
