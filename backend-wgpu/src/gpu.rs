@@ -2,8 +2,10 @@
 //! scopes, limit-checked buffer creation, read-back and dispatch sizing.
 
 use std::sync::{Arc, Mutex};
+use std::time::Instant;
 
 use crate::error::WgpuError;
+use crate::host_trace::{HostEventKind, HostTrace};
 
 /// Smallest storage buffer: larger than any record a shader reads as an array element.
 pub const MIN_STORAGE_BYTES: u64 = 256;
@@ -20,6 +22,8 @@ pub struct Gpu {
     pub limits: wgpu::Limits,
     /// Errors that escaped every scope (only when we own the device).
     uncaptured: Arc<Mutex<Vec<String>>>,
+    /// The host timeline, while one is recorded ([`Gpu::set_host_trace`]).
+    trace: Mutex<Option<HostTrace>>,
 }
 
 impl Gpu {
@@ -46,6 +50,28 @@ impl Gpu {
             info,
             limits,
             uncaptured,
+            trace: Mutex::new(None),
+        }
+    }
+
+    /// Starts recording a fresh host timeline (`on`), or stops and drops it.
+    pub fn set_host_trace(&self, on: bool) {
+        if let Ok(mut t) = self.trace.lock() {
+            *t = on.then(HostTrace::default);
+        }
+    }
+
+    /// The host timeline recorded so far (recording goes on), if one is on.
+    pub fn host_trace(&self) -> Option<HostTrace> {
+        self.trace.lock().ok().and_then(|t| t.clone())
+    }
+
+    /// Adds an event that began at `began` and ends now to the timeline, if one is recorded.
+    pub fn trace_event(&self, kind: HostEventKind, label: &str, size: u64, began: Instant) {
+        if let Ok(mut t) = self.trace.lock() {
+            if let Some(t) = t.as_mut() {
+                t.record(kind, label, size, began);
+            }
         }
     }
 
@@ -159,6 +185,7 @@ impl Gpu {
         if total == 0 {
             return Ok(());
         }
+        let began = Instant::now();
         let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
             size: total,
@@ -179,31 +206,27 @@ impl Gpu {
             at += size;
         }
         let index = self.queue.submit([enc.finish()]);
+        self.trace_event(
+            HostEventKind::Submit,
+            "readback",
+            ranges.len() as u64,
+            began,
+        );
         let mut parts: Vec<&mut [u8]> = ranges.iter_mut().map(|r| &mut *r.2).collect();
-        self.map_read_parts(&staging, index, &mut parts)
+        self.map_read_parts("readback", &staging, index, &mut parts)
     }
 
     /// Maps `staging` (a `MAP_READ` buffer written by submission `index`), waiting for that
-    /// submission only, and returns its bytes.
+    /// submission only, and returns its bytes; `what` names the wait in the host timeline.
     pub fn map_read(
         &self,
+        what: &str,
         staging: &wgpu::Buffer,
         index: wgpu::SubmissionIndex,
     ) -> Result<Vec<u8>, WgpuError> {
         let mut data = vec![0u8; staging.size() as usize];
-        self.map_read_into(staging, index, &mut data)?;
+        self.map_read_parts(what, staging, index, &mut [&mut data])?;
         Ok(data)
-    }
-
-    /// Maps the first `dst.len()` bytes of `staging` (written by submission `index`), waiting
-    /// for that submission only, copies them into `dst` and unmaps.
-    fn map_read_into(
-        &self,
-        staging: &wgpu::Buffer,
-        index: wgpu::SubmissionIndex,
-        dst: &mut [u8],
-    ) -> Result<(), WgpuError> {
-        self.map_read_parts(staging, index, &mut [dst])
     }
 
     /// Maps as many bytes of `staging` (written by submission `index`) as `parts` hold in all,
@@ -211,10 +234,12 @@ impl Gpu {
     /// unmaps.
     fn map_read_parts(
         &self,
+        what: &str,
         staging: &wgpu::Buffer,
         index: wgpu::SubmissionIndex,
         parts: &mut [&mut [u8]],
     ) -> Result<(), WgpuError> {
+        let began = Instant::now();
         let size: u64 = parts.iter().map(|p| p.len() as u64).sum();
         let (tx, rx) = std::sync::mpsc::channel();
         staging.map_async(wgpu::MapMode::Read, ..size, move |r| {
@@ -243,6 +268,7 @@ impl Gpu {
             }
         }
         staging.unmap();
+        self.trace_event(HostEventKind::Wait, what, size, began);
         Ok(())
     }
 

@@ -33,6 +33,7 @@
 pub mod error;
 pub mod frame;
 pub mod gpu;
+pub mod host_trace;
 pub mod hybrid;
 pub mod profile;
 pub mod programs;
@@ -53,6 +54,8 @@ use candela_shaders::Kernel;
 pub use error::WgpuError;
 use frame::FrameBuffers;
 use gpu::Gpu;
+use host_trace::HostEventKind;
+pub use host_trace::HostTrace;
 pub use profile::KernelTime;
 use profile::Profiler;
 use programs::Programs;
@@ -277,6 +280,18 @@ impl WgpuDevice {
             None
         };
         Ok(())
+    }
+
+    /// Starts recording a fresh host timeline ([`HostTrace`]: each submission's recording time
+    /// and each read-back's wait), or stops (`false`). Unlike [`WgpuDevice::set_profiling`] it
+    /// adds no waits, so it shows where the GPU idles in a render timed as usual.
+    pub fn set_host_trace(&mut self, on: bool) {
+        self.gpu.set_host_trace(on);
+    }
+
+    /// The host timeline since [`WgpuDevice::set_host_trace`], if one is recorded.
+    pub fn host_trace(&self) -> Option<HostTrace> {
+        self.gpu.host_trace()
     }
 
     /// GPU seconds and dispatch counts per kernel entry point since profiling was turned on
@@ -565,6 +580,7 @@ impl WgpuDevice {
         let mut parity = self.parity;
         let gpu = &self.gpu;
         let profiler = &mut self.profiler;
+        let began = std::time::Instant::now();
         let index = gpu.scoped(|| {
             let mut enc = gpu
                 .device
@@ -618,6 +634,8 @@ impl WgpuDevice {
             }
             Ok(gpu.queue.submit([enc.finish()]))
         })?;
+        let commands = ops.iter().filter(|op| !matches!(op, Op::Flip)).count();
+        gpu.trace_event(HostEventKind::Submit, label, commands as u64, began);
         if let Some(p) = self.profiler.as_mut() {
             p.collect(&self.gpu)?;
         }
@@ -668,6 +686,7 @@ impl WgpuDevice {
     /// submitted so far.
     fn probe_alive(&self) -> Result<(wgpu::Buffer, wgpu::SubmissionIndex), WgpuError> {
         let f = self.frame_ref("probe")?;
+        let began = std::time::Instant::now();
         let staging = self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("alive probe"),
             size: 4,
@@ -682,13 +701,15 @@ impl WgpuDevice {
             });
         enc.copy_buffer_to_buffer(&f.ctrl, (ctrl::ALIVE * 4) as u64, &staging, 0, 4);
         let index = self.gpu.queue.submit([enc.finish()]);
+        self.gpu
+            .trace_event(HostEventKind::Submit, "alive probe", 1, began);
         Ok((staging, index))
     }
 
     /// Waits for a probe's submission (not for later ones) and returns the lane count it saw.
     fn read_probe(&self, probe: (wgpu::Buffer, wgpu::SubmissionIndex)) -> Result<u32, WgpuError> {
         let (staging, index) = probe;
-        let bytes = self.gpu.map_read(&staging, index)?;
+        let bytes = self.gpu.map_read("alive probe", &staging, index)?;
         Ok(u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]))
     }
 

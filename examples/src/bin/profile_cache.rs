@@ -8,7 +8,7 @@
 //! profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N]
 //!               [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N]
 //!               [--coverage-passes N] [--bounce-chunk N] [--tail-lanes N] [--calls] [--spp N]
-//!               [--pt] [--separate] [--lookups]
+//!               [--pt] [--separate] [--lookups] [--host-trace FILE]
 //! ```
 //! `--spp N` renders N samples per pixel after the cache phase (default 1) and `--pt` renders in
 //! pt mode (no cache phase); the median run's passes are listed (time since the render began,
@@ -23,6 +23,10 @@
 //! against a ray: the GPU time of `cache_probe` at every valid G-buffer texel against that of
 //! tracing one cosine-distributed bounce ray from each (closest hit), and the same on one host
 //! thread for both lookup structures (hashed grid, octree) against the kd-tree walk.
+//! `--host-trace FILE` records the host's timeline of one more unprofiled run
+//! (`WgpuDevice::set_host_trace`: each submission's recording time, each read-back's wait),
+//! prints it summed by label and writes it to FILE as CSV: where the render's wall time exceeds
+//! its kernels' GPU time, it says whether the GPU waited for the host or the host for the GPU.
 //! `--host-merge` merges the gather rounds and builds the records on the host from read-back
 //! samples (`WgpuDevice::set_host_merge`) instead of on the GPU.
 //! Defaults: `/work/shared/scenes`, cornell-teapot and conference, 512×384 (the references'
@@ -68,6 +72,7 @@ struct Args {
     list_calls: bool,
     separate: bool,
     lookups: bool,
+    host_trace: Option<PathBuf>,
 }
 
 fn parse() -> Result<Args, String> {
@@ -88,6 +93,7 @@ fn parse() -> Result<Args, String> {
         list_calls: false,
         separate: false,
         lookups: false,
+        host_trace: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -111,8 +117,9 @@ fn parse() -> Result<Args, String> {
             "--calls" => a.list_calls = true,
             "--separate" => a.separate = true,
             "--lookups" => a.lookups = true,
+            "--host-trace" => a.host_trace = Some(val()?.into()),
             "-h" | "--help" => {
-                println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N] [--coverage-passes N] [--bounce-chunk N] [--tail-lanes N] [--calls] [--spp N] [--pt] [--separate] [--lookups]");
+                println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N] [--coverage-passes N] [--bounce-chunk N] [--tail-lanes N] [--calls] [--spp N] [--pt] [--separate] [--lookups] [--host-trace FILE]");
                 std::process::exit(0);
             }
             _ => return Err(format!("unknown flag {flag}")),
@@ -527,6 +534,41 @@ fn run() -> Result<(), String> {
             for (call, items, dt) in &r.log {
                 table.push(format!("    {call:?} {items} items {:.2} ms", dt * 1e3));
             }
+        }
+        // The host's timeline of one more run, unprofiled (so timed as usual).
+        if let Some(path) = &a.host_trace {
+            dev.set_host_trace(true);
+            let run;
+            (dev, run) = run_once(dev, &scene, &settings)?;
+            let trace = dev.host_trace().unwrap_or_default();
+            dev.set_host_trace(false);
+            let path = if a.names.len() > 1 {
+                path.with_extension(format!("{name}.csv"))
+            } else {
+                path.clone()
+            };
+            std::fs::write(&path, trace.to_csv())
+                .map_err(|e| format!("{}: {e}", path.display()))?;
+            table.push(format!(
+                "  host timeline of a {:.1} ms render ({} events, {}):",
+                run.render_s * 1e3,
+                trace.events.len(),
+                path.display()
+            ));
+            // The cache phase, then the passes (the trace began just before the render).
+            let cache_ms = run.cache_s * 1e3;
+            if !a.pt {
+                table.push("   cache phase:".into());
+                table.extend(
+                    trace
+                        .summary_between(0.0, cache_ms)
+                        .lines()
+                        .map(str::to_owned),
+                );
+            }
+            table.push("   passes:".into());
+            let passes = trace.summary_between(if a.pt { 0.0 } else { cache_ms }, f64::INFINITY);
+            table.extend(passes.lines().map(str::to_owned));
         }
         // GPU time per kernel of one more run, profiled (read-backs after every submission make
         // its wall time meaningless).
