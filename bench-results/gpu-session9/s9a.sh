@@ -15,6 +15,9 @@ run() { n=$1; shift; timeout 30 $B "$@" -o $OUT/$n > $OUT/$n.log 2>&1; echo "== 
 run2() { n=$1; shift; timeout 30 $B2 "$@" -o $OUT/$n > $OUT/$n.log 2>&1; echo "== $n"; grep -E "^spp|cache" $OUT/$n.log | tail -8; }
 P="./profile_cache --scenes scenes --scene cornell-teapot --runs 3"
 echo "== host trace cheap"; timeout 60 $P --spp 4 --gather-rounds 1 --coverage-passes 0 --host-trace $OUT/ht-cheap.csv > $OUT/ht-cheap.txt 2>&1; grep -vE "^    (Gather|Trace|GBuffer|Upload)" $OUT/ht-cheap.txt | tail -42
+for v in "--bounce-chunk 1" "--bounce-chunk 2" "--tail-lanes 262144" "--bounce-chunk 1 --tail-lanes 262144" "--tail-lanes 0"; do
+  n=$(echo "$v" | tr -d ' -'); echo "== pc cheap $v"; timeout 60 $P --spp 4 --gather-rounds 1 --coverage-passes 0 $v --host-trace $OUT/ht-$n.csv > $OUT/pc-$n.txt 2>&1; grep -E "cache phase [0-9]|render |span|from" $OUT/pc-$n.txt
+done
 echo "== host trace pt"; timeout 60 $P --pt --spp 64 --host-trace $OUT/ht-pt.csv > $OUT/ht-pt.txt 2>&1; grep -A14 "host timeline" $OUT/ht-pt.txt
 run hy-teapot-cheap $T --reference $RT --mode hybrid --spp 2,4,6,8,16 --gather-rounds 1 --coverage-passes 0
 run pt-teapot $T --reference $RT --mode pt --spp 32,48,64,128
@@ -22,7 +25,7 @@ run2 hy-teapot-1024 $T --reference $RT2 --mode hybrid --spp 1,2,4,8
 run2 pt-teapot-1024 $T --reference $RT2 --mode pt --spp 32,48,64,128
 P="./profile_cache --scenes scenes --scene cornell-teapot --calls --runs 1"
 i=0
-for v in "--spp 8 --gather-rounds 1 --coverage-passes 0 --lookups" "--spp 8 --gather-rounds 1 --coverage-passes 0 --tail-lanes 0" "--spp 8 --gather-rounds 1 --coverage-passes 0 --separate" "--pt --spp 64"; do
+for v in "--spp 8 --gather-rounds 1 --coverage-passes 0 --lookups" "--spp 8 --gather-rounds 1 --coverage-passes 0 --separate" "--pt --spp 64"; do
   i=$((i+1)); echo "== pc $v"; timeout 60 $P $v > $OUT/pc-$i.txt 2> $OUT/pc-$i.log; grep -E "cache phase [0-9]|steps|render |pass calls|GPU time|lookup" $OUT/pc-$i.txt
 done
 run hy-teapot $T --reference $RT --mode hybrid --spp 2,4,8,16

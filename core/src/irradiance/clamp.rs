@@ -7,15 +7,15 @@
 //! exact closure: `R_i' = min(R_i, min_j R_j + d_ij)` from the unclamped radii already satisfies
 //! `R_i' ≤ R_j' + d_ij` for all pairs, in both directions, because `d` obeys the triangle
 //! inequality (`R_i' ≤ R_k + d_ik ≤ R_k + d_kj + d_ij = R_j' + d_ij` for the `k` that set
-//! `R_j'`). The only neighbours that can bind satisfy `d_ij < R_i`; they are found with a
-//! uniform hash grid of record positions. A pass reads only the old radii, so it parallelises
-//! (and runs on a GPU) unchanged, and it is deterministic.
+//! `R_j'`). The only neighbours that can bind satisfy `d_ij < R_i`; they are found in a dense grid of record
+//! positions (cells of the median radius, records listed by cell), whose cells are skipped when
+//! their nearest point and smallest radius cannot beat the bound found so far. A pass reads only
+//! the old radii, so it parallelises (and runs on a GPU) unchanged, and it is deterministic.
 
 use alloc::vec;
 use alloc::vec::Vec;
 
 use glam::Vec3;
-use hashbrown::HashMap;
 
 use super::record::CacheRecord;
 use crate::math;
@@ -28,6 +28,10 @@ pub fn clamp_neighbours(records: &mut [CacheRecord]) {
     clamp_neighbours_with(records, &Serial);
 }
 
+/// Most cells the clamping grid has per record (the cell grows beyond the median radius to keep
+/// to it).
+const CELLS_PER_RECORD: f32 = 8.0;
+
 /// [`clamp_neighbours`] with the records' new radii computed in parallel through `join` (the
 /// same radii as the serial pass).
 pub fn clamp_neighbours_with(records: &mut [CacheRecord], join: &dyn Join) {
@@ -37,58 +41,150 @@ pub fn clamp_neighbours_with(records: &mut [CacheRecord], join: &dyn Join) {
     }
     let old: Vec<f32> = records.iter().map(|r| r.radius()).collect();
     let pos: Vec<Vec3> = records.iter().map(|r| r.p()).collect();
-    let mut sorted: Vec<f32> = old.iter().copied().filter(|r| *r > 0.0).collect();
-    if sorted.is_empty() {
+    let Some(grid) = CellGrid::new(&pos, &old) else {
         return;
-    }
-    sorted.sort_unstable_by(f32::total_cmp);
-    let cell = sorted[sorted.len() / 2];
-    let key = |p: Vec3| -> (i32, i32, i32) {
-        (
-            math::floor(p.x / cell) as i32,
-            math::floor(p.y / cell) as i32,
-            math::floor(p.z / cell) as i32,
-        )
     };
-    let mut grid: HashMap<(i32, i32, i32), Vec<u32>> = HashMap::new();
-    for (i, p) in pos.iter().enumerate() {
-        grid.entry(key(*p)).or_default().push(i as u32);
-    }
     let mut new = vec![0.0f32; n];
-    let clamped = |i: usize| -> f32 {
+    fill_with(join, &mut new, 256, &|i| grid.clamped(&pos, &old, i));
+    for (r, v) in records.iter_mut().zip(new) {
+        r.position[3] = v;
+    }
+}
+
+/// Record indices by cell of a dense grid over the records with finite positions.
+struct CellGrid {
+    lo: Vec3,
+    cell: f32,
+    inv_cell: f32,
+    /// How far a record may lie outside its cell's box through rounding.
+    pad: f32,
+    dims: [u32; 3],
+    /// `start[c]..start[c + 1]` indexes `items` for cell `c` (x fastest).
+    start: Vec<u32>,
+    items: Vec<u32>,
+    /// Smallest radius in each cell (infinity when empty).
+    min_radius: Vec<f32>,
+}
+
+impl CellGrid {
+    /// `None` when no record has a positive, finite radius (nothing to clamp).
+    fn new(pos: &[Vec3], radius: &[f32]) -> Option<CellGrid> {
+        let valid = |i: usize| pos[i].is_finite();
+        let mut sorted: Vec<f32> = (0..pos.len())
+            .filter(|&i| valid(i) && radius[i] > 0.0 && radius[i].is_finite())
+            .map(|i| radius[i])
+            .collect();
+        if sorted.is_empty() {
+            return None;
+        }
+        sorted.sort_unstable_by(f32::total_cmp);
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for i in (0..pos.len()).filter(|&i| valid(i)) {
+            lo = lo.min(pos[i]);
+            hi = hi.max(pos[i]);
+        }
+        let extent = (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE));
+        // The median radius, grown until the grid has at most CELLS_PER_RECORD cells a record.
+        let budget = (sorted.len() as f32 * CELLS_PER_RECORD).max(64.0);
+        let mut cell = sorted[sorted.len() / 2].max(extent.max_element() * 1e-6);
+        let cells = |c: f32| {
+            let d = extent / c + Vec3::ONE;
+            d.x * d.y * d.z
+        };
+        if cells(cell) > budget {
+            cell *= math::powf(cells(cell) / budget, 1.0 / 3.0);
+            while cells(cell) > budget {
+                cell *= 1.25;
+            }
+        }
+        let dim = |e: f32| (math::floor(e / cell) as u32).saturating_add(1);
+        let dims = [dim(extent.x), dim(extent.y), dim(extent.z)];
+        let mut g = CellGrid {
+            lo,
+            cell,
+            inv_cell: 1.0 / cell,
+            pad: cell * 1e-3 + lo.abs().max(hi.abs()).max_element() * 1e-6,
+            dims,
+            start: vec![0; (dims[0] * dims[1] * dims[2]) as usize + 1],
+            items: Vec::new(),
+            min_radius: vec![f32::INFINITY; (dims[0] * dims[1] * dims[2]) as usize],
+        };
+        // Counting sort by cell: indices ascending within a cell.
+        let cell_of: Vec<u32> = (0..pos.len())
+            .map(|i| {
+                if valid(i) {
+                    g.cell_index(pos[i])
+                } else {
+                    u32::MAX
+                }
+            })
+            .collect();
+        for &c in cell_of.iter().filter(|&&c| c != u32::MAX) {
+            g.start[c as usize + 1] += 1;
+        }
+        for c in 1..g.start.len() {
+            g.start[c] += g.start[c - 1];
+        }
+        let mut fill = g.start.clone();
+        g.items = vec![0; g.start[g.start.len() - 1] as usize];
+        for (i, &c) in cell_of.iter().enumerate().filter(|(_, &c)| c != u32::MAX) {
+            g.items[fill[c as usize] as usize] = i as u32;
+            fill[c as usize] += 1;
+            g.min_radius[c as usize] = g.min_radius[c as usize].min(radius[i]);
+        }
+        Some(g)
+    }
+
+    /// Cell coordinate of `v` along each axis, clamped into the grid.
+    fn coords(&self, v: Vec3) -> [u32; 3] {
+        let c = (v - self.lo) * self.inv_cell;
+        let at = |x: f32, d: u32| (math::floor(x.max(0.0)) as u32).min(d - 1);
+        [
+            at(c.x, self.dims[0]),
+            at(c.y, self.dims[1]),
+            at(c.z, self.dims[2]),
+        ]
+    }
+
+    fn cell_index(&self, p: Vec3) -> u32 {
+        let [x, y, z] = self.coords(p);
+        (z * self.dims[1] + y) * self.dims[0] + x
+    }
+
+    /// `min(R_i, min_j R_j + d_ij)` over the other records with a positive radius.
+    fn clamped(&self, pos: &[Vec3], old: &[f32], i: usize) -> f32 {
         let ri = old[i];
-        if !(ri > 0.0) {
+        if !(ri > 0.0) || !pos[i].is_finite() {
             return ri;
         }
+        let p = pos[i];
         let mut best = ri;
-        let mut visit = |j: usize| {
-            if j != i {
-                best = best.min(old[j] + pos[i].distance(pos[j]));
-            }
-        };
-        let a = key(pos[i] - Vec3::splat(ri));
-        let b = key(pos[i] + Vec3::splat(ri));
-        let cells = (b.0 - a.0 + 1) as u64 * (b.1 - a.1 + 1) as u64 * (b.2 - a.2 + 1) as u64;
-        if cells > n as u64 {
-            (0..n).for_each(&mut visit);
-        } else {
-            for z in a.2..=b.2 {
-                for y in a.1..=b.1 {
-                    for x in a.0..=b.0 {
-                        if let Some(list) = grid.get(&(x, y, z)) {
-                            for &j in list {
-                                visit(j as usize);
-                            }
+        let a = self.coords(p - Vec3::splat(ri));
+        let b = self.coords(p + Vec3::splat(ri));
+        let (cell, pad) = (self.cell, Vec3::splat(self.pad));
+        for z in a[2]..=b[2] {
+            for y in a[1]..=b[1] {
+                for x in a[0]..=b[0] {
+                    let c = ((z * self.dims[1] + y) * self.dims[0] + x) as usize;
+                    // Nothing in the cell can beat `best`: its smallest radius plus the distance
+                    // to its nearest point is already as large. (The box is padded for records
+                    // that rounding put in this cell from just outside it, so that skipping
+                    // never changes the minimum.)
+                    let c_lo = self.lo + Vec3::new(x as f32, y as f32, z as f32) * cell;
+                    let nearest = p.clamp(c_lo - pad, c_lo + Vec3::splat(cell) + pad);
+                    if self.min_radius[c] + p.distance(nearest) >= best {
+                        continue;
+                    }
+                    for &j in &self.items[self.start[c] as usize..self.start[c + 1] as usize] {
+                        let j = j as usize;
+                        if j != i {
+                            best = best.min(old[j] + p.distance(pos[j]));
                         }
                     }
                 }
             }
         }
         best
-    };
-    fill_with(join, &mut new, 256, &clamped);
-    for (r, v) in records.iter_mut().zip(new) {
-        r.position[3] = v;
     }
 }
 
@@ -96,6 +192,66 @@ pub fn clamp_neighbours_with(records: &mut [CacheRecord], join: &dyn Join) {
 mod tests {
     use super::super::test_util::random_set;
     use super::*;
+
+    /// Claims 4 threads and runs the second closure first: pieces must not matter.
+    struct Backwards;
+
+    impl Join for Backwards {
+        fn join(&self, a: &mut (dyn FnMut() + Send), b: &mut (dyn FnMut() + Send)) {
+            b();
+            a();
+        }
+        fn threads(&self) -> usize {
+            4
+        }
+    }
+
+    /// The definition, pair by pair: `min(R_i, min_{j≠i} R_j + d_ij)`.
+    fn brute_force(recs: &[CacheRecord]) -> Vec<f32> {
+        (0..recs.len())
+            .map(|i| {
+                let ri = recs[i].radius();
+                if !(ri > 0.0) {
+                    return ri;
+                }
+                (0..recs.len()).filter(|&j| j != i).fold(ri, |b, j| {
+                    b.min(recs[j].radius() + recs[i].p().distance(recs[j].p()))
+                })
+            })
+            .collect()
+    }
+
+    #[test]
+    fn clamping_equals_the_pairwise_definition_bit_for_bit() {
+        // Random sets at three offsets from the origin (far ones round cell boxes most), with
+        // radii from tiny to a whole-scene one and a tight cluster: the grid's cell skipping
+        // must never change the minimum.
+        for (seed, offset) in [(1u32, 0.0f32), (2, 1e3), (3, -3e4)] {
+            let mut recs = random_set(1500, seed);
+            for (i, r) in recs.iter_mut().enumerate() {
+                r.position[0] += offset;
+                r.position[1] -= offset * 0.5;
+                if i % 53 == 0 {
+                    r.position[3] = 1e-4;
+                }
+                if i % 211 == 0 {
+                    r.position[3] = 10.0;
+                }
+                if i % 7 == 0 {
+                    let c = r.p() * 1e-3 + Vec3::new(offset + 1.0, 1.0 - offset * 0.5, 0.0);
+                    r.position[..3].copy_from_slice(&c.to_array());
+                }
+            }
+            let want = brute_force(&recs);
+            for join in [&Serial as &dyn Join, &Backwards] {
+                let mut got = recs.clone();
+                clamp_neighbours_with(&mut got, join);
+                for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+                    assert_eq!(g.radius().to_bits(), w.to_bits(), "seed {seed}, record {i}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn irradiance_neighbour_clamping_property() {
