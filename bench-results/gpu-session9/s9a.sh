@@ -1,5 +1,5 @@
 #!/bin/bash
-# Session 9, call A, at 5641232 plus the host timeline (profile_cache --host-trace): session 8's call B (cornell-teapot time to error at 512x384 and
+# Session 9, call A, at fd26f41 (host timeline, dense-grid clamp): session 8's call B (cornell-teapot time to error at 512x384 and
 # 1024x768, hybrid against pt; conference hybrid against pt), plus pass profiles
 # (profile_cache --calls) of the cheap cache with the tail kernel off, with --separate, and of pt.
 set -u
