@@ -535,9 +535,11 @@ impl WgpuDevice {
             kernels.push(Kernel::GatherMerge);
         }
         self.ensure_hybrid(&kernels)?;
-        // A pass left open is accounted for before the ctrl words are reused.
-        self.account_pass()?;
         for base in (0..total).step_by(batch) {
+            // A pass left open (the batch before, or earlier work) is accounted for before the
+            // ctrl words are reused. The last batch's stays open: the caller's next read-back
+            // takes its counters along (`read_with_counters`).
+            self.account_pass()?;
             let n = (total - base).min(batch) as u32;
             let owners_at = match end {
                 BatchEnd::Merge { owners_at } => owners_at,
@@ -589,12 +591,10 @@ impl WgpuDevice {
             }
             self.submit("gather finish", &ops)?;
             if let BatchEnd::ReadBack(out) = &mut end {
-                let buf = Self::sized(&self.hybrid.samples, "gather samples")?;
+                let buf = Self::sized(&self.hybrid.samples, "gather samples")?.clone();
                 let samples = &mut out[base..base + n as usize];
-                self.gpu
-                    .read_into(buf, 0, bytemuck::cast_slice_mut(samples))?;
+                self.read_with_counters(&buf, 0, bytemuck::cast_slice_mut(samples))?;
             }
-            self.account_pass()?;
             self.rays += n as u64;
         }
         self.alive = 0;
@@ -655,9 +655,8 @@ impl WgpuDevice {
             &[Op::Run(Kernel::GatherRoundStats, n as u32)],
         )?;
         let mut stats = vec![[0.0f32; 4]; n];
-        let buf = Self::sized(&self.hybrid.result, "gather results")?;
-        self.gpu
-            .read_into(buf, 0, bytemuck::cast_slice_mut(&mut stats))?;
+        let buf = Self::sized(&self.hybrid.result, "gather results")?.clone();
+        self.read_with_counters(&buf, 0, bytemuck::cast_slice_mut(&mut stats))?;
         for (f, v) in first.iter_mut().zip(&stats) {
             *f = FirstRound {
                 relative_error: v[0],
@@ -779,8 +778,8 @@ impl WgpuDevice {
         p.sin_elevation = RecordBasis::sin_elevation(rp);
         self.write_hybrid_params(&p)?;
         self.submit("gather records", &[Op::Run(Kernel::GatherRecords, n)])?;
-        let buf = Self::sized(&self.hybrid.result, "gather results")?;
-        self.gpu.read_into(buf, 0, bytemuck::cast_slice_mut(out))?;
+        let buf = Self::sized(&self.hybrid.result, "gather results")?.clone();
+        self.read_with_counters(&buf, 0, bytemuck::cast_slice_mut(out))?;
         Ok(())
     }
 

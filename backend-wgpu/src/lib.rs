@@ -769,6 +769,28 @@ impl WgpuDevice {
         self.pass_open = false;
     }
 
+    /// Reads `dst.len()` bytes at `offset` of `src`, and, while a pass is open, its ctrl words
+    /// in the same read-back (accounting for them and closing the pass): the host waits for the
+    /// GPU once where a read and [`WgpuDevice::account_pass`] would wait twice.
+    pub(crate) fn read_with_counters(
+        &mut self,
+        src: &wgpu::Buffer,
+        offset: u64,
+        dst: &mut [u8],
+    ) -> Result<(), WgpuError> {
+        if !self.pass_open {
+            return self.gpu.read_into(src, offset, dst);
+        }
+        let f = self.frame_ref("read_with_counters")?;
+        let mut c = [0u32; ctrl::WORDS];
+        self.gpu.read_many_into(&mut [
+            (src, offset, dst),
+            (&f.ctrl, 0, bytemuck::cast_slice_mut(&mut c)),
+        ])?;
+        self.account_ctrl(&c);
+        Ok(())
+    }
+
     /// Traces the `n` rays already uploaded to the ray buffer with the merged kernel or the
     /// split traverse ⇄ intersect rounds (kd-restart) — shared by `trace` and `bench_trace`.
     /// `any_hit` picks the occlusion kernels (the split kernels read the `ANY_HIT` ctrl word,
@@ -870,6 +892,8 @@ impl WgpuDevice {
             return Err(WgpuError::NotReady("trace"));
         }
         self.ensure_programs(0)?;
+        // A pass left open (a gather batch's) is accounted for before its ctrl words are reused.
+        self.account_pass()?;
         // The render's lanes are reused (a frame in progress loses its pass state).
         let chunk = self.max_paths as usize;
         let slots = self.frame.as_ref().map_or(1, |f| f.slots);
@@ -1199,20 +1223,9 @@ impl Device for WgpuDevice {
         if out.len() != self.n_tiles as usize {
             return Err(WgpuError::SizeMismatch("read_tiles output"));
         }
-        let f = self.frame_ref("read_tiles")?;
-        if !self.pass_open {
-            return self
-                .gpu
-                .read_into(&f.tiles, 0, bytemuck::cast_slice_mut(out));
-        }
-        // The tiles and the pass's counters in one read-back: the host waits for the GPU once.
-        let mut c = [0u32; ctrl::WORDS];
-        self.gpu.read_many_into(&mut [
-            (&f.tiles, 0, bytemuck::cast_slice_mut(out)),
-            (&f.ctrl, 0, bytemuck::cast_slice_mut(&mut c)),
-        ])?;
-        self.account_ctrl(&c);
-        Ok(())
+        // The tiles and the pass's counters in one read-back.
+        let tiles = self.frame_ref("read_tiles")?.tiles.clone();
+        self.read_with_counters(&tiles, 0, bytemuck::cast_slice_mut(out))
     }
 
     fn read_film(&mut self, out: &mut [FilmPixel]) -> Result<(), WgpuError> {
