@@ -755,9 +755,9 @@ impl WgpuDevice {
         if !self.pass_open {
             return Ok(());
         }
-        let c = self.read_ctrl()?;
-        self.account_ctrl(&c);
-        Ok(())
+        // The ctrl words alone: `read_with_counters` with nothing else to read.
+        let ctrl = self.frame_ref("account_pass")?.ctrl.clone();
+        self.read_with_counters(&ctrl, 0, &mut [])
     }
 
     /// Adds the pass's counters, read from the ctrl words `c`, to the frame totals and closes

@@ -7,16 +7,18 @@
 //! exact closure: `R_i' = min(R_i, min_j R_j + d_ij)` from the unclamped radii already satisfies
 //! `R_i' ≤ R_j' + d_ij` for all pairs, in both directions, because `d` obeys the triangle
 //! inequality (`R_i' ≤ R_k + d_ik ≤ R_k + d_kj + d_ij = R_j' + d_ij` for the `k` that set
-//! `R_j'`). The only neighbours that can bind satisfy `d_ij < R_i`; they are found in a dense grid of record
-//! positions (cells of the median radius, records listed by cell), whose cells are skipped when
-//! their nearest point and smallest radius cannot beat the bound found so far. A pass reads only
-//! the old radii, so it parallelises (and runs on a GPU) unchanged, and it is deterministic.
+//! `R_j'`). The only neighbours that can bind satisfy `d_ij < R_i`; they are found in a dense
+//! grid of record positions (cells of the median radius, records listed by cell), whose cells are
+//! skipped when their nearest point and smallest radius cannot beat the bound found so far. A
+//! pass reads only the old radii, so it parallelises (and runs on a GPU) unchanged, and it is
+//! deterministic.
 
 use alloc::vec;
 use alloc::vec::Vec;
 
 use glam::Vec3;
 
+use super::bucket_lists::BucketLists;
 use super::record::CacheRecord;
 use crate::math;
 use crate::parallel::{fill_with, Join, Serial};
@@ -59,9 +61,8 @@ struct CellGrid {
     /// How far a record may lie outside its cell's box through rounding.
     pad: f32,
     dims: [u32; 3],
-    /// `start[c]..start[c + 1]` indexes `items` for cell `c` (x fastest).
-    start: Vec<u32>,
-    items: Vec<u32>,
+    /// The records of each cell (cells x fastest).
+    lists: BucketLists,
     /// Smallest radius in each cell (infinity when empty).
     min_radius: Vec<f32>,
 }
@@ -105,11 +106,11 @@ impl CellGrid {
             inv_cell: 1.0 / cell,
             pad: cell * 1e-3 + lo.abs().max(hi.abs()).max_element() * 1e-6,
             dims,
-            start: vec![0; (dims[0] * dims[1] * dims[2]) as usize + 1],
-            items: Vec::new(),
-            min_radius: vec![f32::INFINITY; (dims[0] * dims[1] * dims[2]) as usize],
+            lists: BucketLists::new(&[], 0),
+            min_radius: Vec::new(),
         };
-        // Counting sort by cell: indices ascending within a cell.
+        // Records without a finite position get no cell (a key past the last one).
+        let cells = (dims[0] * dims[1] * dims[2]) as usize;
         let cell_of: Vec<u32> = (0..pos.len())
             .map(|i| {
                 if valid(i) {
@@ -119,19 +120,15 @@ impl CellGrid {
                 }
             })
             .collect();
-        for &c in cell_of.iter().filter(|&&c| c != u32::MAX) {
-            g.start[c as usize + 1] += 1;
-        }
-        for c in 1..g.start.len() {
-            g.start[c] += g.start[c - 1];
-        }
-        let mut fill = g.start.clone();
-        g.items = vec![0; g.start[g.start.len() - 1] as usize];
-        for (i, &c) in cell_of.iter().enumerate().filter(|(_, &c)| c != u32::MAX) {
-            g.items[fill[c as usize] as usize] = i as u32;
-            fill[c as usize] += 1;
-            g.min_radius[c as usize] = g.min_radius[c as usize].min(radius[i]);
-        }
+        g.lists = BucketLists::new(&cell_of, cells);
+        g.min_radius = (0..cells)
+            .map(|c| {
+                g.lists
+                    .get(c)
+                    .iter()
+                    .fold(f32::INFINITY, |m, &i| m.min(radius[i as usize]))
+            })
+            .collect();
         Some(g)
     }
 
@@ -148,10 +145,16 @@ impl CellGrid {
 
     fn cell_index(&self, p: Vec3) -> u32 {
         let [x, y, z] = self.coords(p);
+        self.flat(x, y, z)
+    }
+
+    /// The index of cell `(x, y, z)`.
+    fn flat(&self, x: u32, y: u32, z: u32) -> u32 {
         (z * self.dims[1] + y) * self.dims[0] + x
     }
 
-    /// `min(R_i, min_j R_j + d_ij)` over the other records with a positive radius.
+    /// `min(R_i, min_j R_j + d_ij)` over the other records with a finite position (`R_i` itself
+    /// for a record without a positive radius or a finite position).
     fn clamped(&self, pos: &[Vec3], old: &[f32], i: usize) -> f32 {
         let ri = old[i];
         if !(ri > 0.0) || !pos[i].is_finite() {
@@ -165,7 +168,7 @@ impl CellGrid {
         for z in a[2]..=b[2] {
             for y in a[1]..=b[1] {
                 for x in a[0]..=b[0] {
-                    let c = ((z * self.dims[1] + y) * self.dims[0] + x) as usize;
+                    let c = self.flat(x, y, z) as usize;
                     // Nothing in the cell can beat `best`: its smallest radius plus the distance
                     // to its nearest point is already as large. (The box is padded for records
                     // that rounding put in this cell from just outside it, so that skipping
@@ -175,7 +178,7 @@ impl CellGrid {
                     if self.min_radius[c] + p.distance(nearest) >= best {
                         continue;
                     }
-                    for &j in &self.items[self.start[c] as usize..self.start[c + 1] as usize] {
+                    for &j in self.lists.get(c) {
                         let j = j as usize;
                         if j != i {
                             best = best.min(old[j] + p.distance(pos[j]));

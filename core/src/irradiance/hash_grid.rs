@@ -24,6 +24,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use hashbrown::HashSet;
 
+use super::bucket_lists::BucketLists;
 use super::interpolate::{covers_with, CacheLookup, InterpParams, Selection};
 use super::record::CacheRecord;
 use crate::math;
@@ -173,29 +174,19 @@ impl HashGrid {
             .max(1)
             .next_power_of_two();
         let mask = buckets as u32 - 1;
-        // A counting sort by bucket (stable, so a bucket's references stay in record order),
-        // then each bucket's few references sorted and de-duplicated in place.
+        // The references listed by bucket (a counting sort), then each bucket's few references
+        // sorted and de-duplicated.
         let keyed: Vec<u32> = pairs
             .iter()
             .map(|(k, _)| bucket(k[1], k[2], k[3], k[0] as u32, mask))
             .collect();
-        let mut start = vec![0u32; buckets + 1];
-        for &b in &keyed {
-            start[b as usize + 1] += 1;
-        }
-        for b in 0..buckets {
-            start[b + 1] += start[b];
-        }
-        let mut fill = start.clone();
-        let mut sorted = vec![0u32; pairs.len()];
-        for (&b, (_, r)) in keyed.iter().zip(&pairs) {
-            sorted[fill[b as usize] as usize] = *r;
-            fill[b as usize] += 1;
-        }
+        let lists = BucketLists::new(&keyed, buckets);
         let mut cells = vec![[0u32, 0u32]; buckets];
-        let mut refs = Vec::with_capacity(sorted.len());
+        let mut refs = Vec::with_capacity(pairs.len());
+        let mut list = Vec::new();
         for (b, cell) in cells.iter_mut().enumerate() {
-            let list = &mut sorted[start[b] as usize..start[b + 1] as usize];
+            list.clear();
+            list.extend(lists.get(b).iter().map(|&i| pairs[i as usize].1));
             list.sort_unstable();
             let first = refs.len() as u32;
             for (k, &r) in list.iter().enumerate() {

@@ -36,6 +36,7 @@
 //!   order. That makes brute force, octree and hash grid agree bit for bit, on any device.
 
 mod analytic;
+mod bucket_lists;
 mod cache;
 mod clamp;
 mod gather_rounds;
