@@ -65,14 +65,6 @@ impl HostTrace {
         });
     }
 
-    /// Time from the trace's start to the end of its last event, in ms.
-    pub fn span_ms(&self) -> f64 {
-        self.events
-            .iter()
-            .map(|e| e.start_ms + e.host_ms)
-            .fold(0.0, f64::max)
-    }
-
     /// [`HostTrace::summary_between`] over the whole trace.
     pub fn summary(&self) -> String {
         self.summary_between(0.0, f64::INFINITY)
@@ -159,7 +151,6 @@ mod tests {
         assert!(s.contains("2 x         40 commands"), "{s}");
         assert!(s.contains("wait   readback"), "{s}");
         assert!(!t.summary_between(1e9, 2e9).contains("bounces"));
-        assert!(t.span_ms() >= 0.0);
         let csv = t.to_csv();
         assert_eq!(csv.lines().count(), 4);
         assert!(csv.lines().nth(3).unwrap().starts_with("wait,readback,64,"));
