@@ -326,9 +326,11 @@ impl WgpuDevice {
 
     /// Live lanes at or below which the indirect bounce loop (fused pt, or hybrid shading) stops
     /// dispatching bounce by bounce and runs each remaining path to its end in one thread
-    /// (`bounce_finish`, `bounce_finish_hybrid`; the same image bit for bit). In a closed, lit scene a few paths of a batch survive Russian roulette to
-    /// the depth cap, and each of those last bounces costs the latency of its dispatches for a
-    /// handful of rays. 0 turns it off; default [`DEFAULT_TAIL_LANES`].
+    /// (`bounce_finish`, `bounce_finish_hybrid`; the same image bit for bit). In a closed, lit
+    /// scene a few paths of a batch survive Russian roulette to the depth cap, and each of those
+    /// last bounces costs the latency of its dispatches for a handful of rays. A loop that starts
+    /// with at most `lanes` paths is the tail kernel alone (one dispatch: a megakernel, so
+    /// `u32::MAX` renders every pass that way). 0 turns it off; default [`DEFAULT_TAIL_LANES`].
     pub fn set_tail_lanes(&mut self, lanes: u32) {
         self.tail_lanes = lanes;
     }
@@ -954,6 +956,15 @@ impl WgpuDevice {
                 op => op,
             })
             .collect();
+        // Few enough lanes from the start (`self.alive` bounds them): the whole loop is the tail
+        // kernel, one dispatch and no lane-count read-backs.
+        if let (Some(k), true) = (finish, bounces > 0 && self.alive <= self.tail_lanes) {
+            let mut ops = WgpuDevice::BOUNCE_FINISH;
+            ops[0] = Op::RunIndirect(k, dispatch::LANES);
+            self.submit("bounce finish", &ops)?;
+            self.split_fresh = true;
+            return Ok(());
+        }
         let mut done = 0;
         let mut previous = None;
         while done < bounces {

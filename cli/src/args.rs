@@ -99,6 +99,16 @@ impl CacheArgs {
     }
 }
 
+/// Tuning of the wgpu backend, shared by `render` and `bench` (ignored by the CPU backend).
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct WgpuArgs {
+    /// wgpu backend: live paths at or below which a pass's bounce loop runs each path to its end
+    /// in one kernel instead of bounce by bounce (0 = never; a pass that starts with fewer runs
+    /// as a single megakernel) [default: 65536].
+    #[arg(long = "tail-lanes", allow_negative_numbers = true)]
+    pub tail_lanes: Option<u32>,
+}
+
 /// Traversal kernels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Traversal {
@@ -185,6 +195,9 @@ pub struct RenderArgs {
     /// Hybrid mode: the irradiance cache's flags.
     #[command(flatten)]
     pub cache: CacheArgs,
+    /// wgpu backend tuning.
+    #[command(flatten)]
+    pub wgpu: WgpuArgs,
     /// Tile edge in pixels.
     #[arg(long = "tile-size", default_value = "16", value_parser = parse_tile, allow_negative_numbers = true)]
     pub tile_size: u32,
@@ -405,6 +418,9 @@ pub struct BenchArgs {
     /// Hybrid mode: the irradiance cache's flags.
     #[command(flatten)]
     pub cache: CacheArgs,
+    /// wgpu backend tuning.
+    #[command(flatten)]
+    pub wgpu: WgpuArgs,
     /// Time limit per point, seconds.
     #[arg(long = "time-limit", value_parser = parse_pos, allow_negative_numbers = true)]
     pub time_limit: Option<f32>,

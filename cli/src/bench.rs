@@ -93,7 +93,7 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
         .map(crate::plot::read_compare_csv)
         .transpose()?
         .unwrap_or_default();
-    let mut device = crate::device_choice::open(a.backend, a.threads)?;
+    let mut device = crate::device_choice::open(a.backend, a.threads, &a.wgpu)?;
     device.load_scene(&setup.scene).map_err(|e| e.to_string())?;
     let info = device.info();
     let ladder = ladder(&a.thresholds, &a.spp);

@@ -13,14 +13,18 @@ use candela_core::scene::{CameraFrame, PreparedScene};
 use candela_cpu::CpuDevice;
 use candela_wgpu::WgpuDevice;
 
-use crate::args::Backend;
+use crate::args::{Backend, WgpuArgs};
 
-/// The device of `--backend` (`threads` applies to the CPU backend).
-pub fn open(backend: Backend, threads: usize) -> Result<AnyDevice, String> {
+/// The device of `--backend` (`threads` applies to the CPU backend, `wgpu` to the wgpu one).
+pub fn open(backend: Backend, threads: usize, wgpu: &WgpuArgs) -> Result<AnyDevice, String> {
     Ok(match backend {
         Backend::Cpu => AnyDevice::Cpu(CpuDevice::new(threads)),
         Backend::Wgpu => {
-            AnyDevice::Wgpu(WgpuDevice::new().map_err(|e| format!("--backend wgpu: {e}"))?)
+            let mut d = WgpuDevice::new().map_err(|e| format!("--backend wgpu: {e}"))?;
+            if let Some(lanes) = wgpu.tail_lanes {
+                d.set_tail_lanes(lanes);
+            }
+            AnyDevice::Wgpu(d)
         }
     })
 }

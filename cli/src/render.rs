@@ -40,7 +40,7 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
     for w in &setup.warnings {
         eprintln!("candela: warning: {w}");
     }
-    let mut device = crate::device_choice::open(a.backend, a.threads)?;
+    let mut device = crate::device_choice::open(a.backend, a.threads, &a.wgpu)?;
     device.load_scene(&setup.scene).map_err(|e| e.to_string())?;
     let settings = RenderSettings {
         width: setup.width,

@@ -46,7 +46,7 @@ pub fn encode_hits(hits: &[Hit]) -> Vec<u8> {
 pub fn run(a: TraceArgs) -> Result<(), String> {
     let rays = read_rays(&a.rays)?;
     let setup = scene_setup::load(Some(&a.scene), &Default::default(), a.threads)?;
-    let mut device = crate::device_choice::open(a.backend, a.threads)?;
+    let mut device = crate::device_choice::open(a.backend, a.threads, &Default::default())?;
     device.load_scene(&setup.scene).map_err(|e| e.to_string())?;
     let mut hits = vec![Hit::MISS; rays.len()];
     let mode = match a.traversal {

@@ -401,7 +401,7 @@ fn merged_gather_on_the_gpu_matches_host_merging() {
 /// kernels (`bounce_finish` in the gather, `bounce_finish_hybrid` in the hybrid passes) change
 /// nothing: against the separate stage kernels bounce by bounce, the hybrid render's image,
 /// rays and cache hits and misses are bit-identical with the fused kernels, and with the tail
-/// kernels at the first lane count read and by default (lookups that miss make paths that go on
+/// kernels after some bounces, from the first bounce and by default (lookups that miss make paths that go on
 /// past the first vertex, so the tail has work).
 #[test]
 fn hybrid_fused_and_tail_kernels_match_the_separate_stages() {
@@ -421,7 +421,7 @@ fn hybrid_fused_and_tail_kernels_match_the_separate_stages() {
     assert!(!gpu.uses_fused_hybrid());
     assert!(ws.cache_hits > 0 && ws.cache_misses > 0, "{ws:?}");
     gpu.set_fused_tail(true);
-    for tail in [0, u32::MAX, candela_wgpu::DEFAULT_TAIL_LANES] {
+    for tail in [0, 1000, u32::MAX, candela_wgpu::DEFAULT_TAIL_LANES] {
         for chunk in [1, 4] {
             gpu.set_tail_lanes(tail);
             gpu.set_bounce_chunk(chunk);

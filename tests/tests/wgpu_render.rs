@@ -129,9 +129,11 @@ fn indirect_bounce_loop_matches_stepwise_loop_bit_for_bit() {
     gpu.set_bounce_chunk(0);
     let (step_img, step_stats) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
     // The fused loop hands its last paths to `bounce_finish` once at most `tail` lanes are
-    // left: never (0), at the first lane count it reads (u32::MAX), and by default.
+    // left: never (0), after some bounces (6000 of the 64×48×4 lanes), from the first bounce
+    // (u32::MAX: a megakernel), and by default (these passes are small enough for the first).
     for (fused, tail) in [
         (true, 0),
+        (true, 6000),
         (true, u32::MAX),
         (true, candela_wgpu::DEFAULT_TAIL_LANES),
         (false, 0),
@@ -140,11 +142,26 @@ fn indirect_bounce_loop_matches_stepwise_loop_bit_for_bit() {
         gpu.set_tail_lanes(tail);
         for chunk in [1, 3, 4] {
             gpu.set_bounce_chunk(chunk);
+            gpu.set_host_trace(true);
             let (img, stats) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
             let case = format!("fused {fused}, tail {tail}, chunk {chunk}");
             assert_eq!(stats.rays, step_stats.rays, "{case}: rays");
             assert_eq!(stats.passes, step_stats.passes, "{case}: passes");
             assert!(img.pixels == step_img.pixels, "{case}: images differ");
+            // Which loop ran: bounce by bounce, the tail kernel after some, or only the tail.
+            let trace = gpu.host_trace().expect("host trace on");
+            gpu.set_host_trace(false);
+            let count = |label: &str| trace.events.iter().filter(|e| e.label == label).count();
+            let (bounces, finish) = (count("bounces"), count("bounce finish"));
+            match (fused, tail) {
+                (false, _) | (true, 0) => assert_eq!(finish, 0, "{case}"),
+                // With longer chunks the lane count arrives too late to stop 6 bounces early.
+                (true, 6000) => assert!(
+                    bounces > 0 && (chunk > 1 || finish > 0),
+                    "{case}: {bounces} {finish}"
+                ),
+                _ => assert!(bounces == 0 && finish > 0, "{case}: {bounces} {finish}"),
+            }
         }
     }
     gpu.set_fused_tail(true);
