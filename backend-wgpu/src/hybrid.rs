@@ -604,7 +604,8 @@ impl WgpuDevice {
 
     /// `Device::gather_begin`: round 0 of `points`, merged into the batch's sums on the GPU
     /// (`gather_merge`); the points stay in `gather_points[..n]` for the records, and the first
-    /// round's statistics (`gather_round_stats`) are the only read-back. With
+    /// round's statistics (`gather_round_stats`), when `first` asks for them, are the only
+    /// read-back. With
     /// [`WgpuDevice::set_host_merge`] on, the samples go to the host instead
     /// ([`candela_core::device::host_gather_begin`]).
     pub(crate) fn gather_begin_impl(
@@ -619,7 +620,7 @@ impl WgpuDevice {
             return host_gather_begin(self, points, strat, host, first);
         }
         let n = points.len();
-        if first.len() != n {
+        if !first.is_empty() && first.len() != n {
             return Err(WgpuError::SizeMismatch("gather_begin statistics"));
         }
         let per = strat.rays() as u64;
@@ -648,20 +649,24 @@ impl WgpuDevice {
                 owners_at: NO_OWNERS,
             },
         )?;
-        self.ensure_hybrid(&[Kernel::GatherRoundStats])?;
-        self.write_hybrid_params(&gather_params(strat, 0, n as u32, 0, NO_OWNERS))?;
-        self.submit(
-            "gather round stats",
-            &[Op::Run(Kernel::GatherRoundStats, n as u32)],
-        )?;
-        let mut stats = vec![[0.0f32; 4]; n];
-        let buf = Self::sized(&self.hybrid.result, "gather results")?.clone();
-        self.read_with_counters(&buf, 0, bytemuck::cast_slice_mut(&mut stats))?;
-        for (f, v) in first.iter_mut().zip(&stats) {
-            *f = FirstRound {
-                relative_error: v[0],
-                indirect_luminance: v[1],
-            };
+        // No statistics asked for: no kernel and no read-back (the last batch's counters then
+        // ride along with the records' read-back in `gather_end`).
+        if !first.is_empty() {
+            self.ensure_hybrid(&[Kernel::GatherRoundStats])?;
+            self.write_hybrid_params(&gather_params(strat, 0, n as u32, 0, NO_OWNERS))?;
+            self.submit(
+                "gather round stats",
+                &[Op::Run(Kernel::GatherRoundStats, n as u32)],
+            )?;
+            let mut stats = vec![[0.0f32; 4]; n];
+            let buf = Self::sized(&self.hybrid.result, "gather results")?.clone();
+            self.read_with_counters(&buf, 0, bytemuck::cast_slice_mut(&mut stats))?;
+            for (f, v) in first.iter_mut().zip(&stats) {
+                *f = FirstRound {
+                    relative_error: v[0],
+                    indirect_luminance: v[1],
+                };
+            }
         }
         self.hybrid.job = Some(MergedJob {
             points: points.to_vec(),

@@ -194,7 +194,8 @@ pub trait Device {
     ) -> Result<(), Self::Error>;
     /// Hybrid mode, merged gather, step 1 of 3: round 0 of every point of a batch
     /// ([`Device::gather`]'s paths), its samples kept where they were traced, and each point's
-    /// [`FirstRound`] statistics written to `first`. The batch lasts until
+    /// [`FirstRound`] statistics written to `first`: one per point, or none (`first` empty) when
+    /// the caller needs no statistics, so that a device can skip them. The batch lasts until
     /// [`Device::gather_end`]; other calls may come in between (the cache phase traces its
     /// direct-light probes there). `host` holds the batch for the default implementation, which
     /// merges on the host ([`GatherRounds`], over the samples of [`Device::gather`]); a device

@@ -263,14 +263,16 @@ fn gather_matches_the_cpu_gather() {
 /// One merged gather of `points` through `dev`'s `gather_begin` / `gather_rounds` /
 /// `gather_end`: round 0 for all; then, in one call, round 1 for every second point and rounds
 /// 1 to 3 for every fifth (a point's rounds consecutive); then round 4 for every third point.
+/// With `stats` off it asks for no first-round statistics.
 fn merged_gather(
     dev: &mut WgpuDevice,
     points: &[CachePoint],
     strat: &Stratification,
     rp: &RecordParams,
+    stats: bool,
 ) -> (Vec<FirstRound>, Vec<CacheRecord>) {
     let mut host = GatherRounds::serial();
-    let mut first = vec![FirstRound::default(); points.len()];
+    let mut first = vec![FirstRound::default(); if stats { points.len() } else { 0 }];
     dev.gather_begin(points, strat, &mut host, &mut first)
         .unwrap();
     let round = |i: u32, r: u32| points[i as usize].with_gather_stream(1000 + 5 * i + r);
@@ -307,8 +309,9 @@ fn merged_gather(
 /// plus 1e-4 of their scale (`E` for ∇_r, `E / R⁻` for ∇_t: they are sums of differences
 /// around the hemisphere, which cancel, and `⟨tan θ⟩_j` goes through `asin` on the GPU).
 /// Both radius estimates are checked. Merged on the GPU, the records are bit-identical
-/// whatever the lane batch size. Bad owners (out of range, a point's rounds not consecutive)
-/// and a missing `gather_begin` are errors, not panics.
+/// whatever the lane batch size, and the same (with the same rays) when no first-round
+/// statistics are asked for. Bad owners (out of range, a point's rounds not consecutive),
+/// statistics of the wrong length and a missing `gather_begin` are errors, not panics.
 #[test]
 fn merged_gather_on_the_gpu_matches_host_merging() {
     let Some(gpu) = device() else { return };
@@ -336,11 +339,22 @@ fn merged_gather_on_the_gpu_matches_host_merging() {
             ..RecordParams::default()
         };
         gpu.set_host_merge(true);
-        let (first_h, rec_h) = merged_gather(&mut gpu, &points, &strat, &rp);
+        let (first_h, rec_h) = merged_gather(&mut gpu, &points, &strat, &rp, true);
+        let (_, rec_h_bare) = merged_gather(&mut gpu, &points, &strat, &rp, false);
         gpu.set_host_merge(false);
-        let (first_d, rec_d) = merged_gather(&mut gpu, &points, &strat, &rp);
-        let (_, rec_small) = merged_gather(&mut gpu_small, &points, &strat, &rp);
+        let r0 = gpu.counters().unwrap().rays;
+        let (first_d, rec_d) = merged_gather(&mut gpu, &points, &strat, &rp, true);
+        let r1 = gpu.counters().unwrap().rays;
+        let (_, rec_d_bare) = merged_gather(&mut gpu, &points, &strat, &rp, false);
+        let r2 = gpu.counters().unwrap().rays;
+        let (_, rec_small) = merged_gather(&mut gpu_small, &points, &strat, &rp, true);
         assert!(rec_d == rec_small, "GPU records depend on the batch size");
+        // Without first-round statistics the records (and the rays traced) are the same.
+        assert!(
+            rec_h_bare == rec_h && rec_d_bare == rec_d,
+            "records depend on the statistics"
+        );
+        assert_eq!(r2 - r1, r1 - r0, "rays with and without statistics");
         for (i, (h, d)) in first_h.iter().zip(&first_d).enumerate() {
             assert!(
                 close(h.relative_error, d.relative_error, 1e-4, 1e-7)
@@ -382,6 +396,10 @@ fn merged_gather_on_the_gpu_matches_host_merging() {
     let mut rec = vec![CacheRecord::default(); 2];
     assert!(gpu
         .gather_end(&RecordParams::default(), &mut host, &mut rec)
+        .is_err());
+    let mut first = vec![FirstRound::default(); 1];
+    assert!(gpu
+        .gather_begin(&points[..2], &strat, &mut host, &mut first)
         .is_err());
     let mut first = vec![FirstRound::default(); 2];
     gpu.gather_begin(&points[..2], &strat, &mut host, &mut first)

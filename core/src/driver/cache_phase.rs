@@ -197,11 +197,13 @@ fn gather_records<D: Device, H: Host + ?Sized>(
             .enumerate()
             .map(|(i, p)| p.with_gather_stream(stream(i, 0)))
             .collect();
-        let mut stats = vec![FirstRound::default(); chunk.len()];
+        // The first round's statistics only where they decide further rounds.
+        let refine = s.refine.max_rounds > 1 && s.refine.tolerance > 0.0;
+        let mut stats = vec![FirstRound::default(); if refine { chunk.len() } else { 0 }];
         device.gather_begin(&first, strat, &mut merged, &mut stats)?;
         report.gather_rays += (chunk.len() * rays) as u64;
         // Further rounds where the first one's own error estimate asks for them.
-        let need: Vec<u32> = if s.refine.max_rounds > 1 && s.refine.tolerance > 0.0 {
+        let need: Vec<u32> = if refine {
             let (direct, probe_rays) = direct_luminance(device, job.scene, job.seed, &first)?;
             report.gather_rays += probe_rays;
             let se: Vec<f32> = stats

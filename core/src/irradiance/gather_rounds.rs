@@ -95,9 +95,10 @@ impl<'a> GatherRounds<'a> {
     }
 
     /// Starts a batch from round 0 of `points` (`samples`: `strat.rays()` per point,
-    /// point-major) and writes each point's [`FirstRound`] to `first`.
+    /// point-major) and writes each point's [`FirstRound`] to `first` (or none, when `first` is
+    /// empty).
     ///
-    /// Panics unless `samples` and `first` match `points`.
+    /// Panics unless `samples` matches `points` and `first` is empty or matches them too.
     pub fn begin(
         &mut self,
         points: &[CachePoint],
@@ -107,7 +108,10 @@ impl<'a> GatherRounds<'a> {
     ) {
         let rays = strat.rays() as usize;
         assert_eq!(samples.len(), points.len() * rays, "one sample per ray");
-        assert_eq!(first.len(), points.len(), "one FirstRound per point");
+        assert!(
+            first.is_empty() || first.len() == points.len(),
+            "one FirstRound per point, or none"
+        );
         self.strat = Some(*strat);
         self.points = points.to_vec();
         self.merges = Vec::with_capacity(points.len());
@@ -118,6 +122,7 @@ impl<'a> GatherRounds<'a> {
                 *m = RoundMerge::new(&samples[i * rays..(i + 1) * rays]);
             }
         });
+        // (Nothing to fill when no statistics are asked for.)
         fill_with(self.join, first, 64, &|i| {
             FirstRound::of(&samples[i * rays..(i + 1) * rays], strat)
         });
@@ -259,6 +264,36 @@ mod tests {
             let want = build_record_in(&basis, &points[p as usize], &m.finish(), &rp);
             assert_eq!(out[p as usize], want, "point {p}");
         }
+    }
+
+    #[test]
+    fn a_batch_without_first_round_statistics_gives_the_same_records() {
+        let strat = Stratification::new(4, 8).unwrap();
+        let rays = strat.rays() as usize;
+        let points: Vec<CachePoint> = (0..3).map(point).collect();
+        let first: Vec<GatherSample> = (0..3).flat_map(|p| round(p, 0, rays)).collect();
+        let rp = RecordParams::default();
+        let records = |stats: &mut [FirstRound]| {
+            let mut g = GatherRounds::serial();
+            g.begin(&points, &strat, &first, stats);
+            g.add(&[2], &round(2, 1, rays));
+            let mut out = vec![CacheRecord::default(); 3];
+            g.finish(&rp, &mut out);
+            out
+        };
+        let mut stats = vec![FirstRound::default(); 3];
+        assert_eq!(records(&mut []), records(&mut stats));
+    }
+
+    #[test]
+    #[should_panic(expected = "one FirstRound per point, or none")]
+    fn statistics_are_one_per_point_or_none() {
+        let strat = Stratification::new(4, 8).unwrap();
+        let rays = strat.rays() as usize;
+        let points: Vec<CachePoint> = (0..3).map(point).collect();
+        let first: Vec<GatherSample> = (0..3).flat_map(|p| round(p, 0, rays)).collect();
+        let mut stats = vec![FirstRound::default(); 2];
+        GatherRounds::serial().begin(&points, &strat, &first, &mut stats);
     }
 
     #[test]
