@@ -42,6 +42,15 @@ fn ray_precomp(org: vec3<f32>, d: vec3<f32>) -> RayPrecomp {
     return RayPrecomp(vec3<u32>(kx, ky, kz), s, vec3<f32>(org[kx], org[ky], org[kz]));
 }
 
+// The ray's origin, from its permuted copy.
+fn ray_origin_of(pre: RayPrecomp) -> vec3<f32> {
+    var o: vec3<f32>;
+    o[pre.k.x] = pre.org_k.x;
+    o[pre.k.y] = pre.org_k.y;
+    o[pre.k.z] = pre.org_k.z;
+    return o;
+}
+
 // The one projection every vertex goes through (bit-identical for shared vertices).
 fn project(pre: RayPrecomp, v: vec4<f32>) -> vec3<f32> {
     let ax = v[pre.k.x] - pre.org_k.x;
@@ -96,6 +105,9 @@ fn intersect_triangle(pre: RayPrecomp, tri: TriVerts, t_min: f32, t_best: f32) -
     if !(t > t_min && t <= t_best && is_finite_f(t)) {
         return out;
     }
+    if t <= t_error_bound(a, b, c, vec3<f32>(u, v, w), inv, pre.s.z) && origin_in_spawn_band(pre, tri) {
+        return out;
+    }
     out.ok = true;
     out.t = t;
     out.u = v * inv;
@@ -133,6 +145,76 @@ fn slab(lo: vec3<f32>, hi: vec3<f32>, o: vec3<f32>, inv: vec3<f32>, t_min: f32, 
         }
     }
     return Interval(true, t0, t1);
+}
+
+fn max3_abs(v: vec3<f32>) -> f32 {
+    return fmax(fmax(abs_f(v.x), abs_f(v.y)), abs_f(v.z));
+}
+
+// geometry::triangle's gamma(n) = n·u / (1 − n·u), u = 2^-24.
+fn gamma_n(n: f32) -> f32 {
+    let u = 5.9604645e-8;
+    return n * u / (1.0 - n * u);
+}
+
+// geometry::triangle::t_error_bound (PBRT-v3 §3.9.6, δx and δy from the unscaled z): a hit no
+// farther than the error of its own t is rejected (offset origins rely on it).
+fn t_error_bound(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>, e: vec3<f32>, inv_det: f32, sz: f32) -> f32 {
+    let max_zt = max3_abs(vec3<f32>(a.z, b.z, c.z));
+    let max_xt = max3_abs(vec3<f32>(a.x, b.x, c.x));
+    let max_yt = max3_abs(vec3<f32>(a.y, b.y, c.y));
+    let max_zu = max_zt / abs_f(sz) * 1.0000001192092896;
+    let delta_z = gamma_n(3.0) * max_zt;
+    let delta_x = gamma_n(5.0) * (max_xt + max_zu);
+    let delta_y = gamma_n(5.0) * (max_yt + max_zu);
+    let delta_e = 2.0 * (gamma_n(2.0) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+    let max_e = max3_abs(e);
+    return 3.0 * (gamma_n(3.0) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * abs_f(inv_det);
+}
+
+// geometry::point_error_bound: 4ε · the largest vertex coordinate (ε = 2^-23).
+fn point_error_bound(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> f32 {
+    return 4.7683716e-7 * fmax(fmax(max3_abs(a), max3_abs(b)), max3_abs(c));
+}
+
+// geometry::triangle::origin_in_spawn_band: the origin within 20ε · the largest coordinate (of
+// the triangle and the origin) of the triangle's plane, plus the plane distance's own error.
+fn origin_in_spawn_band(pre: RayPrecomp, tri: TriVerts) -> bool {
+    let a = tri.p0.xyz;
+    let e1 = tri.p1.xyz - a;
+    let e2 = tri.p2.xyz - a;
+    let o = ray_origin_of(pre);
+    let to = o - a;
+    let n = cross3(e1, e2);
+    let m = fmax(fmax(fmax(max3_abs(a), max3_abs(tri.p1.xyz)), max3_abs(tri.p2.xyz)), max3_abs(o));
+    let p = abs(e1);
+    let q = abs(e2);
+    let abs_cross = vec3<f32>(p.y * q.z + p.z * q.y, p.z * q.x + p.x * q.z, p.x * q.y + p.y * q.x);
+    let slack = 4.7683716e-7 * dot3(abs_cross, abs(to));
+    return abs_f(dot3(n, to)) <= 2.3841858e-6 * m * length3(n) + slack;
+}
+
+// geometry::offset::offset_ray_origin_bounded (PBRT-v3 §3.9.5): past the error box along n,
+// then one more ULP away on each axis.
+fn offset_ray_origin_bounded(p: vec3<f32>, err: f32, n: vec3<f32>) -> vec3<f32> {
+    let fin = is_finite_f(p.x) && is_finite_f(p.y) && is_finite_f(p.z)
+        && is_finite_f(n.x) && is_finite_f(n.y) && is_finite_f(n.z);
+    if !fin {
+        return p;
+    }
+    let d = err * ((abs_f(n.x) + abs_f(n.y)) + abs_f(n.z));
+    let q = p + n * d;
+    var out: vec3<f32>;
+    for (var i = 0u; i < 3u; i++) {
+        if n[i] > 0.0 {
+            out[i] = next_up(q[i]);
+        } else if n[i] < 0.0 {
+            out[i] = next_down(q[i]);
+        } else {
+            out[i] = q[i];
+        }
+    }
+    return out;
 }
 
 // geometry::triangle's range-test slack: 1 ± 4ε (ε = 2^-23).

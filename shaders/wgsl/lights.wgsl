@@ -36,6 +36,12 @@ fn no_nee() -> NeeSample {
     return NeeSample(false, Ray(vec3<f32>(0.0), 0.0, vec3<f32>(0.0), 0.0), vec3<f32>(0.0), vec3<f32>(0.0), 0.0);
 }
 
+// integrator::stages::shadow_target: the light end lifted past the point's error and 64ε of the
+// ray's length (the triangle test's t error there).
+fn shadow_target(point: vec3<f32>, err: f32, normal: vec3<f32>, dist: f32) -> vec3<f32> {
+    return offset_ray_origin_bounded(point, fmax(err, 7.6293945e-6 * dist), normal);
+}
+
 // integrator::stages::nee_sample: light sample k of the vertex at `bounce`.
 fn nee_sample(key: u32, bounce: u32, k: u32, v: Vertex) -> NeeSample {
     if scene_info.emitter_count == 0u {
@@ -67,8 +73,8 @@ fn nee_sample(key: u32, bounce: u32, k: u32, v: Vertex) -> NeeSample {
         return no_nee();
     }
     let side = select(-v.sp.ng, v.sp.ng, dot3(wi, v.sp.ng) >= 0.0);
-    let origin = offset_ray_origin(v.sp.p, side);
-    let target_p = offset_ray_origin(point, normal);
+    let origin = offset_ray_origin_bounded(v.sp.p, v.sp.p_err, side);
+    let target_p = shadow_target(point, point_error_bound(a, b, c), normal, dist);
     let ray = Ray(origin, 0.0, target_p - origin, next_down(1.0));
     return NeeSample(true, ray, wi, le * (cos_y / (dist2 * pdf_area)), pdf_area * dist2 / cos_y);
 }

@@ -16,6 +16,8 @@ fn is_emissive(m: Material) -> bool {
 
 struct SurfacePoint {
     p: vec3<f32>,
+    // Bound on each coordinate's rounding error (geometry::point_error_bound).
+    p_err: f32,
     ng: vec3<f32>,
     ns: vec3<f32>,
     material: u32,
@@ -38,7 +40,7 @@ fn surface(tri: u32, u: f32, v: f32) -> SurfacePoint {
             ns = normalize_or(s, ng);
         }
     }
-    return SurfacePoint(p, ng, ns, tri_material(tri));
+    return SurfacePoint(p, point_error_bound(a, b, c), ng, ns, tri_material(tri));
 }
 
 struct Vertex {

@@ -66,7 +66,7 @@ fn continue_path(path_in: PathState, v: Vertex) -> Continuation {
         return out;
     }
     let side = select(-v.sp.ng, v.sp.ng, dot3(wi, v.sp.ng) >= 0.0);
-    out.ray = Ray(offset_ray_origin(v.sp.p, side), 0.0, wi, f_inf());
+    out.ray = Ray(offset_ray_origin_bounded(v.sp.p, v.sp.p_err, side), 0.0, wi, f_inf());
     path.throughput = beta;
     path.eta = eta;
     path.bsdf_pdf = bs.pdf;

@@ -192,10 +192,10 @@ fn images_agree_across_scales_when_the_camera_scales_too() {
 }
 
 #[test]
-#[ignore = "known failure: near the origin the offset is a fixed 1/65536, 15 % of a 1e-4 scene"]
 fn tiny_scene_at_the_origin_renders_like_the_unit_scene() {
-    // offset_ray_origin moves coordinates below 1/32 by a fixed 1.5e-5 · n instead of by ULPs:
-    // in a scene 1e-4 across, secondary rays start far off their surface (through thin walls,
-    // past contact points). Measured: relMSE 4.6e-3 to the unit scene, mean +1.7 %.
-    images_agree(&[(1e-4, Vec3::ZERO)]);
+    // Wächter & Binder's offset_ray_origin moves coordinates below 1/32 by a fixed 1.5e-5 · n:
+    // in a scene 1e-4 across, secondary rays started far off their surface (through thin walls,
+    // past contact points; relMSE 4.6e-3 to the unit scene, mean +1.7 %). The renderer now
+    // offsets by each hit point's own error bound, which scales with the triangle.
+    images_agree(&[(1e-4, Vec3::ZERO), (1e-6, Vec3::ZERO)]);
 }

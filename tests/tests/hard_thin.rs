@@ -4,7 +4,7 @@
 //! two-interface formula says, with nothing leaking past it.
 
 use candela_core::driver::RenderSettings;
-use candela_core::geometry::{offset_ray_origin, Ray};
+use candela_core::geometry::{offset_ray_origin, offset_ray_origin_bounded, Ray};
 use candela_core::scene::{Material, PreparedScene};
 use candela_core::Vec3;
 use candela_tests::brute::brute_f64;
@@ -96,34 +96,41 @@ fn both_faces_are_hit_in_order() {
     }
 }
 
-/// Spawns 500 transmitted rays on the top face of a slab at `z0` with `offset_ray_origin`
-/// toward -z and returns how many do not meet the bottom face next.
-fn skipping_rays(be: &mut dyn candela_tests::harness::TestBackend, z0: f32) -> usize {
+/// How a transmitted ray's origin leaves the top face.
+#[derive(Clone, Copy, Debug)]
+enum Spawn {
+    /// The Wächter–Binder offset on the exact face point ([`offset_ray_origin`]).
+    Ulps,
+    /// As the renderer spawns: a barycentric point of a top-face triangle, offset past its
+    /// rounding-error bound ([`offset_ray_origin_bounded`]).
+    ErrorBound,
+}
+
+/// Spawns 500 transmitted rays on the top face of a slab at `z0` toward -z and returns how many
+/// do not meet the bottom face next.
+fn skipping_rays(be: &mut dyn candela_tests::harness::TestBackend, z0: f32, spawn: Spawn) -> usize {
     let scene = slab(z0, Material::default_grey());
     let mut rng = TestRng::new(42);
     let mut rays = Vec::new();
-    for _ in 0..500 {
-        let p = Vec3::new(
-            rng.range(-0.45, 0.45) as f32,
-            rng.range(-0.45, 0.45) as f32,
-            z0 + THICK,
-        );
+    let mut offset = 0.0f32;
+    for k in 0..500 {
         let d = rng.hemisphere(-Vec3::Z);
-        rays.push(Ray::new(
-            offset_ray_origin(p, -Vec3::Z),
-            d,
-            0.0,
-            f32::INFINITY,
-        ));
+        let (x, y) = (rng.range(0.05, 0.45) as f32, rng.range(0.05, 0.45) as f32);
+        let o = match spawn {
+            Spawn::Ulps => offset_ray_origin(Vec3::new(x - 0.5, y - 0.5, z0 + THICK), -Vec3::Z),
+            Spawn::ErrorBound => {
+                let tri = &scene.tris[10 + k % 2];
+                let (p, err) = tri.point_with_error(x, y);
+                offset_ray_origin_bounded(p, err, -Vec3::Z)
+            }
+        };
+        offset = offset.max((z0 + THICK) - o.z);
+        rays.push(Ray::new(o, d, 0.0, f32::INFINITY));
     }
-    let offset = (z0 + THICK) - offset_ray_origin(Vec3::new(0.2, 0.2, z0 + THICK), -Vec3::Z).z;
-    let skipped = be
-        .trace(&scene, &rays)
-        .iter()
-        .filter(|h| !is_bottom(h.triangle))
-        .count();
+    let hits = be.trace(&scene, &rays);
+    let skipped = hits.iter().filter(|h| !is_bottom(h.triangle)).count();
     eprintln!(
-        "{} z0 {z0}: offset {offset:.2e}, {skipped} of 500 skip the far face",
+        "{} z0 {z0} ({spawn:?}): offset up to {offset:.2e}, {skipped} of 500 skip the far face",
         be.name()
     );
     skipped
@@ -137,22 +144,31 @@ fn secondary_rays_cross_to_the_far_face() {
     for_each_backend(|be| {
         // (Not at 0: the fixed offset there, 1.5e-5, exceeds the slab; see below.)
         for z0 in [0.1f32, 0.2, -0.2] {
-            assert_eq!(skipping_rays(be, z0), 0, "{}: slab at z = {z0}", be.name());
+            assert_eq!(
+                skipping_rays(be, z0, Spawn::Ulps),
+                0,
+                "{}: slab at z = {z0}",
+                be.name()
+            );
         }
     });
 }
 
 #[test]
-#[ignore = "known failure: the offset (1.5e-5 near 0, 256 ULPs = 1.3e-5 at 0.5) exceeds a 1e-5 slab"]
 fn secondary_rays_cross_a_thin_slab_anywhere() {
     // ALGORITHMS §13.7 asks for a slab 1e-5 of the scene size thick to be crossed face by face
     // wherever it sits. With Wächter & Binder's constants (origin 1/32, float scale 1/65536,
     // int scale 256) a transmitted ray starts past the far face once the slab lies near 0 or
-    // at |z| ≥ ~0.4 in a unit scene, and so skips it (and a glass sheet there would leak).
+    // at |z| ≥ ~0.4 in a unit scene, and so skips it (and a glass sheet there would leak). The
+    // renderer's offset follows the hit point's own error bound: 4.8e-7 to 2.9e-6 here.
     for_each_backend(|be| {
-        for z0 in [0.0f32, 0.5, 1.0, 3.0] {
-            assert_eq!(skipping_rays(be, z0), 0, "{}: slab at z = {z0}", be.name());
+        for z0 in [0.0f32, 0.5, 1.0, 3.0, -3.0] {
+            let skipped = skipping_rays(be, z0, Spawn::ErrorBound);
+            assert_eq!(skipped, 0, "{}: slab at z = {z0}", be.name());
         }
+        // The ULP offset does skip it there (so the slab does test the offset).
+        assert!(skipping_rays(be, 0.0, Spawn::Ulps) > 0);
+        assert!(skipping_rays(be, 3.0, Spawn::Ulps) > 0);
     });
 }
 

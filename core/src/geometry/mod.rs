@@ -6,6 +6,6 @@ pub mod ray;
 pub mod slab;
 pub mod triangle;
 
-pub use offset::offset_ray_origin;
+pub use offset::{offset_ray_origin, offset_ray_origin_bounded};
 pub use ray::{Hit, Ray};
-pub use triangle::{intersect_triangle, RayPrecomp, TriVerts};
+pub use triangle::{intersect_triangle, point_error_bound, RayPrecomp, TriVerts};

@@ -63,6 +63,104 @@ impl TriVerts {
     pub fn area(&self) -> f32 {
         0.5 * self.normal().length()
     }
+    /// The point at barycentrics `(u, v)` (the weights of `p1` and `p2`), computed as
+    /// `(p0·w + p1·u) + p2·v` with `w = 1 − u − v`, and a bound on each coordinate's rounding
+    /// error ([`point_error_bound`]), for [`super::offset_ray_origin_bounded`].
+    #[inline]
+    pub fn point_with_error(&self, u: f32, v: f32) -> (Vec3, f32) {
+        let [a, b, c] = self.points();
+        let w = 1.0 - u - v;
+        ((a * w + b * u) + c * v, point_error_bound(a, b, c))
+    }
+}
+
+/// Bound on the rounding error of each coordinate of a point interpolated from the vertices
+/// `a`, `b`, `c` with barycentrics in `[0, 1]`: `4·ε·max |coordinate|` (ε = 2⁻²³, so 8 unit
+/// roundoffs; the interpolation's three products and two sums cost at most 5, the weight
+/// `1 − u − v`, rounded twice, 2 more). The shaders compute the same bound
+/// (`point_error_bound`).
+#[inline]
+pub fn point_error_bound(a: Vec3, b: Vec3, c: Vec3) -> f32 {
+    4.0 * f32::EPSILON * max_coordinate(a, b, c)
+}
+
+/// The largest coordinate magnitude of three points.
+#[inline(always)]
+fn max_coordinate(a: Vec3, b: Vec3, c: Vec3) -> f32 {
+    a.abs().max(b.abs()).max(c.abs()).max_element()
+}
+
+/// How close (in units of ε times the largest coordinate of the triangle and the origin) a ray's
+/// origin must lie to a triangle's plane for [`t_error_bound`] to apply. A spawned origin lies
+/// at most 15.6 of them off its own surface: the point's own error (γ₇ per coordinate, 6.1
+/// along the normal), the offset past it (6.9), the rounding of that add and the last ULP
+/// (2.6). Anything farther from the plane has a `t` whose sign is not in doubt.
+const SPAWN_BAND: f32 = 20.0;
+
+/// Whether the ray's origin lies within [`SPAWN_BAND`] of `tri`'s plane, widened by the
+/// rounding error of the plane distance itself (large for slivers, whose normal is
+/// ill-conditioned): the only case where a hit closer than its `t` error bound could be the
+/// surface the ray left.
+#[inline(always)]
+fn origin_in_spawn_band(pre: &RayPrecomp, tri: &TriVerts) -> bool {
+    let [a, b, c] = tri.points();
+    let (e1, e2, to) = (b - a, c - a, pre.org - a);
+    let n = e1.cross(e2);
+    let m = max_coordinate(a, b, c).max(pre.org.abs().max_element());
+    // n·to rounds (with the differences before it) by at most a few unit roundoffs of the sum
+    // of its terms' magnitudes, |e1|×|e2| (each product of the cross product taken positive)
+    // dotted with |to|: large for a sliver seen edge-on, not for a needle seen from its normal.
+    let (p, q) = (e1.abs(), e2.abs());
+    let abs_cross = Vec3::new(
+        p.y * q.z + p.z * q.y,
+        p.z * q.x + p.x * q.z,
+        p.x * q.y + p.y * q.x,
+    );
+    let slack = 4.0 * f32::EPSILON * abs_cross.dot(to.abs());
+    n.dot(to).abs() <= SPAWN_BAND * f32::EPSILON * m * n.length() + slack
+}
+
+/// `γₙ = n·u / (1 − n·u)`, u = 2⁻²⁴ the unit roundoff (PBRT-v3 §3.9.2).
+#[inline(always)]
+fn gamma(n: f32) -> f32 {
+    let u = f32::EPSILON * 0.5;
+    n * u / (1.0 - n * u)
+}
+
+/// PBRT-v3's bound (§3.9.6) on the error of the `t` that the watertight test computes from the
+/// projected vertices and the edge values: a hit at or below it may lie behind the origin, so
+/// it is rejected when the origin lies on the triangle's plane up to a spawned ray's offset
+/// ([`origin_in_spawn_band`]). Offset origins ([`super::offset_ray_origin_bounded`]) rely on
+/// this. The bound is loose (≈ 235 unit roundoffs of the vertices' spread for a unit
+/// direction): applied to every hit it would reject the far face of a slab 1e-5 thick and a
+/// unit across at ordinary angles.
+///
+/// One change makes it independent of the direction's length: the sheared `x = aₓ − Sₓ·a_z`
+/// rounds with `a_z` before its scaling by `S_z = 1/d_z` (|Sₓ| ≤ 1 on the dominant axis), so
+/// δₓ takes the unscaled `max |a_z|`, where PBRT takes the scaled one (the same for unit
+/// directions; for a direction 1e-4 long it made the bound 1e4 times too large, and for a long
+/// one too small).
+#[inline(always)]
+fn t_error_bound(
+    a: Projected,
+    b: Projected,
+    c: Projected,
+    e: [f32; 3],
+    inv_det: f32,
+    sz: f32,
+) -> f32 {
+    let max3 = |x: f32, y: f32, z: f32| x.abs().max(y.abs()).max(z.abs());
+    let max_zt = max3(a.z, b.z, c.z);
+    let max_xt = max3(a.x, b.x, c.x);
+    let max_yt = max3(a.y, b.y, c.y);
+    // max |a_z| before scaling, with one rounding more to cover the division.
+    let max_zu = max_zt / sz.abs() * (1.0 + f32::EPSILON);
+    let delta_z = gamma(3.0) * max_zt;
+    let delta_x = gamma(5.0) * (max_xt + max_zu);
+    let delta_y = gamma(5.0) * (max_yt + max_zu);
+    let delta_e = 2.0 * (gamma(2.0) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+    let max_e = max3(e[0], e[1], e[2]);
+    3.0 * (gamma(3.0) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs()
 }
 
 /// Per-ray constants of the watertight test.
@@ -159,7 +257,10 @@ fn edge_canonical(p: Projected, q: Projected) -> f32 {
 /// `u` is the barycentric weight of `p1` and `v` that of `p2`.
 ///
 /// Two-sided; exact zeros of the edge functions count as inside; a triangle whose projection
-/// has zero area is never hit. Any NaN along the way (NaN ray, NaN or infinite vertex) makes a
+/// has zero area is never hit. A hit no farther than the bound on its own `t`'s rounding error
+/// (PBRT-v3 §3.9.6), on a triangle whose plane passes within a spawned ray's offset of the
+/// origin, is rejected, since it may lie behind the origin: that, with
+/// [`super::offset_ray_origin_bounded`], keeps spawned rays off their own surface. Any NaN along the way (NaN ray, NaN or infinite vertex) makes a
 /// comparison false and so rejects the hit. Ties at `t == t_best` are accepted so the caller can
 /// keep the lower triangle index.
 #[inline]
@@ -226,6 +327,11 @@ fn intersect_with(
     let t = t_scaled * inv;
     // The exact test on the value returned: t_min < t <= t_best.
     if !(t > t_min && t <= t_best && t < f32::INFINITY) {
+        return None;
+    }
+    // Only candidates get here, so the error bound (and, for the few within it, the plane
+    // test) costs little.
+    if t <= t_error_bound(a, b, c, [u, v, w], inv, pre.s[2]) && origin_in_spawn_band(pre, tri) {
         return None;
     }
     Some((t, v * inv, w * inv))

@@ -3,6 +3,7 @@
 use glam::Vec3;
 
 use super::path::{PathState, PATH_ALIVE, PATH_GATHER, PATH_GATHER_FIRST};
+use super::stages::shadow_target;
 use crate::geometry::{offset_ray_origin, Ray};
 use crate::irradiance::{footprint, CachePoint, GBufferTexel, Stratification};
 use crate::sampling::PathRng;
@@ -55,14 +56,16 @@ pub fn direct_probe(
     if !(dist2 > 0.0) || !dist2.is_finite() {
         return None;
     }
-    let wi = to / crate::math::sqrt(dist2);
+    let dist = crate::math::sqrt(dist2);
+    let wi = to / dist;
     let (cos_x, cos_y) = (wi.dot(n), -ls.normal.dot(wi));
     if cos_x <= 0.0 || cos_y <= 0.0 || !(ls.pdf_area > 0.0) {
         return None;
     }
     let le = scene.materials[scene.tri_material[ls.triangle as usize] as usize].emission();
+    // A cache point has no error bound of its own: its origin moves the Wächter–Binder way.
     let origin = offset_ray_origin(point.p(), n);
-    let target = offset_ray_origin(ls.point, ls.normal);
+    let target = shadow_target(ls.point, ls.point_err, ls.normal, dist);
     let ray = Ray::new(origin, target - origin, 0.0, crate::math::next_down(1.0));
     Some((ray, le * (cos_x * cos_y / (dist2 * ls.pdf_area))))
 }

@@ -9,7 +9,7 @@ use super::path::{
 };
 use crate::bsdf;
 use crate::convergence::{pixel_error, FilmPixel, TileRecord};
-use crate::geometry::{offset_ray_origin, Hit, Ray};
+use crate::geometry::{offset_ray_origin_bounded, Hit, Ray};
 use crate::irradiance::IrradianceCache;
 use crate::math;
 use crate::sampling::{Dim, Frame, PathRng};
@@ -124,6 +124,19 @@ struct NeeSample {
     pdf: f32,
 }
 
+/// How far a shadow ray's end is lifted off the light, relative to the ray's length: the
+/// triangle test's own `t` error there is up to ≈ 15 ε of the length (PBRT-v3 §3.9.6), so the
+/// light's triangle stays past `t = 1`.
+pub const SHADOW_END_RELATIVE: f32 = 64.0 * f32::EPSILON;
+
+/// The end of a shadow ray toward a light sample at `point` (coordinates within `err`, front
+/// normal `normal` facing the vertex, `dist` away): lifted toward the vertex past both the
+/// point's error and the triangle test's error at that distance.
+#[inline]
+pub fn shadow_target(point: Vec3, err: f32, normal: Vec3, dist: f32) -> Vec3 {
+    offset_ray_origin_bounded(point, err.max(SHADOW_END_RELATIVE * dist), normal)
+}
+
 /// Light sample `k` of the vertex at `bounce`; `None` when it cannot contribute (no lights, the
 /// light faces away, a degenerate distance).
 #[inline]
@@ -160,9 +173,8 @@ fn nee_sample(
     } else {
         -v.sp.ng
     };
-    let origin = offset_ray_origin(v.sp.p, side);
-    // cos_y > 0: the light's front normal faces the vertex, so lift the target toward it.
-    let target = offset_ray_origin(ls.point, ls.normal);
+    let origin = offset_ray_origin_bounded(v.sp.p, v.sp.p_err, side);
+    let target = shadow_target(ls.point, ls.point_err, ls.normal, dist);
     let ray = Ray::new(origin, target - origin, 0.0, math::next_down(1.0));
     Some(NeeSample {
         ray,
@@ -411,7 +423,12 @@ pub fn materials_at(
     } else {
         -v.sp.ng
     };
-    *ray = Ray::new(offset_ray_origin(v.sp.p, side), wi, 0.0, f32::INFINITY);
+    *ray = Ray::new(
+        offset_ray_origin_bounded(v.sp.p, v.sp.p_err, side),
+        wi,
+        0.0,
+        f32::INFINITY,
+    );
     path.throughput = beta.to_array();
     path.eta = eta;
     path.bsdf_pdf = bs.pdf;

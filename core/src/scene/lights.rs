@@ -46,6 +46,9 @@ pub struct LightSample {
     pub triangle: u32,
     /// Point on it.
     pub point: Vec3,
+    /// Bound on the rounding error of each coordinate of `point`
+    /// ([`crate::geometry::point_error_bound`]).
+    pub point_err: f32,
     /// Unit geometric normal of its emitting (front) side.
     pub normal: Vec3,
     /// Area density of having sampled `point`.
@@ -131,6 +134,7 @@ impl LightTable {
         Some(LightSample {
             triangle: e.triangle,
             point,
+            point_err: crate::geometry::point_error_bound(a, b, c),
             normal,
             pdf_area: self.pdf_area(mat.emission()),
         })

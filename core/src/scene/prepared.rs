@@ -30,6 +30,10 @@ pub struct TriNormals {
 pub struct SurfacePoint {
     /// Hit position, from the barycentrics.
     pub p: Vec3,
+    /// Bound on the rounding error of each coordinate of `p`
+    /// ([`crate::geometry::point_error_bound`]): how far a spawned ray's origin moves
+    /// ([`crate::geometry::offset_ray_origin_bounded`]).
+    pub p_err: f32,
     /// Unit geometric normal (front = counter-clockwise).
     pub ng: Vec3,
     /// Unit shading normal (interpolated `vn`, or `ng`).
@@ -133,6 +137,7 @@ impl PreparedScene {
         let [a, b, c] = t.points();
         let w = 1.0 - u - v;
         let p = a * w + b * u + c * v;
+        let p_err = crate::geometry::point_error_bound(a, b, c);
         let ng = (b - a).cross(c - a).normalize_or(Vec3::Z);
         let mut ns = ng;
         if let Some(tn) = self.tri_normals.get(tri as usize) {
@@ -144,6 +149,7 @@ impl PreparedScene {
         }
         SurfacePoint {
             p,
+            p_err,
             ng,
             ns,
             material: self.tri_material[tri as usize],
