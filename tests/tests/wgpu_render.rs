@@ -169,7 +169,8 @@ fn indirect_bounce_loop_matches_stepwise_loop_bit_for_bit() {
 }
 
 /// Kernel profiling: every kernel of a pt render is timed once per dispatch, with positive GPU
-/// time for the traversal; or, on an adapter without timestamps, a clear refusal.
+/// time for the traversal, bounce by bounce and as one kernel; or, on an adapter without
+/// timestamps, a clear refusal.
 #[test]
 fn kernel_profiler_times_every_stage_or_refuses_clearly() {
     let Some(mut gpu) = device() else { return };
@@ -190,6 +191,9 @@ fn kernel_profiler_times_every_stage_or_refuses_clearly() {
         "compact_scan",
         "compact_scatter",
     ];
+    // The bounce loop bounce by bounce (these small passes would otherwise run as the tail
+    // kernel alone).
+    gpu.set_tail_lanes(0);
     for fused in [false, true] {
         gpu.set_fused_tail(fused);
         gpu.reset_kernel_times();
@@ -228,6 +232,19 @@ fn kernel_profiler_times_every_stage_or_refuses_clearly() {
             }
         }
         assert!(get("traverse_intersect").seconds > 0.0);
+    }
+    // As one kernel: after ray generation, `bounce_finish` alone traces and shades.
+    gpu.set_tail_lanes(candela_wgpu::DEFAULT_TAIL_LANES);
+    if gpu.uses_fused_tail() {
+        gpu.reset_kernel_times();
+        let (_, stats) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
+        let times = gpu.kernel_times();
+        let find = |name: &str| times.iter().find(|(k, _)| *k == name).map(|(_, t)| *t);
+        let finish = find("bounce_finish").expect("bounce_finish timed");
+        assert!(finish.dispatches >= stats.passes as u64 && finish.seconds > 0.0);
+        for name in ["traverse_intersect", "bounce_tail"] {
+            assert!(find(name).is_none(), "the megakernel pass ran {name}");
+        }
     }
     gpu.set_profiling(false).unwrap();
 }
