@@ -260,8 +260,9 @@ fn edge_canonical(p: Projected, q: Projected) -> f32 {
 /// has zero area is never hit. A hit no farther than the bound on its own `t`'s rounding error
 /// (PBRT-v3 §3.9.6), on a triangle whose plane passes within a spawned ray's offset of the
 /// origin, is rejected, since it may lie behind the origin: that, with
-/// [`super::offset_ray_origin_bounded`], keeps spawned rays off their own surface. Any NaN along the way (NaN ray, NaN or infinite vertex) makes a
-/// comparison false and so rejects the hit. Ties at `t == t_best` are accepted so the caller can
+/// [`super::offset_ray_origin_bounded`], keeps spawned rays off their own surface. Any NaN
+/// along the way (NaN ray, NaN or infinite vertex) makes a comparison false and so rejects the
+/// hit. Ties at `t == t_best` are accepted so the caller can
 /// keep the lower triangle index.
 #[inline]
 pub fn intersect_triangle(
@@ -329,8 +330,8 @@ fn intersect_with(
     if !(t > t_min && t <= t_best && t < f32::INFINITY) {
         return None;
     }
-    // Only candidates get here, so the error bound (and, for the few within it, the plane
-    // test) costs little.
+    // Only candidates get here; the bound still costs ≈ 5–10 % of primary-ray throughput on
+    // the CPU (BENCHMARKS §7). The plane test runs only for the few hits within it.
     if t <= t_error_bound(a, b, c, [u, v, w], inv, pre.s[2]) && origin_in_spawn_band(pre, tri) {
         return None;
     }
