@@ -959,9 +959,7 @@ impl WgpuDevice {
         // Few enough lanes from the start (`self.alive` bounds them): the whole loop is the tail
         // kernel, one dispatch and no lane-count read-backs.
         if let (Some(k), true) = (finish, bounces > 0 && self.alive <= self.tail_lanes) {
-            let mut ops = WgpuDevice::BOUNCE_FINISH;
-            ops[0] = Op::RunIndirect(k, dispatch::LANES);
-            self.submit("bounce finish", &ops)?;
+            self.submit_bounce_finish(k)?;
             self.split_fresh = true;
             return Ok(());
         }
@@ -982,9 +980,7 @@ impl WgpuDevice {
                 // one thread. Only where these bounces are the paths' last (they end at the
                 // depth cap anyway), so that the tail kernel cannot run past `bounces`.
                 if let (Some(k), true) = (finish, done < bounces && alive <= self.tail_lanes) {
-                    let mut ops = WgpuDevice::BOUNCE_FINISH;
-                    ops[0] = Op::RunIndirect(k, dispatch::LANES);
-                    self.submit("bounce finish", &ops)?;
+                    self.submit_bounce_finish(k)?;
                     break;
                 }
             }
@@ -1001,6 +997,14 @@ impl WgpuDevice {
         Op::Clear(ctrl::NEXT),
         Op::Run(Kernel::CompactFinish, 1),
     ];
+
+    /// Submits [`WgpuDevice::BOUNCE_FINISH`] with tail kernel `k` (`bounce_finish` or
+    /// `bounce_finish_hybrid`).
+    fn submit_bounce_finish(&mut self, k: Kernel) -> Result<(), WgpuError> {
+        let mut ops = WgpuDevice::BOUNCE_FINISH;
+        ops[0] = Op::RunIndirect(k, dispatch::LANES);
+        self.submit("bounce finish", &ops)
+    }
 
     // ---- host hooks (tests, debugging) ----
 

@@ -136,8 +136,7 @@ impl PreparedScene {
         let t = &self.tris[tri as usize];
         let [a, b, c] = t.points();
         let w = 1.0 - u - v;
-        let p = a * w + b * u + c * v;
-        let p_err = crate::geometry::point_error_bound(a, b, c);
+        let (p, p_err) = t.point_with_error(u, v);
         let ng = (b - a).cross(c - a).normalize_or(Vec3::Z);
         let mut ns = ng;
         if let Some(tn) = self.tri_normals.get(tri as usize) {
