@@ -105,7 +105,7 @@ fn intersect_triangle(pre: RayPrecomp, tri: TriVerts, t_min: f32, t_best: f32) -
     if !(t > t_min && t <= t_best && is_finite_f(t)) {
         return out;
     }
-    if t <= t_error_bound(a, b, c, vec3<f32>(u, v, w), inv, pre.s.z) && origin_in_spawn_band(pre, tri) {
+    if t <= t_error_bound(a, b, c, vec3<f32>(u, v, w), inv, pre.s.z) && near_hit_may_be_own_surface(pre, tri) {
         return out;
     }
     out.ok = true;
@@ -177,9 +177,11 @@ fn point_error_bound(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> f32 {
     return 4.7683716e-7 * fmax(fmax(max3_abs(a), max3_abs(b)), max3_abs(c));
 }
 
-// geometry::triangle::origin_in_spawn_band: the origin within 20ε · the largest coordinate (of
-// the triangle and the origin) of the triangle's plane, plus the plane distance's own error.
-fn origin_in_spawn_band(pre: RayPrecomp, tri: TriVerts) -> bool {
+// geometry::triangle::near_hit_may_be_own_surface: the origin within 20ε · the largest
+// coordinate (of the triangle and the origin) of the triangle's plane, plus the plane distance's
+// own error, and no proof from the plane distance and the direction that the ray heads into the
+// plane from in front.
+fn near_hit_may_be_own_surface(pre: RayPrecomp, tri: TriVerts) -> bool {
     let a = tri.p0.xyz;
     let e1 = tri.p1.xyz - a;
     let e2 = tri.p2.xyz - a;
@@ -190,8 +192,20 @@ fn origin_in_spawn_band(pre: RayPrecomp, tri: TriVerts) -> bool {
     let p = abs(e1);
     let q = abs(e2);
     let abs_cross = vec3<f32>(p.y * q.z + p.z * q.y, p.z * q.x + p.x * q.z, p.x * q.y + p.y * q.x);
+    let plane = dot3(n, to);
     let slack = 4.7683716e-7 * dot3(abs_cross, abs(to));
-    return abs_f(dot3(n, to)) <= 2.3841858e-6 * m * length3(n) + slack;
+    if abs_f(plane) > 2.3841858e-6 * m * length3(n) + slack {
+        return false;
+    }
+    var d: vec3<f32>;
+    d[pre.k.x] = pre.s.x;
+    d[pre.k.y] = pre.s.y;
+    d[pre.k.z] = 1.0;
+    let toward = dot3(n, d) * pre.s.z;
+    let plane_sure = abs_f(plane) > 2.0 * slack;
+    let toward_sure = abs_f(toward) > 9.536743e-7 * dot3(abs_cross, abs(d)) * abs_f(pre.s.z);
+    let heading_in = plane_sure && toward_sure && ((plane < 0.0) != (toward < 0.0));
+    return !heading_in;
 }
 
 // geometry::offset::offset_ray_origin_bounded (PBRT-v3 §3.9.5): past the error box along n,

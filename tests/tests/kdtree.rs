@@ -455,6 +455,33 @@ fn surface_origin_rays_are_the_documented_cases() {
     assert_eq!(like_mitsuba + own_wall, 22);
 }
 
+/// Three bounce rays of the fixed set start within 1e-7 of a wall (at the floor/wall corner,
+/// not in its plane) and head into it: Embree hits that wall at t ≈ 1.2–2.1e-7, and so must we.
+/// The hit lies within the watertight test's own `t` error bound, so only the plane-distance
+/// proof keeps it (`geometry::triangle`); without it the ray would pass through the wall.
+#[test]
+fn rays_starting_next_to_a_wall_hit_it() {
+    let tris = cornell_teapot();
+    let tree = KdTree::build(&tris, &KdParams::default());
+    let rays = read_rays(&rays_dir().join("near-wall.rays.bin"));
+    let embree = read_hits(&rays_dir().join("near-wall.embree.hits.bin"));
+    assert_eq!((rays.len(), embree.len()), (3, 3));
+    for (i, (r, e)) in rays.iter().zip(&embree).enumerate() {
+        assert!(e.is_hit() && e.t < 3e-7, "ray {i}: the data changed");
+        let k = tree.intersect(&tris, r);
+        assert_eq!(
+            k.triangle, e.triangle,
+            "near-wall ray {i}: {k:?} vs Embree {e:?}"
+        );
+        // A t this small next to coordinates of 1 carries a few per cent of rounding.
+        assert!(
+            ((k.t - e.t) / e.t).abs() < 0.05,
+            "near-wall ray {i}: {k:?} vs {e:?}"
+        );
+        assert!(tree.occluded(&tris, r), "near-wall ray {i} is not occluded");
+    }
+}
+
 /// `PreparedScene::new_with` on host threads (what the CLI does) builds the serial tree, node
 /// for node.
 #[test]

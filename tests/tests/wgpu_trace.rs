@@ -150,7 +150,7 @@ fn gpu_hits_equal_cpu_hits_on_the_cornell_teapot() {
         Err(_) => builtin(),
     };
     let mut any = false;
-    for set in ["primary", "bounce", "shadow"] {
+    for set in ["primary", "bounce", "shadow", "near-wall"] {
         if let Some(rays) = read_rays(&dir.join(format!("{set}.rays.bin"))) {
             check_all(set, &mut gpu, &scene, &rays);
             any = true;

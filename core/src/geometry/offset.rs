@@ -139,7 +139,7 @@ mod tests {
     }
 
     /// Triangles at many scales and positions, far from the origin and straddling it, long and
-    /// thin ones included: rays leaving a barycentric point offset by its own error bound, over
+    /// thin ones and axis-aligned ones included: rays leaving a barycentric point offset by its own error bound, over
     /// the hemisphere and at grazing angles, never hit their own triangle.
     #[test]
     fn bounded_offset_rays_do_not_self_intersect() {
@@ -163,6 +163,14 @@ mod tests {
                     a + (b - a) * 0.37 + v() * 1e-3
                 } else {
                     v()
+                };
+                // Every seventh one lies in an axis plane, where the plane distance is exact
+                // and a near hit is kept whenever the signs prove the ray heads in.
+                let (a, b, c) = if k % 7 == 3 {
+                    let z = a.z;
+                    (a.with_z(z), b.with_z(z), c.with_z(z))
+                } else {
+                    (a, b, c)
                 };
                 let tri = TriVerts::new(a, b, c);
                 let ng = tri.normal().normalize();

@@ -97,27 +97,50 @@ fn max_coordinate(a: Vec3, b: Vec3, c: Vec3) -> f32 {
 /// (2.6). Anything farther from the plane has a `t` whose sign is not in doubt.
 const SPAWN_BAND: f32 = 20.0;
 
-/// Whether the ray's origin lies within [`SPAWN_BAND`] of `tri`'s plane, widened by the
-/// rounding error of the plane distance itself (large for slivers, whose normal is
-/// ill-conditioned): the only case where a hit closer than its `t` error bound could be the
-/// surface the ray left.
+/// Whether a hit on `tri` closer than its `t` error bound may be the surface the ray left, and
+/// so must be rejected: the ray's origin lies within [`SPAWN_BAND`] of `tri`'s plane (widened by
+/// the rounding error of the plane distance itself, large for slivers, whose normal is
+/// ill-conditioned), and the plane distance and the direction do not prove that the origin lies
+/// in front of the plane with the ray heading into it.
+///
+/// The proof is what keeps a ray that starts within rounding of a *different* surface — at a
+/// concave corner, a wall 1e-7 away — hitting it: there `n·(o − a)` and `n·d` are computed to
+/// within a few roundoffs (exactly, for an axis-aligned wall), while the sheared `t`'s bound is
+/// about 235 roundoffs of the vertices' spread. A ray spawned off `tri` itself leaves the side
+/// it was offset to, so the signs can never prove it is heading in (the stress test of
+/// `geometry::offset` checks it).
 #[inline(always)]
-fn origin_in_spawn_band(pre: &RayPrecomp, tri: &TriVerts) -> bool {
+fn near_hit_may_be_own_surface(pre: &RayPrecomp, tri: &TriVerts) -> bool {
     let [a, b, c] = tri.points();
     let (e1, e2, to) = (b - a, c - a, pre.org - a);
     let n = e1.cross(e2);
     let m = max_coordinate(a, b, c).max(pre.org.abs().max_element());
-    // n·to rounds (with the differences before it) by at most a few unit roundoffs of the sum
+    // n·x rounds (with the differences before it) by at most a few unit roundoffs of the sum
     // of its terms' magnitudes, |e1|×|e2| (each product of the cross product taken positive)
-    // dotted with |to|: large for a sliver seen edge-on, not for a needle seen from its normal.
+    // dotted with |x|: large for a sliver seen edge-on, not for a needle seen from its normal.
     let (p, q) = (e1.abs(), e2.abs());
     let abs_cross = Vec3::new(
         p.y * q.z + p.z * q.y,
         p.z * q.x + p.x * q.z,
         p.x * q.y + p.y * q.x,
     );
+    let plane = n.dot(to);
     let slack = 4.0 * f32::EPSILON * abs_cross.dot(to.abs());
-    n.dot(to).abs() <= SPAWN_BAND * f32::EPSILON * m * n.length() + slack
+    if plane.abs() > SPAWN_BAND * f32::EPSILON * m * n.length() + slack {
+        return false;
+    }
+    // The direction, up to its positive length 1/|Sz|: (Sx, Sy, 1) unpermuted, times sign(Sz).
+    let mut d = [0.0f32; 3];
+    d[pre.k[0] & 3] = pre.s[0];
+    d[pre.k[1] & 3] = pre.s[1];
+    d[pre.k[2] & 3] = 1.0;
+    let d = Vec3::from_array(d);
+    let toward = n.dot(d) * pre.s[2];
+    // Twice the rounding bounds: the proof must hold with room to spare.
+    let plane_sure = plane.abs() > 2.0 * slack;
+    let toward_sure = toward.abs() > 8.0 * f32::EPSILON * abs_cross.dot(d.abs()) * pre.s[2].abs();
+    let heading_in = plane_sure && toward_sure && (plane < 0.0) != (toward < 0.0);
+    !heading_in
 }
 
 /// `γₙ = n·u / (1 − n·u)`, u = 2⁻²⁴ the unit roundoff (PBRT-v3 §3.9.2).
@@ -130,7 +153,7 @@ fn gamma(n: f32) -> f32 {
 /// PBRT-v3's bound (§3.9.6) on the error of the `t` that the watertight test computes from the
 /// projected vertices and the edge values: a hit at or below it may lie behind the origin, so
 /// it is rejected when the origin lies on the triangle's plane up to a spawned ray's offset
-/// ([`origin_in_spawn_band`]). Offset origins ([`super::offset_ray_origin_bounded`]) rely on
+/// ([`near_hit_may_be_own_surface`]). Offset origins ([`super::offset_ray_origin_bounded`]) rely on
 /// this. The bound is loose (≈ 235 unit roundoffs of the vertices' spread for a unit
 /// direction): applied to every hit it would reject the far face of a slab 1e-5 thick and a
 /// unit across at ordinary angles.
@@ -259,7 +282,9 @@ fn edge_canonical(p: Projected, q: Projected) -> f32 {
 /// Two-sided; exact zeros of the edge functions count as inside; a triangle whose projection
 /// has zero area is never hit. A hit no farther than the bound on its own `t`'s rounding error
 /// (PBRT-v3 §3.9.6), on a triangle whose plane passes within a spawned ray's offset of the
-/// origin, is rejected, since it may lie behind the origin: that, with
+/// origin, is rejected, since it may lie behind the origin, unless the plane distance and the
+/// direction prove the ray heads into the plane from in front ([`near_hit_may_be_own_surface`]):
+/// that, with
 /// [`super::offset_ray_origin_bounded`], keeps spawned rays off their own surface. Any NaN
 /// along the way (NaN ray, NaN or infinite vertex) makes a comparison false and so rejects the
 /// hit. Ties at `t == t_best` are accepted so the caller can
@@ -332,7 +357,9 @@ fn intersect_with(
     }
     // Only candidates get here; the bound still costs ≈ 5–10 % of primary-ray throughput on
     // the CPU (BENCHMARKS §7). The plane test runs only for the few hits within it.
-    if t <= t_error_bound(a, b, c, [u, v, w], inv, pre.s[2]) && origin_in_spawn_band(pre, tri) {
+    if t <= t_error_bound(a, b, c, [u, v, w], inv, pre.s[2])
+        && near_hit_may_be_own_surface(pre, tri)
+    {
         return None;
     }
     Some((t, v * inv, w * inv))
@@ -562,6 +589,51 @@ mod tests {
                 .count();
             // The diagonal (0,0)-(1,1) passes through (0.5,0.5): both halves report it.
             assert_eq!(n, 2, "{d}");
+        }
+    }
+
+    /// Rays that start within rounding of a wall (1e-7 off it, as at a floor/wall corner) and
+    /// head into it hit it, at every backend's test (the canonical form too), even though the
+    /// hit lies within the sheared `t`'s error bound: the plane distance proves it. A ray that
+    /// starts exactly in the wall's plane, or heads away, does not.
+    #[test]
+    fn near_hits_on_another_surface_are_kept() {
+        // The wall x = 1, facing -x (two triangles spanning y, z in [0, 1] x [-1, 1]).
+        let (p00, p01) = (Vec3::new(1.0, 0.0, -1.0), Vec3::new(1.0, 0.0, 1.0));
+        let (p10, p11) = (Vec3::new(1.0, 1.0, -1.0), Vec3::new(1.0, 1.0, 1.0));
+        let wall = [TriVerts::new(p00, p10, p11), TriVerts::new(p00, p11, p01)];
+        let near = 1.0 - f32::EPSILON * 0.5; // 6e-8 in front of the wall
+        let cases = [
+            // Bounce rays 52083-like and a grazing one, all heading into the wall.
+            (
+                Vec3::new(near, 3.487_62e-4, -0.998_398),
+                Vec3::new(0.475_97, 0.861_715, -0.175_78),
+            ),
+            (Vec3::new(near, 0.3, 0.2), Vec3::new(0.05, 0.9, 0.1)),
+            (Vec3::new(near, 0.7, -0.4), Vec3::new(1.0, 0.0, 0.0)),
+        ];
+        for (o, d) in cases {
+            let pre = RayPrecomp::new(&ray(o, d));
+            let t_plain = wall
+                .iter()
+                .find_map(|t| intersect_triangle(&pre, t, 0.0, f32::INFINITY));
+            let t_canon = wall
+                .iter()
+                .find_map(|t| intersect_triangle_canonical(&pre, t, 0.0, f32::INFINITY));
+            // A t this small next to coordinates of 1 has a few per cent of rounding error.
+            let expect = (1.0 - near) / d.x;
+            for hit in [t_plain, t_canon] {
+                let (t, _, _) = hit.unwrap_or_else(|| panic!("{o} {d}: the wall was missed"));
+                assert!((t - expect).abs() <= 0.05 * expect, "{t} vs {expect}");
+            }
+            // Heading away from it, or starting in its plane: no hit.
+            let away = RayPrecomp::new(&ray(o, -d));
+            let on = RayPrecomp::new(&ray(Vec3::new(1.0, o.y, o.z), d));
+            for pre in [away, on] {
+                assert!(wall
+                    .iter()
+                    .all(|t| intersect_triangle(&pre, t, 0.0, f32::INFINITY).is_none()));
+            }
         }
     }
 }
