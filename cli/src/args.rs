@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use candela_core::driver::{CacheSettings, RenderMode};
-use candela_core::irradiance::RefineParams;
+use candela_core::irradiance::{LookupKind, RefineParams};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 /// Candela: a hybrid irradiance-cache + adaptive path tracer.
@@ -82,20 +82,47 @@ pub struct CacheArgs {
     /// cache leaves pixels uncovered; a lookup that still misses falls back to path tracing).
     #[arg(long = "coverage-passes", default_value = "2", value_parser = clap::value_parser!(u32).range(0..=2), allow_negative_numbers = true)]
     pub coverage_passes: u32,
+    /// Hybrid mode: the cache's lookup structure (same answers, different speed; wgpu looks up
+    /// the grid only) [default: octree on the CPU backend, grid on wgpu].
+    #[arg(long = "lookup", value_enum)]
+    pub lookup: Option<Lookup>,
+}
+
+/// Irradiance-cache lookup structures (`--lookup`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Lookup {
+    /// The hashed multi-level grid (ALGORITHMS §9.4), what the GPU kernels walk.
+    Grid,
+    /// The paper's multiple-reference octree: fewer records weighed per lookup, cheaper on the
+    /// host (BENCHMARKS §6, session 11).
+    Octree,
 }
 
 impl CacheArgs {
-    /// The cache settings these flags ask for (the rest at their defaults).
-    pub fn settings(&self) -> CacheSettings {
-        CacheSettings {
+    /// The cache settings these flags ask for on `backend` (the rest at their defaults); an
+    /// error for a lookup structure the backend cannot walk.
+    pub fn settings(&self, backend: Backend) -> Result<CacheSettings, String> {
+        let lookup = match (self.lookup, backend) {
+            (Some(Lookup::Grid), _) | (None, Backend::Wgpu) => LookupKind::HashGrid,
+            (Some(Lookup::Octree), Backend::Cpu) | (None, Backend::Cpu) => LookupKind::Octree,
+            (Some(Lookup::Octree), Backend::Wgpu) => {
+                return Err(
+                    "--lookup octree: the wgpu backend looks up the hashed grid only \
+                            (use --lookup grid or --backend cpu)"
+                        .into(),
+                )
+            }
+        };
+        Ok(CacheSettings {
             strata: self.gather_strata,
             refine: RefineParams {
                 tolerance: self.gather_error,
                 max_rounds: self.gather_rounds,
             },
             coverage_passes: self.coverage_passes,
+            lookup,
             ..CacheSettings::default()
-        }
+        })
     }
 }
 

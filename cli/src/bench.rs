@@ -93,6 +93,7 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
         .map(crate::plot::read_compare_csv)
         .transpose()?
         .unwrap_or_default();
+    let cache = a.cache.settings(a.backend)?;
     let mut device = crate::device_choice::open(a.backend, a.threads, &a.wgpu)?;
     device.load_scene(&setup.scene).map_err(|e| e.to_string())?;
     let info = device.info();
@@ -104,7 +105,7 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
             height: h,
             seed,
             shadow_rays: a.shadow_rays.unwrap_or(a.mode.default_shadow_rays()),
-            cache: a.cache.settings(),
+            cache,
             mode: a.mode.render_mode(),
             min_spp: a.min_spp,
             max_spp: a.max_spp,

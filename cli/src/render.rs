@@ -40,6 +40,7 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
     for w in &setup.warnings {
         eprintln!("candela: warning: {w}");
     }
+    let cache = a.cache.settings(a.backend)?;
     let mut device = crate::device_choice::open(a.backend, a.threads, &a.wgpu)?;
     device.load_scene(&setup.scene).map_err(|e| e.to_string())?;
     let settings = RenderSettings {
@@ -53,7 +54,7 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
         seed: a.seed,
         max_depth: a.max_depth,
         shadow_rays: a.shadow_rays.unwrap_or(a.mode.default_shadow_rays()),
-        cache: a.cache.settings(),
+        cache,
         mode: a.mode.render_mode(),
         error: a.error,
         min_spp: a.min_spp,

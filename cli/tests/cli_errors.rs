@@ -305,6 +305,12 @@ fn absurd_flags_name_the_flag() {
         (&["--tile-size", "7"], "--tile-size"),
         (&["--mode", "nope"], "--mode"),
         (&["--backend", "nope"], "--backend"),
+        (&["--lookup", "nope"], "--lookup"),
+        // The GPU kernels walk the hashed grid only; refused before any device is opened.
+        (
+            &["--backend", "wgpu", "--lookup", "octree"],
+            "--lookup octree",
+        ),
     ];
     for (flags, needle) in cases {
         let args: Vec<&str> = base.iter().chain(flags.iter()).copied().collect();

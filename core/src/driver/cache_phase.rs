@@ -29,7 +29,10 @@ pub struct CacheSettings {
     pub record: RecordParams,
     /// Interpolation weights and the miss threshold.
     pub interp: InterpParams,
-    /// Which lookup structure shading uses.
+    /// Which lookup structure host-side shading (the CPU backend) uses; GPU devices walk the
+    /// hashed grid whatever this says. Default: the grid. The octree answers the same and costs
+    /// the CPU's passes ≈ 20 % less on cornell-teapot (BENCHMARKS §6, session 11), so the CLI
+    /// picks it for the CPU backend.
     pub lookup: LookupKind,
     /// Coverage passes after the first gather (0–2).
     pub coverage_passes: u32,
