@@ -153,8 +153,8 @@ fn gamma(n: f32) -> f32 {
 /// PBRT-v3's bound (§3.9.6) on the error of the `t` that the watertight test computes from the
 /// projected vertices and the edge values: a hit at or below it may lie behind the origin, so
 /// it is rejected when the origin lies on the triangle's plane up to a spawned ray's offset
-/// ([`near_hit_may_be_own_surface`]). Offset origins ([`super::offset_ray_origin_bounded`]) rely on
-/// this. The bound is loose (≈ 235 unit roundoffs of the vertices' spread for a unit
+/// ([`near_hit_may_be_own_surface`]). Offset origins ([`super::offset_ray_origin_bounded`])
+/// rely on this. The bound is loose (≈ 235 unit roundoffs of the vertices' spread for a unit
 /// direction): applied to every hit it would reject the far face of a slab 1e-5 thick and a
 /// unit across at ordinary angles.
 ///
@@ -283,12 +283,11 @@ fn edge_canonical(p: Projected, q: Projected) -> f32 {
 /// has zero area is never hit. A hit no farther than the bound on its own `t`'s rounding error
 /// (PBRT-v3 §3.9.6), on a triangle whose plane passes within a spawned ray's offset of the
 /// origin, is rejected, since it may lie behind the origin, unless the plane distance and the
-/// direction prove the ray heads into the plane from in front ([`near_hit_may_be_own_surface`]):
-/// that, with
-/// [`super::offset_ray_origin_bounded`], keeps spawned rays off their own surface. Any NaN
-/// along the way (NaN ray, NaN or infinite vertex) makes a comparison false and so rejects the
-/// hit. Ties at `t == t_best` are accepted so the caller can
-/// keep the lower triangle index.
+/// direction prove the ray heads into the plane from in front
+/// ([`near_hit_may_be_own_surface`]): that, with [`super::offset_ray_origin_bounded`], keeps
+/// spawned rays off their own surface. Any NaN along the way (NaN ray, NaN or infinite vertex)
+/// makes a comparison false and so rejects the hit. Ties at `t == t_best` are accepted so the
+/// caller can keep the lower triangle index.
 #[inline]
 pub fn intersect_triangle(
     pre: &RayPrecomp,
