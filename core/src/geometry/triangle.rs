@@ -284,7 +284,7 @@ fn edge_canonical(p: Projected, q: Projected) -> f32 {
 /// (PBRT-v3 §3.9.6), on a triangle whose plane passes within a spawned ray's offset of the
 /// origin, is rejected, since it may lie behind the origin, unless the plane distance and the
 /// direction prove the ray heads into the plane from in front
-/// ([`near_hit_may_be_own_surface`]): that, with [`super::offset_ray_origin_bounded`], keeps
+/// (`near_hit_may_be_own_surface`): that, with [`super::offset_ray_origin_bounded`], keeps
 /// spawned rays off their own surface. Any NaN along the way (NaN ray, NaN or infinite vertex)
 /// makes a comparison false and so rejects the hit. Ties at `t == t_best` are accepted so the
 /// caller can keep the lower triangle index.
