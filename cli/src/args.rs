@@ -91,7 +91,7 @@ pub struct CacheArgs {
 /// Irradiance-cache lookup structures (`--lookup`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Lookup {
-    /// The hashed multi-level grid (ALGORITHMS §9.4), what the GPU kernels walk.
+    /// The hashed multi-level grid (ALGORITHMS §9's recommendation), what the GPU kernels walk.
     Grid,
     /// The paper's multiple-reference octree: fewer records weighed per lookup, cheaper on the
     /// host (BENCHMARKS §6, session 11).
