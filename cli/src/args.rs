@@ -104,7 +104,7 @@ impl CacheArgs {
     pub fn settings(&self, backend: Backend) -> Result<CacheSettings, String> {
         let lookup = match (self.lookup, backend) {
             (Some(Lookup::Grid), _) | (None, Backend::Wgpu) => LookupKind::HashGrid,
-            (Some(Lookup::Octree), Backend::Cpu) | (None, Backend::Cpu) => LookupKind::Octree,
+            (Some(Lookup::Octree) | None, Backend::Cpu) => LookupKind::Octree,
             (Some(Lookup::Octree), Backend::Wgpu) => {
                 return Err(
                     "--lookup octree: the wgpu backend looks up the hashed grid only \

@@ -1,15 +1,15 @@
 //! `--lookup` on the real `candela` binary: it changes how the CPU backend finds cache records,
 //! never which records it finds.
 
-use std::process::Command;
+mod common;
+
+use common::{candela, Scratch};
 
 /// A hybrid render of the built-in scene is the same image, byte for byte, with either
 /// structure and with the CPU backend's default (the octree).
 #[test]
 fn cpu_lookup_structures_give_the_same_image() {
-    let dir = std::env::temp_dir().join(format!("candela-cli-lookup-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = Scratch::new("lookup");
     let mut images = Vec::new();
     for (name, lookup) in [
         ("grid.exr", Some("grid")),
@@ -39,16 +39,11 @@ fn cpu_lookup_structures_give_the_same_image() {
         if let Some(l) = lookup {
             args.extend(["--lookup", l]);
         }
-        let out = Command::new(env!("CARGO_BIN_EXE_candela"))
-            .args(&args)
-            .current_dir(&dir)
-            .output()
-            .expect("cannot run the candela binary");
+        let out = candela(&dir.0, &args);
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(out.status.success(), "{args:?}: {err}");
-        images.push(std::fs::read(dir.join(name)).unwrap());
+        images.push(std::fs::read(dir.path(name)).unwrap());
     }
-    let _ = std::fs::remove_dir_all(&dir);
     assert!(images[0] == images[1], "grid and octree images differ");
     assert!(images[0] == images[2], "the default's image differs");
 }

@@ -139,8 +139,8 @@ mod tests {
     }
 
     /// Triangles at many scales and positions, far from the origin and straddling it, long and
-    /// thin ones and axis-aligned ones included: rays leaving a barycentric point offset by its own error bound, over
-    /// the hemisphere and at grazing angles, never hit their own triangle.
+    /// thin ones and axis-aligned ones included: rays leaving a barycentric point offset by its
+    /// own error bound, over the hemisphere and at grazing angles, never hit their own triangle.
     #[test]
     fn bounded_offset_rays_do_not_self_intersect() {
         let mut s = 0x2545_f491u32;
@@ -166,11 +166,10 @@ mod tests {
                 };
                 // Every seventh one lies in an axis plane, where the plane distance is exact
                 // and a near hit is kept whenever the signs prove the ray heads in.
-                let (a, b, c) = if k % 7 == 3 {
-                    let z = a.z;
-                    (a.with_z(z), b.with_z(z), c.with_z(z))
+                let (b, c) = if k % 7 == 3 {
+                    (b.with_z(a.z), c.with_z(a.z))
                 } else {
-                    (a, b, c)
+                    (b, c)
                 };
                 let tri = TriVerts::new(a, b, c);
                 let ng = tri.normal().normalize();
