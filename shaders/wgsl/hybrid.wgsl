@@ -32,7 +32,10 @@ fn texel_from_hit(ray: Ray, hit: Hit) -> GBufferTexel {
     let fov_y = 2.0 * atan2(camera.eye0.w, 1.0);
     // irradiance::footprint.
     let fp = 2.0 * depth * tan(0.5 * fov_y) / f32(camera.size.y);
-    return GBufferTexel(vec4<f32>(sp.p, 1.0), vec4<f32>(n, fp));
+    // Off the surface past the point's error, toward the side n faces: the gather's origin.
+    let side = select(sp.ng, -sp.ng, dot3(sp.ng, n) < 0.0);
+    let p = offset_ray_origin_bounded(sp.p, sp.p_err, side);
+    return GBufferTexel(vec4<f32>(p, 1.0), vec4<f32>(n, fp));
 }
 
 // One texel per pixel of the batch: the pinhole ray through the pixel centre at shutter open
@@ -97,7 +100,8 @@ fn gather_generate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_w
     let key = rng_key(frame.seed ^ GATHER_SEED_SALT ^ (stream * GATHER_STREAM_MIX), pi, ri);
     let n = normalize_or(point.normal.xyz, vec3<f32>(0.0, 0.0, 1.0));
     let dir = to_world(frame_new(n), strat_direction(ri, rng_get(key, 0u, 0u), rng_get(key, 0u, 1u)));
-    let origin = offset_ray_origin(point.position.xyz, n);
+    // The point already lies just off its surface (texel_from_hit).
+    let origin = point.position.xyz;
     paths[i] = PathState(vec3<f32>(1.0), key, vec3<f32>(0.0), pi, 1u, PATH_ALIVE | PATH_GATHER_FIRST | PATH_GATHER,
         fmax(dot3(dir, n), 0.0) * FRAC_1_PI, 1.0, 0.0, i, ri, pi);
     rays[i] = Ray(origin, 0.0, dir, f_inf());

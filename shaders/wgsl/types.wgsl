@@ -150,7 +150,8 @@ struct SceneInfo {
 
 // ---- hybrid mode (irradiance cache) ----
 
-// candela_core::irradiance::GBufferTexel (32 bytes). position.w: 1 = valid Lambertian hit;
+// candela_core::irradiance::GBufferTexel (32 bytes). position: the hit point just off its surface
+// (texel_from_hit), w: 1 = valid Lambertian hit;
 // normal.w: the pixel footprint.
 struct GBufferTexel {
     position: vec4<f32>,

@@ -4,6 +4,7 @@
 //! with the core's offset never hit their own triangle and find what exact arithmetic finds;
 //! and the rendered images (camera scaled and moved too) agree up to noise.
 
+use candela_core::driver::{RenderMode, RenderSettings};
 use candela_core::geometry::{offset_ray_origin, Ray};
 use candela_core::scene::{Material, PreparedScene};
 use candela_core::Vec3;
@@ -162,20 +163,36 @@ fn hits_and_secondary_rays_match_exact_arithmetic_at_every_scale() {
 /// a few standard errors and the images nearly pixel by pixel (relMSE between them < 2e-3;
 /// paths that rounding sends elsewhere give ~1e-3).
 fn images_agree(configs: &[(f32, Vec3)]) {
-    let settings = fixed_spp(24, 24, 16, 6);
+    images_agree_with(configs, &fixed_spp(24, 24, 16, 6), 2e-3);
+}
+
+/// [`images_agree`] with these settings and relMSE bound; a hybrid render must also place as
+/// many cache records (within 2 %) as the scale-1 one.
+fn images_agree_with(configs: &[(f32, Vec3)], settings: &RenderSettings, max_relmse: f64) {
     for_each_backend(|be| {
-        let (base, _) = be.render(&scene(1.0, Vec3::ZERO), &settings);
+        let (base, base_stats) = be.render(&scene(1.0, Vec3::ZERO), settings);
         let (m0, _, se0) = pixel_stats(&base, 1);
         assert!(m0 > 0.05, "{}: the room is dark ({m0})", be.name());
         for &(s, t) in configs {
-            let (img, stats) = be.render(&scene(s, t), &settings);
+            let (img, stats) = be.render(&scene(s, t), settings);
             assert_eq!(stats.invalid_samples, 0);
             let (m, _, _) = pixel_stats(&img, 1);
             let rel = candela_tests::relmse(&img.pixels, &base.pixels);
             let what = format!("{} scale {s:e} offset {t}", be.name());
-            eprintln!("{what}: mean {m:.4} vs {m0:.4}, relMSE to scale 1: {rel:.2e}");
+            eprintln!(
+                "{what}: mean {m:.4} vs {m0:.4}, relMSE to scale 1: {rel:.2e}, records {} vs {}",
+                stats.cache_points, base_stats.cache_points
+            );
             assert!((m - m0).abs() <= 4.0 * se0, "{what}: mean {m} vs {m0}");
-            assert!(rel < 2e-3, "{what}: relMSE {rel} to the scale-1 image");
+            assert!(
+                rel < max_relmse,
+                "{what}: relMSE {rel} to the scale-1 image"
+            );
+            let (n, n0) = (stats.cache_points as f64, base_stats.cache_points as f64);
+            assert!(
+                (n - n0).abs() <= 0.02 * n0,
+                "{what}: {n} cache records, {n0} at scale 1"
+            );
         }
     });
 }
@@ -198,4 +215,20 @@ fn tiny_scene_at_the_origin_renders_like_the_unit_scene() {
     // past contact points; relMSE 4.6e-3 to the unit scene, mean +1.7 %). The renderer now
     // offsets by each hit point's own error bound, which scales with the triangle.
     images_agree(&[(1e-4, Vec3::ZERO), (1e-6, Vec3::ZERO)]);
+}
+
+#[test]
+fn hybrid_images_agree_across_scales() {
+    // The cache points' gather and probe rays used to start a Wächter–Binder offset off their
+    // surface, 1.5e-5 near the origin: outside a room 2e-6 across (its image came out half as
+    // bright, relMSE 0.19 to the unit room) and 7 % of one 2e-4 across (relMSE 9.6e-4, other
+    // records). They now start past each point's own error bound: 4e-14 and 4e-14.
+    let far = Vec3::new(1e3, -2e3, 1.5e3);
+    let mut settings = fixed_spp(48, 32, 8, 6);
+    settings.mode = RenderMode::Hybrid;
+    images_agree_with(
+        &[(1e-6, Vec3::ZERO), (1e-4, Vec3::ZERO), (1e6, far * 1e6)],
+        &settings,
+        1e-4,
+    );
 }

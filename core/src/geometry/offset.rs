@@ -11,8 +11,10 @@
 //!   self-intersection*, Ray Tracing Gems ch. 6): the point is moved by a number of ULPs
 //!   proportional to each normal component (an integer add on the float's bit pattern), and near
 //!   the origin by a small fixed offset. It needs no error bound, so it serves points that have
-//!   none (cache points from the G-buffer) and the fixed ray sets compared with Embree. Its 256
-//!   ULPs (and 1.5e-5 near the origin) exceed a slab 1e-5 thick, and a scene 1e-4 across.
+//!   none: the fixed ray sets compared with Embree. Its 256 ULPs (and 1.5e-5 near the origin)
+//!   exceed a slab 1e-5 thick, and a scene 1e-4 across, so the renderer no longer uses it (the
+//!   hybrid mode's cache points are moved off their surface the bounded way when the G-buffer
+//!   is made: `integrator::cache_stages::texel_from_hit`).
 //!
 //! Compute `p` from the barycentrics, not from `o + t·d`: it lies much closer to the plane.
 

@@ -4,7 +4,7 @@ use glam::Vec3;
 
 use super::path::{PathState, PATH_ALIVE, PATH_GATHER, PATH_GATHER_FIRST};
 use super::stages::shadow_target;
-use crate::geometry::{offset_ray_origin, Ray};
+use crate::geometry::{offset_ray_origin_bounded, Ray};
 use crate::irradiance::{footprint, CachePoint, GBufferTexel, Stratification};
 use crate::sampling::PathRng;
 use crate::scene::{CameraFrame, MaterialKind, PreparedScene};
@@ -63,8 +63,8 @@ pub fn direct_probe(
         return None;
     }
     let le = scene.materials[scene.tri_material[ls.triangle as usize] as usize].emission();
-    // A cache point has no error bound of its own: its origin moves the Wächter–Binder way.
-    let origin = offset_ray_origin(point.p(), n);
+    // The point already lies just off its surface (texel_from_hit), so it is the origin.
+    let origin = point.p();
     let target = shadow_target(ls.point, ls.point_err, ls.normal, dist);
     let ray = Ray::new(origin, target - origin, 0.0, crate::math::next_down(1.0));
     Some((ray, le * (cos_x * cos_y / (dist2 * ls.pdf_area))))
@@ -85,6 +85,12 @@ pub fn gbuffer_texel(scene: &PreparedScene, cam: &CameraFrame, x: u32, y: u32) -
 }
 
 /// The texel of a camera ray's closest hit (split out so GPU read-backs can reuse it).
+///
+/// Its position is the hit point moved off the surface past its rounding error, toward the
+/// side its normal faces ([`offset_ray_origin_bounded`] along the geometric normal, as the path
+/// tracer spawns rays): a cache point starts its gather and probe rays there. The move is a few
+/// unit roundoffs of the triangle's coordinates, nothing a record's position or the placement
+/// can see, and it scales with the triangle, so a scene 1e-6 across gathers what a unit one does.
 pub fn texel_from_hit(
     scene: &PreparedScene,
     cam: &CameraFrame,
@@ -104,7 +110,9 @@ pub fn texel_from_hit(
     let w_axis = Vec3::new(cam.w0[0], cam.w0[1], cam.w0[2]);
     let depth = (hit.t * d).dot(-w_axis).max(0.0);
     let fov_y = 2.0 * crate::math::atan2(cam.eye0[3], 1.0);
-    GBufferTexel::hit(sp.p, n, footprint(depth, fov_y, cam.size[1]))
+    let side = if sp.ng.dot(n) < 0.0 { -sp.ng } else { sp.ng };
+    let p = offset_ray_origin_bounded(sp.p, sp.p_err, side);
+    GBufferTexel::hit(p, n, footprint(depth, fov_y, cam.size[1]))
 }
 
 /// The path of gather ray `ray_index` of cache point `point_index`: a cosine-weighted ray in
@@ -129,7 +137,8 @@ pub fn generate_gather(
     );
     let n = point.n().normalize_or(Vec3::Z);
     let dir = strat.world_direction(n, ray_index, rng.get(0, 0), rng.get(0, 1));
-    let origin = offset_ray_origin(point.p(), n);
+    // The point already lies just off its surface (texel_from_hit), so it is the origin.
+    let origin = point.p();
     let path = PathState {
         throughput: [1.0; 3],
         rng_key: rng.key(),

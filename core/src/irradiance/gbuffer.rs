@@ -15,8 +15,10 @@ use crate::parallel::{for_each_piece_mut, Join, Serial};
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GBufferTexel {
-    /// xyz: world-space hit point. w: 1 = valid hit on a Lambertian surface (a place for a
-    /// cache record), 0 = miss or non-diffuse surface (no record there).
+    /// xyz: world-space hit point, moved off the surface past its rounding error so that rays
+    /// can start there (`integrator::cache_stages::texel_from_hit`). w: 1 = valid hit on a
+    /// Lambertian surface (a place for a cache record), 0 = miss or non-diffuse surface (no
+    /// record there).
     pub position: [f32; 4],
     /// xyz: unit shading normal, turned toward the camera. w: the pixel footprint, the
     /// world-space size of one pixel at the hit's depth ([`footprint`]; not slant-corrected).

@@ -43,7 +43,7 @@ use candela_core::device::{CallWatcher, Device, TraversalMode, Watched, WatchedC
 use candela_core::driver::{
     self, CacheReport, CacheSettings, Control, Host, Image, PassReport, RenderMode, RenderSettings,
 };
-use candela_core::geometry::{offset_ray_origin, Hit, Ray};
+use candela_core::geometry::{Hit, Ray};
 use candela_core::irradiance::{GBufferTexel, IrradianceCache, LookupKind, RefineParams};
 use candela_core::parallel::Join;
 use candela_core::sampling::rng::{pcg_hash, to_unit_float};
@@ -367,7 +367,8 @@ fn lookup_cost(
             let h2 = pcg_hash(h1);
             let l = cosine_hemisphere(to_unit_float(h1), to_unit_float(h2));
             let d = Frame::new(n).to_world(l);
-            Ray::new(offset_ray_origin(p, n), d, 0.0, f32::INFINITY)
+            // A texel's position already lies just off its surface: rays start there.
+            Ray::new(p, d, 0.0, f32::INFINITY)
         })
         .collect();
     let n = queries.len();
