@@ -234,32 +234,3 @@ fn offset_ray_origin_bounded(p: vec3<f32>, err: f32, n: vec3<f32>) -> vec3<f32> 
 // geometry::triangle's range-test slack: 1 ± 4ε (ε = 2^-23).
 const RANGE_HI: f32 = 1.0000004768371582;
 const RANGE_LO: f32 = 0.9999995231628418;
-
-const OFFSET_ORIGIN: f32 = 0.03125;
-const OFFSET_FLOAT_SCALE: f32 = 1.52587890625e-5;
-const OFFSET_INT_SCALE: f32 = 256.0;
-
-// geometry::offset::offset_ray_origin (Wächter & Binder 2019).
-fn offset_ray_origin(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    var out: vec3<f32>;
-    for (var i = 0u; i < 3u; i++) {
-        let ni = OFFSET_INT_SCALE * n[i];
-        // Rust's saturating `as i32` (|n| <= 1 keeps it in range; NaN maps to 0).
-        var k = 0i;
-        if !is_nan_f(ni) {
-            k = i32(clamp(ni, -2147483520.0, 2147483520.0));
-        }
-        let bits = bitcast<i32>(bitcast<u32>(p[i]));
-        let step = select(k, -k, p[i] < 0.0);
-        let stepped = bitcast<f32>(bitcast<u32>(bits + step));
-        let a = abs_f(p[i]);
-        if !is_finite_f(p[i]) {
-            out[i] = p[i];
-        } else if a < OFFSET_ORIGIN {
-            out[i] = p[i] + OFFSET_FLOAT_SCALE * n[i];
-        } else {
-            out[i] = stepped;
-        }
-    }
-    return out;
-}

@@ -150,9 +150,8 @@ struct SceneInfo {
 
 // ---- hybrid mode (irradiance cache) ----
 
-// candela_core::irradiance::GBufferTexel (32 bytes). position: the hit point just off its surface
-// (texel_from_hit), w: 1 = valid Lambertian hit;
-// normal.w: the pixel footprint.
+// candela_core::irradiance::GBufferTexel (32 bytes). position.xyz: the hit point just off its
+// surface (texel_from_hit); position.w: 1 = valid Lambertian hit; normal.w: the pixel footprint.
 struct GBufferTexel {
     position: vec4<f32>,
     normal: vec4<f32>,
