@@ -2,7 +2,8 @@
 //! room, an icosphere and a box) scaled by 1e-4, 1 and 1e6, and translated 1000 scene sizes
 //! away. Hits agree with the f64 brute force on the same f32 geometry; secondary rays spawned
 //! with the core's offset never hit their own triangle and find what exact arithmetic finds;
-//! and the rendered images (camera scaled and moved too) agree up to noise.
+//! and the rendered images (camera scaled and moved too) agree up to noise, in pt mode and in
+//! hybrid mode, whose cache must place the same records at every scale (down to 1e-6).
 
 use candela_core::driver::{RenderMode, RenderSettings};
 use candela_core::geometry::{offset_ray_origin, Ray};
