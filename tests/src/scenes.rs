@@ -101,3 +101,53 @@ pub fn fixed_spp(width: u32, height: u32, spp: u32, seed: u32) -> RenderSettings
         ..RenderSettings::default()
     }
 }
+
+/// A closed room 2 units across (walls of material `wall`) with a red Lambert sphere, lit by a
+/// downward-facing ceiling quad of radiance `emission`; the camera stands near the front wall
+/// and looks at `look_at` with a vertical field of view of `vfov_deg`.
+pub fn lit_room(wall: Material, emission: f32, look_at: Vec3, vfov_deg: f32) -> PreparedScene {
+    let mut b = SceneBuilder::new();
+    let wall = b.material(wall);
+    let red = b.material(Material::lambert(Vec3::new(0.7, 0.2, 0.2)));
+    let light = b.material(Material::lambert(Vec3::ZERO).with_emission(Vec3::splat(emission)));
+    b.mesh(
+        &Mesh::cube(Vec3::splat(-1.0), Vec3::splat(1.0)).flipped(),
+        wall,
+    );
+    b.mesh(
+        &Mesh::icosphere(2).transformed(0.4, Vec3::new(0.3, -0.6, 0.1)),
+        red,
+    );
+    let l = |x: f32, z: f32| Vec3::new(x, 0.999, z);
+    // Counter-clockwise seen from below: the light faces down into the room.
+    b.quad(
+        l(-0.3, -0.3),
+        l(0.3, -0.3),
+        l(0.3, 0.3),
+        l(-0.3, 0.3),
+        light,
+    );
+    b.camera(Vec3::new(0.1, 0.2, 0.95), look_at, Vec3::Y, vfov_deg);
+    b.prepare()
+}
+
+/// The furnace: an inward-facing icosphere of Lambert albedo `rho` emitting `le` (facing in),
+/// seen from near its centre, and the radiance `L_e·(1 − ρ^D)/(1 − ρ)` it has everywhere for
+/// maximum depth `max_depth` (`L_e·D` for ρ = 1).
+pub fn furnace(rho: f32, le: f32, max_depth: u32) -> (PreparedScene, f64) {
+    let mut b = SceneBuilder::new();
+    let m = b.material(Material::lambert(Vec3::splat(rho)).with_emission(Vec3::splat(le)));
+    b.mesh(&Mesh::icosphere(2).flipped(), m);
+    b.camera(
+        Vec3::new(0.05, -0.1, 0.02),
+        Vec3::new(0.7, 0.2, -0.3),
+        Vec3::Y,
+        70.0,
+    );
+    let want = if rho == 1.0 {
+        le as f64 * max_depth as f64
+    } else {
+        le as f64 * (1.0 - (rho as f64).powi(max_depth as i32)) / (1.0 - rho as f64)
+    };
+    (b.prepare(), want)
+}

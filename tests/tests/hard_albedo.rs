@@ -15,7 +15,7 @@ use candela_core::scene::Material;
 use candela_core::Vec3;
 use candela_tests::harness::{all_finite, for_each_backend, pixel_stats};
 use candela_tests::meshes::Mesh;
-use candela_tests::scenes::{fixed_spp, SceneBuilder};
+use candela_tests::scenes::{self, fixed_spp, SceneBuilder};
 
 #[test]
 fn albedo_zero_shows_exactly_the_visible_emission() {
@@ -64,23 +64,9 @@ fn albedo_zero_shows_exactly_the_visible_emission() {
     });
 }
 
-/// The furnace: an inward-facing emitting icosphere of albedo `rho`, camera at the centre.
+/// Renders the furnace of [`scenes::furnace`] and checks it against its analytic radiance.
 fn furnace(rho: f32, le: f32, max_depth: u32, size: u32, spp: u32) {
-    let mut b = SceneBuilder::new();
-    let m = b.material(Material::lambert(Vec3::splat(rho)).with_emission(Vec3::splat(le)));
-    b.mesh(&Mesh::icosphere(2).flipped(), m);
-    b.camera(
-        Vec3::new(0.05, -0.1, 0.02),
-        Vec3::new(0.7, 0.2, -0.3),
-        Vec3::Y,
-        70.0,
-    );
-    let scene = b.prepare();
-    let want = if rho == 1.0 {
-        le as f64 * max_depth as f64
-    } else {
-        le as f64 * (1.0 - (rho as f64).powi(max_depth as i32)) / (1.0 - rho as f64)
-    };
+    let (scene, want) = scenes::furnace(rho, le, max_depth);
     for_each_backend(|be| {
         let settings = candela_core::driver::RenderSettings {
             max_depth,

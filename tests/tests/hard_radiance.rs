@@ -8,39 +8,16 @@ use candela_core::driver::RenderMode;
 use candela_core::scene::{Material, PreparedScene};
 use candela_core::Vec3;
 use candela_tests::harness::for_each_backend;
-use candela_tests::meshes::Mesh;
-use candela_tests::scenes::{fixed_spp, SceneBuilder};
+use candela_tests::scenes::{fixed_spp, lit_room};
 
-/// A closed room with a sphere, lit by a ceiling quad of radiance `le`.
+/// The lit room of [`lit_room`], its ceiling light of radiance `le`.
 fn room(le: f32) -> PreparedScene {
-    let mut b = SceneBuilder::new();
-    let wall = b.material(Material::lambert(Vec3::splat(0.6)));
-    let red = b.material(Material::lambert(Vec3::new(0.7, 0.2, 0.2)));
-    let light = b.material(Material::lambert(Vec3::ZERO).with_emission(Vec3::splat(le)));
-    b.mesh(
-        &Mesh::cube(Vec3::splat(-1.0), Vec3::splat(1.0)).flipped(),
-        wall,
-    );
-    b.mesh(
-        &Mesh::icosphere(2).transformed(0.4, Vec3::new(0.3, -0.6, 0.1)),
-        red,
-    );
-    let l = |x: f32, z: f32| Vec3::new(x, 0.999, z);
-    // Counter-clockwise seen from below: the light faces down into the room.
-    b.quad(
-        l(-0.3, -0.3),
-        l(0.3, -0.3),
-        l(0.3, 0.3),
-        l(-0.3, 0.3),
-        light,
-    );
-    b.camera(
-        Vec3::new(0.1, 0.2, 0.95),
+    lit_room(
+        Material::lambert(Vec3::splat(0.6)),
+        le,
         Vec3::new(0.0, -0.4, -1.0),
-        Vec3::Y,
         70.0,
-    );
-    b.prepare()
+    )
 }
 
 #[test]

@@ -8,7 +8,7 @@ use candela_core::scene::{Material, PreparedScene};
 use candela_core::Vec3;
 use candela_tests::harness::{all_finite, for_each_backend};
 use candela_tests::meshes::Mesh;
-use candela_tests::scenes::{fixed_spp, SceneBuilder};
+use candela_tests::scenes::{fixed_spp, lit_room, SceneBuilder};
 
 fn settings(mode: RenderMode, width: u32, height: u32) -> RenderSettings {
     RenderSettings {
@@ -17,40 +17,15 @@ fn settings(mode: RenderMode, width: u32, height: u32) -> RenderSettings {
     }
 }
 
-/// A closed room lit by a ceiling quad, with a red sphere; walls Lambertian or mirrors.
+/// The lit room of [`lit_room`], walls Lambertian or mirrors, looking at a corner away from the
+/// sphere: with mirror walls no first hit is Lambertian.
 fn room(mirror_walls: bool) -> PreparedScene {
-    let mut b = SceneBuilder::new();
-    let wall = b.material(if mirror_walls {
+    let wall = if mirror_walls {
         Material::mirror(Vec3::splat(0.9))
     } else {
         Material::lambert(Vec3::splat(0.6))
-    });
-    let red = b.material(Material::lambert(Vec3::new(0.7, 0.2, 0.2)));
-    let light = b.material(Material::lambert(Vec3::ZERO).with_emission(Vec3::splat(8.0)));
-    b.mesh(
-        &Mesh::cube(Vec3::splat(-1.0), Vec3::splat(1.0)).flipped(),
-        wall,
-    );
-    b.mesh(
-        &Mesh::icosphere(2).transformed(0.4, Vec3::new(0.3, -0.6, 0.1)),
-        red,
-    );
-    let l = |x: f32, z: f32| Vec3::new(x, 0.999, z);
-    b.quad(
-        l(-0.3, -0.3),
-        l(0.3, -0.3),
-        l(0.3, 0.3),
-        l(-0.3, 0.3),
-        light,
-    );
-    // Looking at a corner, away from the sphere: with mirror walls no first hit is Lambertian.
-    b.camera(
-        Vec3::new(0.1, 0.2, 0.95),
-        Vec3::new(-0.9, 0.5, -1.0),
-        Vec3::Y,
-        30.0,
-    );
-    b.prepare()
+    };
+    lit_room(wall, 8.0, Vec3::new(-0.9, 0.5, -1.0), 30.0)
 }
 
 #[test]

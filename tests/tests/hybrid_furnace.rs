@@ -16,31 +16,14 @@
 //! to +0.59 %), +5.5 % without coverage passes, where half the lookups miss.
 
 use candela_core::driver::{RenderMode, RenderSettings};
-use candela_core::scene::Material;
-use candela_core::Vec3;
 use candela_tests::harness::{all_finite, for_each_backend, pixel_stats};
-use candela_tests::meshes::Mesh;
-use candela_tests::scenes::{fixed_spp, SceneBuilder};
+use candela_tests::scenes::{self, fixed_spp};
 
 /// Renders the furnace in hybrid mode and checks each channel's mean against the analytic
 /// radiance to `tol` (relative): the pixels share cache records, so their spread understates
 /// the mean's error and a fixed tolerance stands in for a multiple of it.
 fn furnace(rho: f32, le: f32, max_depth: u32, tol: f64) {
-    let mut b = SceneBuilder::new();
-    let m = b.material(Material::lambert(Vec3::splat(rho)).with_emission(Vec3::splat(le)));
-    b.mesh(&Mesh::icosphere(2).flipped(), m);
-    b.camera(
-        Vec3::new(0.05, -0.1, 0.02),
-        Vec3::new(0.7, 0.2, -0.3),
-        Vec3::Y,
-        70.0,
-    );
-    let scene = b.prepare();
-    let want = if rho == 1.0 {
-        le as f64 * max_depth as f64
-    } else {
-        le as f64 * (1.0 - (rho as f64).powi(max_depth as i32)) / (1.0 - rho as f64)
-    };
+    let (scene, want) = scenes::furnace(rho, le, max_depth);
     let settings = RenderSettings {
         max_depth,
         mode: RenderMode::Hybrid,
