@@ -820,7 +820,8 @@ impl WgpuDevice {
             grid_info: grid.header.info,
             kappa: p.kappa,
             w_min: p.w_min,
-            front_delta: p.front_delta,
+            plane_slope: p.plane_slope,
+            plane_floor: p.plane_floor,
             normal_scale: p.normal_scale,
             // Exactly the expression of `irradiance::weight`.
             cos_lim: 1.0 - 1.0 / (p.kappa * p.normal_scale * p.kappa * p.normal_scale),
@@ -829,7 +830,6 @@ impl WgpuDevice {
             refs_base: (grid.cells.len() * 2) as u32,
             record_count: n as u32,
             bucket_count: grid.cells.len() as u32,
-            _pad0: 0,
             _pad1: 0,
         };
         let gpu = &self.gpu;

@@ -90,8 +90,8 @@ pub struct CacheInfo {
     pub kappa: f32,
     /// Smallest `Σw` of a hit.
     pub w_min: f32,
-    /// δ of the "in front" test.
-    pub front_delta: f32,
+    /// `s` of the plane test (`InterpParams::plane_slope`).
+    pub plane_slope: f32,
     /// `1/sqrt(1 − cos θ_max)`.
     pub normal_scale: f32,
     /// The weight's normal pre-test bound `1 − 1/(κ·s·κ·s)` (`s` = `normal_scale`), computed on
@@ -107,8 +107,8 @@ pub struct CacheInfo {
     pub record_count: u32,
     /// Buckets of the grid.
     pub bucket_count: u32,
-    /// Padding to 16 bytes.
-    pub _pad0: u32,
+    /// `ε` of the plane test (`InterpParams::plane_floor`).
+    pub plane_floor: f32,
     /// Padding to 16 bytes.
     pub _pad1: u32,
 }

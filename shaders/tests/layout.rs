@@ -83,7 +83,7 @@ fn wgsl_records_match_rust() {
                 grid_info,
                 kappa,
                 w_min,
-                front_delta,
+                plane_slope,
                 normal_scale,
                 cos_lim,
                 max_records,
@@ -91,7 +91,7 @@ fn wgsl_records_match_rust() {
                 refs_base,
                 record_count,
                 bucket_count,
-                _pad0,
+                plane_floor,
                 _pad1
             ]
         );

@@ -21,7 +21,7 @@ var<private> sel_len: u32;
 var<private> sel_cap: u32;
 
 // interpolate::weight: the Tabellion–Lamorlette weight of `rec` at (x, n), 0 = unused, with the
-// square-root-free pre-tests and Ward's "in front" rejection.
+// square-root-free pre-tests and the plane test (a two-sided "in front" rejection).
 fn cache_weight(rec: CacheRecord, x: vec3<f32>, n: vec3<f32>) -> f32 {
     let r = rec.position.w;
     if !(r > 0.0) {
@@ -34,11 +34,19 @@ fn cache_weight(rec: CacheRecord, x: vec3<f32>, n: vec3<f32>) -> f32 {
     if dot3(d, d) > reach * reach * 1.0001 || dot3(n, ni) < cache_info.cos_lim - 1e-4 {
         return 0.0;
     }
-    if 0.5 * dot3(d, n + ni) < -cache_info.front_delta * r {
+    let dist = length3(d);
+    // sqrt(1 - n.n_i) = sqrt(2)·sin(theta_i/2): the normal term's and the plane test's angle.
+    let turn = sqrt(fmax(1.0 - dot3(n, ni), 0.0));
+    let off_plane = abs(0.5 * dot3(d, n + ni));
+    // interpolate::PLANE_ROUNDING = 2^-18 of the largest coordinate of the two points.
+    let ax = abs(x);
+    let ap = abs(rec.position.xyz);
+    let rounding = 3.8146973e-6 * fmax(fmax(fmax(ax.x, ax.y), ax.z), fmax(fmax(ap.x, ap.y), ap.z));
+    if off_plane > dist * (cache_info.plane_slope + turn * 0.70710677) + cache_info.plane_floor * r + rounding {
         return 0.0;
     }
-    let e_pos = length3(d) * 2.0 / r;
-    let e_nrm = sqrt(fmax(1.0 - dot3(n, ni), 0.0)) * cache_info.normal_scale;
+    let e_pos = dist * 2.0 / r;
+    let e_nrm = turn * cache_info.normal_scale;
     return fmax(1.0 - kappa * fmax(e_pos, e_nrm), 0.0);
 }
 

@@ -184,7 +184,7 @@ struct CacheInfo {
     grid_info: vec4<u32>,
     kappa: f32,
     w_min: f32,
-    front_delta: f32,
+    plane_slope: f32,
     normal_scale: f32,
     cos_lim: f32,
     max_records: u32,
@@ -193,7 +193,7 @@ struct CacheInfo {
     refs_base: u32,
     record_count: u32,
     bucket_count: u32,
-    _pad0: u32,
+    plane_floor: f32,
     _pad1: u32,
 }
 

@@ -10,8 +10,8 @@
 use candela_core::device::Device;
 use candela_core::driver::{build_cache, frame_params, RenderMode, RenderSettings};
 use candela_core::irradiance::{
-    place_points, relative_standard_error, CachePoint, GBufferTexel, GatherSample, PlacementParams,
-    RefineParams, RoundMerge, Stratification,
+    place_points, relative_standard_error, CachePoint, CacheRecord, GBufferTexel, GatherSample,
+    PlacementParams, RefineParams, RoundMerge, Stratification,
 };
 use candela_core::scene::lights::luminance;
 use candela_core::scene::PreparedScene;
@@ -236,8 +236,9 @@ fn cache_phase_host_threads_change_nothing() {
 }
 
 /// Coverage passes (`CacheSettings::coverage_passes`, `--coverage-passes`): each pass keeps the
-/// records before it unchanged and adds records, and leaves fewer G-buffer texels uncovered
-/// (`Σw < w_min`); with none, the cache is the first pass's alone.
+/// records before it (their radii at most shrunk, by neighbour clamping with the new ones) and
+/// adds records, and leaves fewer G-buffer texels uncovered (`Σw < w_min`); with none, the cache
+/// is the first pass's alone.
 #[test]
 fn coverage_passes_add_records_where_pixels_are_uncovered() {
     let scene = scene();
@@ -272,11 +273,14 @@ fn coverage_passes_add_records_where_pixels_are_uncovered() {
         let (prev, rp, up) = &runs[k - 1];
         let (cur, rc, uc) = &runs[k];
         assert!(rc.points >= rp.points && rc.coverage_points >= rp.coverage_points);
-        assert_eq!(
-            &cur.records[..prev.records.len()],
-            &prev.records[..],
-            "pass {k}"
-        );
+        for (i, (a, b)) in cur.records.iter().zip(&prev.records).enumerate() {
+            let unclamped = |r: &CacheRecord| CacheRecord {
+                position: [r.position[0], r.position[1], r.position[2], 0.0],
+                ..*r
+            };
+            assert_eq!(unclamped(a), unclamped(b), "pass {k}, record {i}");
+            assert!(a.radius() <= b.radius(), "pass {k}, record {i} grew");
+        }
         assert!(uc <= up, "pass {k}: {uc} uncovered texels, {up} before");
     }
     assert!(runs[1].1.coverage_points > 0 && runs[1].2 < *u0);

@@ -1,7 +1,7 @@
 //! The hybrid mode's cache phase (PAPER §5.2, ALGORITHMS §9): G-buffer → edge map and quadtree
 //! placement → merged gather (round 0, then more rounds where a gather's own error estimate asks
 //! for them, merged where they are traced) → records → neighbour clamping → lookup structures →
-//! coverage passes → upload.
+//! coverage passes (their records clamped with the others) → upload.
 
 use alloc::vec;
 use alloc::vec::Vec;
@@ -310,7 +310,7 @@ pub fn build_cache_timed<D: Device, H: Host + ?Sized>(
         }
         let more = gather_records(device, host, &extra, &job, &mut next_stream, &mut report)?;
         let t0 = host.now();
-        cache.extend_with(&more, host.join());
+        cache.extend_clamped_with(&more, host.join());
         report.records_s += host.now() - t0;
         report.coverage_points += extra.len();
     }

@@ -6,6 +6,7 @@ use alloc::vec::Vec;
 
 use glam::Vec3;
 
+use super::clamp::clamp_neighbours_with;
 use super::gbuffer::{EdgeMap, GBufferTexel, EDGE_NONE};
 use super::hash_grid::HashGrid;
 use super::interpolate::{BruteForce, CacheLookup, InterpParams};
@@ -104,6 +105,21 @@ impl IrradianceCache {
     /// `join`.
     pub fn extend_with(&mut self, more: &[CacheRecord], join: &dyn Join) {
         self.records.extend_from_slice(more);
+        self.rebuild(join);
+    }
+
+    /// Appends `more` and applies neighbour clamping ([`clamp_neighbours_with`]) to all the
+    /// records, old and new, before rebuilding the structures: a coverage record that saw nearby
+    /// geometry (one in a thin gap) bounds the records around it as a first-pass record does, and
+    /// is bounded by them.
+    pub fn extend_clamped_with(&mut self, more: &[CacheRecord], join: &dyn Join) {
+        self.records.extend_from_slice(more);
+        clamp_neighbours_with(&mut self.records, join);
+        self.rebuild(join);
+    }
+
+    /// Rebuilds the lookup structures over `records` (both, or the grid alone as built).
+    fn rebuild(&mut self, join: &dyn Join) {
         if self.octree_built {
             (self.octree, self.grid) = build_structures(&self.records, self.params.kappa, join);
         } else {
@@ -187,8 +203,9 @@ fn build_structures(records: &[CacheRecord], kappa: f32, join: &dyn Join) -> (Oc
 /// The coverage pass: finds the pixels of the G-buffer where `Σw < w_min` and returns new points
 /// there, at most one per `coverage_block_px²` block: the uncovered pixel nearest the block
 /// centre (ties: row-major order), preferring pixels away from discontinuities (a thin feature
-/// made only of flagged pixels still gets one). Gather the points, build their records, clamp,
-/// [`IrradianceCache::extend`], and repeat at most twice (ALGORITHMS §9). Deterministic.
+/// made only of flagged pixels still gets one). Gather the points, build their records, add them
+/// with [`IrradianceCache::extend_clamped_with`] (which clamps old and new records together), and
+/// repeat at most twice (ALGORITHMS §9). Deterministic.
 ///
 /// Each block tries its unflagged pixels in that order, then its flagged ones, and stops at the
 /// first uncovered one, so a pixel is tested at most once and a block that gets a point usually

@@ -298,7 +298,7 @@ mod tests {
             };
             let mut hits = 0;
             for q in 0..4000 {
-                let x = Vec3::new(r() * 4.2 - 0.1, r() * 4.2 - 0.1, r() * 0.2);
+                let x = Vec3::new(r() * 4.2 - 0.1, r() * 4.2 - 0.1, r() * 0.002);
                 let x = match q % 3 {
                     0 => x,
                     1 => Vec3::new(x.z, x.x, x.y),

@@ -3,18 +3,39 @@
 //!
 //! `E(x, n) = Σ w_i · max(0, E_i + (n_i × n)·∇_r E_i + (x − p_i)·∇_t E_i) / Σ w_i`, used only if
 //! `Σ w_i ≥ w_min`, with the bounded weight of Tabellion & Lamorlette 2004:
-//! `w_i = 1 − κ · max(|x − p_i| / (R_i/2), sqrt(1 − n·n_i) / sqrt(1 − cos 10°))`, plus Ward's
-//! "in front" rejection `(x − p_i)·(n + n_i)/2 < −δ·R_i`.
+//! `w_i = 1 − κ · max(|x − p_i| / (R_i/2), sqrt(1 − n·n_i) / sqrt(1 − cos 10°))`, and a
+//! two-sided form of Ward's "in front" rejection, the *plane test*: a record is not used when it
+//! lies off the surface through `x`,
+//! `|(x − p_i)·(n + n_i)/2| > |x − p_i|·(s + sin(θ_i/2)) + ε·R_i + ρ` (`θ_i` the angle between `n`
+//! and `n_i`, [`InterpParams::plane_slope`] `s`, [`InterpParams::plane_floor`] `ε`, and the
+//! rounding allowance `ρ` = [`PLANE_ROUNDING`] × the largest coordinate of `x` and `p_i`).
+//!
+//! On a smooth surface the chord `x − p_i` is nearly perpendicular to the mean normal (exactly, on
+//! a sphere), so the test binds only where two records with nearly the same normal sit on
+//! different layers: a ceiling and an emitter 1 cm below it, whose records cover the gap between
+//! them with the open room's light unless rejected (cornell-teapot, BENCHMARKS §6 session 13).
+//! Ward's one-sided `(x − p_i)·(n + n_i)/2 < −0.05·R_i` lets that gap through wherever the layers
+//! are closer than `0.05·R_i`, and a record *behind* `x` (the gap's, seen from the emitter) through
+//! always. The allowance `sin(θ_i/2)` is the chord's elevation on a sphere whose normals turn by
+//! `θ_i`: a surface that curves or has noisy normals (a scanned mesh) keeps its records.
 //!
 //! A lookup structure only decides *which* records it offers to a [`Selection`]; the selection
 //! keeps the `max_records` best (largest weight, ties to the lower index) and sums them in index
 //! order, so every structure returns the brute-force value exactly.
+
+use core::f32::consts::FRAC_1_SQRT_2;
 
 use glam::Vec3;
 
 use super::record::CacheRecord;
 use super::SQRT_ONE_MINUS_COS_10;
 use crate::math;
+
+/// The plane test's allowance for rounding, relative to the largest coordinate of the two points
+/// (`2⁻¹⁸ = 32·f32::EPSILON`): hit points and cache points carry absolute errors of a few units in
+/// the last place of their coordinates, which far from the origin (a room 2e6 across, 1e9 away)
+/// exceed `plane_floor·R_i`.
+pub const PLANE_ROUNDING: f32 = 32.0 * f32::EPSILON;
 
 /// The most records one lookup can use (the size of a [`Selection`]).
 pub const MAX_RECORDS_CAP: usize = 64;
@@ -32,8 +53,13 @@ pub struct InterpParams {
     pub max_records: u32,
     /// Extrapolate with the gradients. Default on.
     pub use_gradients: bool,
-    /// δ of the "in front" test, relative to `R_i`. Default 0.05.
-    pub front_delta: f32,
+    /// `s` of the plane test: how far (as a slope, beyond what the normals' turn explains) a
+    /// record may lie off the surface through the lookup point. Default 0.05 (Ward's δ, but
+    /// relative to the distance instead of `R_i`, and on both sides).
+    pub plane_slope: f32,
+    /// `ε` of the plane test, relative to `R_i`: the offset always tolerated, so that rounding
+    /// cannot reject a record at the lookup point itself. Default 1e-3.
+    pub plane_floor: f32,
     /// `1/sqrt(1 − cos θ_max)`: the normal term reaches 1 at `θ_max`. Default θ_max = 10°.
     pub normal_scale: f32,
 }
@@ -45,7 +71,8 @@ impl Default for InterpParams {
             w_min: 0.2,
             max_records: 32,
             use_gradients: true,
-            front_delta: 0.05,
+            plane_slope: 0.05,
+            plane_floor: 1e-3,
             normal_scale: 1.0 / SQRT_ONE_MINUS_COS_10,
         }
     }
@@ -73,8 +100,8 @@ impl InterpParams {
     }
 }
 
-/// The Tabellion–Lamorlette weight of `rec` at `(x, n)` (0 = unused), with the "in front"
-/// rejection.
+/// The Tabellion–Lamorlette weight of `rec` at `(x, n)` (0 = unused), with the plane test (the
+/// module's formula).
 #[inline]
 pub fn weight(rec: &CacheRecord, x: Vec3, n: Vec3, p: &InterpParams) -> f32 {
     let r = rec.radius();
@@ -90,11 +117,16 @@ pub fn weight(rec: &CacheRecord, x: Vec3, n: Vec3, p: &InterpParams) -> f32 {
     if d.length_squared() > reach * reach * 1.0001 || n.dot(ni) < cos_lim - 1e-4 {
         return 0.0;
     }
-    if 0.5 * d.dot(n + ni) < -p.front_delta * r {
+    let dist = d.length();
+    // sqrt(1 − n·n_i) = √2·sin(θ_i/2): the normal term's and the plane test's angle.
+    let turn = math::sqrt((1.0 - n.dot(ni)).max(0.0));
+    let off_plane = (0.5 * d.dot(n + ni)).abs();
+    let rounding = PLANE_ROUNDING * x.abs().max_element().max(rec.p().abs().max_element());
+    if off_plane > dist * (p.plane_slope + turn * FRAC_1_SQRT_2) + p.plane_floor * r + rounding {
         return 0.0;
     }
-    let e_pos = d.length() * 2.0 / r;
-    let e_nrm = math::sqrt((1.0 - n.dot(ni)).max(0.0)) * p.normal_scale;
+    let e_pos = dist * 2.0 / r;
+    let e_nrm = turn * p.normal_scale;
     (1.0 - p.kappa * e_pos.max(e_nrm)).max(0.0)
 }
 
@@ -521,11 +553,66 @@ mod tests {
         assert!(weight(&r, Vec3::ZERO, n10, &p) > 0.0);
         let n11 = Vec3::new(math::sin(0.19), 0.0, math::cos(0.19));
         assert_eq!(weight(&r, Vec3::ZERO, n11, &p), 0.0);
-        // In front: x below the record's tangent plane by more than δR = 0.1.
+        // Off the plane through x, on either side: |h| > s·|d| + ε·R.
         assert_eq!(weight(&r, Vec3::new(0.0, 0.0, -0.15), Vec3::Z, &p), 0.0);
-        assert!(weight(&r, Vec3::new(0.0, 0.0, 0.15), Vec3::Z, &p) > 0.0);
+        assert_eq!(weight(&r, Vec3::new(0.0, 0.0, 0.15), Vec3::Z, &p), 0.0);
+        // A parallel layer 0.1 away, seen from 0.5: 0.1 > 0.05·0.5 + 0.001·2.
+        assert_eq!(weight(&r, Vec3::new(0.5, 0.0, 0.1), Vec3::Z, &p), 0.0);
+        assert_eq!(weight(&r, Vec3::new(0.5, 0.0, -0.1), Vec3::Z, &p), 0.0);
+        // 0.02 away is within the slope: used, with the weight of its distance.
+        let near = weight(&r, Vec3::new(0.5, 0.0, 0.02), Vec3::Z, &p);
+        assert!((near - (1.0 - Vec3::new(0.5, 0.0, 0.02).length())).abs() < 1e-6);
+        // The floor: at the record itself, an offset below ε·R = 0.002 is rounding.
+        assert!(weight(&r, Vec3::new(0.0, 0.0, 0.0015), Vec3::Z, &p) > 0.0);
+        assert_eq!(weight(&r, Vec3::new(0.0, 0.0, 0.0025), Vec3::Z, &p), 0.0);
         let k2 = InterpParams { kappa: 2.0, ..p };
         assert_eq!(weight(&r, Vec3::new(0.6, 0.0, 0.0), Vec3::Z, &k2), 0.0);
+    }
+
+    /// The plane test binds only off the surface: a record on a smooth surface within the normal
+    /// tolerance (an ellipsoid of axes 1, 2 and 4, random nearby pairs) gets exactly the weight
+    /// it gets without the test, and never one on a layer above or below the surface.
+    #[test]
+    fn irradiance_plane_test_keeps_smooth_surfaces_only() {
+        let axes = Vec3::new(1.0, 2.0, 4.0);
+        let on = |u: f32, v: f32| {
+            let p = Vec3::new(
+                math::cos(u) * math::cos(v),
+                math::sin(u) * math::cos(v),
+                math::sin(v),
+            ) * axes;
+            (p, (p / (axes * axes)).normalize())
+        };
+        let p = InterpParams::default();
+        let no_test = InterpParams {
+            plane_slope: f32::INFINITY,
+            ..p
+        };
+        let mut s = 11u32;
+        let mut pairs = 0;
+        for _ in 0..20000 {
+            let (u, v) = (
+                rnd(&mut s) * core::f32::consts::TAU,
+                rnd(&mut s) * 2.8 - 1.4,
+            );
+            let (du, dv) = ((rnd(&mut s) - 0.5) * 0.3, (rnd(&mut s) - 0.5) * 0.3);
+            let (pi, ni) = on(u, v);
+            let (x, n) = on(u + du, v + dv);
+            let dist = (x - pi).length();
+            // x at 3/4 of the record's influence radius R/2.
+            let rec = CacheRecord::constant(pi, ni, Vec3::ONE, dist * 8.0 / 3.0);
+            let w = weight(&rec, x, n, &no_test);
+            if w == 0.0 {
+                continue; // beyond the normal tolerance
+            }
+            pairs += 1;
+            assert_eq!(weight(&rec, x, n, &p), w, "{pi} {ni} / {x} {n}");
+            // A layer above or below, 20 % of the distance away (more than s + sin 5°): never.
+            for side in [-0.2, 0.2] {
+                assert_eq!(weight(&rec, x + n * (side * dist), n, &p), 0.0);
+            }
+        }
+        assert!(pairs > 5000, "{pairs}");
     }
 
     /// Records on the plane z = 0 carrying the exact linear field `E(x) = a + G·x`: the

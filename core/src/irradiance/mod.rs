@@ -60,6 +60,7 @@ pub use gbuffer::{
 pub use hash_grid::{HashGrid, HashGridHeader, HashGridParams, REF_LEVEL_SHIFT};
 pub use interpolate::{
     contribution, weight, BruteForce, CacheLookup, InterpParams, Selection, MAX_RECORDS_CAP,
+    PLANE_ROUNDING,
 };
 pub use octree::{Octree, OctreeNode, OCTREE_MAX_DEPTH};
 pub use placement::{

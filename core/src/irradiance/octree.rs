@@ -307,7 +307,7 @@ mod tests {
         };
         let mut hits = 0;
         for q in 0..4000 {
-            let x = Vec3::new(r() * 4.2 - 0.1, r() * 4.2 - 0.1, r() * 0.2);
+            let x = Vec3::new(r() * 4.2 - 0.1, r() * 4.2 - 0.1, r() * 0.002);
             let x = match q % 3 {
                 0 => x,
                 1 => Vec3::new(x.z, x.x, x.y),
@@ -326,7 +326,7 @@ mod tests {
                 o.interpolate(&recs, x, n, &p4)
             );
         }
-        assert!(hits > 3000);
+        assert!(hits > 3000, "{hits}");
         // Each record appears at most once on any path.
         let mut seen = vec![0u32; recs.len()];
         for q in 0..200u32 {

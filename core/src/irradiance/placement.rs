@@ -114,7 +114,9 @@ pub struct PlacementParams {
     /// Crease threshold between 4-neighbour pixels, degrees. Default 15.
     pub crease_deg: f32,
     /// Silhouette threshold: the step between neighbours must leave both tangent planes by more
-    /// than this many footprints. Default 2.
+    /// than this many footprints. Default 1: a continuous surface leaves them by a small fraction
+    /// of a footprint, and at 2 the 1.4-footprint step from cornell-teapot's emitter to the
+    /// ceiling 1 cm above it (512×384) went unseen, so the thin gap between them got no records.
     pub depth_tol: f32,
     /// Expected number of jittered extra points per minimum-size node that still holds a
     /// discontinuity. Default 0.5.
@@ -135,7 +137,7 @@ impl Default for PlacementParams {
             expected_radius_px: 24.0,
             normal_deg: 15.0,
             crease_deg: 15.0,
-            depth_tol: 2.0,
+            depth_tol: 1.0,
             extra_per_leaf: 0.5,
             extra_margin_px: 4,
             coverage_block_px: 4,
