@@ -4,12 +4,12 @@
 //! the open ceiling's 5 mm away, and it falls over the last 2 cm before the gap (its rim).
 //!
 //! The cache used to fill that row from the records of the open ceiling and of the emitter's
-//! underside (the old one-sided "in front" test let a layer 1 cm away through, the 1.4-footprint
-//! step went unseen by the placement, and coverage records were not clamped): the cached
-//! irradiance there was up to 16× too bright (RMS relative error 6.9 over the gap and its rim,
-//! 203 pixels), 57 % of the whole image's relMSE at 256 spp. Now (the plane test, a 1-footprint
-//! silhouette threshold and coverage records clamped with the rest) it is within 0.15 RMS, the
-//! worst pixel 2.2×, and a few lookups miss and are path traced.
+//! underside (the old one-sided "in front" test let a layer 1 cm away through, so the row was
+//! covered and the coverage pass put no record there; and coverage records were not clamped):
+//! the cached irradiance there was up to 17× too bright (RMS relative error 7.0 over the gap
+//! and its rim, 203 pixels), 57 % of the whole image's relMSE at 256 spp. Now (the plane test,
+//! and coverage records clamped with the rest) it is within 0.11 RMS, the worst pixel 1.6×, and
+//! 30 of the 203 lookups miss and are path traced.
 
 use candela_core::accel::KdParams;
 use candela_core::device::Device;

@@ -114,9 +114,11 @@ pub struct PlacementParams {
     /// Crease threshold between 4-neighbour pixels, degrees. Default 15.
     pub crease_deg: f32,
     /// Silhouette threshold: the step between neighbours must leave both tangent planes by more
-    /// than this many footprints. Default 1: a continuous surface leaves them by a small fraction
-    /// of a footprint, and at 2 the 1.4-footprint step from cornell-teapot's emitter to the
-    /// ceiling 1 cm above it (512×384) went unseen, so the thin gap between them got no records.
+    /// than this many footprints. Default 2. (A step below it, such as the 1.4 footprints from
+    /// cornell-teapot's emitter to the ceiling 1 cm above it at 512×384, goes unseen here; the
+    /// coverage pass gives the thin gap its records once the plane test stops the records
+    /// around it from covering it. At 1 the gap came out no better and the cache phase traced
+    /// 20 % more rays.)
     pub depth_tol: f32,
     /// Expected number of jittered extra points per minimum-size node that still holds a
     /// discontinuity. Default 0.5.
@@ -137,7 +139,7 @@ impl Default for PlacementParams {
             expected_radius_px: 24.0,
             normal_deg: 15.0,
             crease_deg: 15.0,
-            depth_tol: 1.0,
+            depth_tol: 2.0,
             extra_per_leaf: 0.5,
             extra_margin_px: 4,
             coverage_block_px: 4,
