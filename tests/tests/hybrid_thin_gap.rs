@@ -26,8 +26,8 @@ use candela_cpu::CpuDevice;
 /// The built-in emitter's footprint in x and z (from the scene's OBJ, McGuire's Cornell box: the
 /// emitter at y = 1.98, the ceiling at 1.99), grown by the 2-cm rim outside the gap where the
 /// ceiling's irradiance falls toward the gap's.
-const LIGHT_X: (f32, f32) = (-0.24 - RIM, 0.23 + RIM);
-const LIGHT_Z: (f32, f32) = (-0.22 - RIM, 0.16 + RIM);
+const GAP_AND_RIM_X: (f32, f32) = (-0.24 - RIM, 0.23 + RIM);
+const GAP_AND_RIM_Z: (f32, f32) = (-0.22 - RIM, 0.16 + RIM);
 const RIM: f32 = 0.02;
 /// Between the emitter and the ceiling: a texel above it is on the ceiling.
 const BETWEEN_LIGHT_AND_CEILING: f32 = 1.985;
@@ -73,8 +73,8 @@ fn cached_irradiance_in_a_thin_gap_is_the_gaps_own() {
             let p = t.p();
             let on_ceiling_at_gap = t.valid()
                 && p.y > BETWEEN_LIGHT_AND_CEILING
-                && (LIGHT_X.0..LIGHT_X.1).contains(&p.x)
-                && (LIGHT_Z.0..LIGHT_Z.1).contains(&p.z);
+                && (GAP_AND_RIM_X.0..GAP_AND_RIM_X.1).contains(&p.x)
+                && (GAP_AND_RIM_Z.0..GAP_AND_RIM_Z.1).contains(&p.z);
             if !on_ceiling_at_gap {
                 continue;
             }
