@@ -8,7 +8,9 @@
 use candela_core::device::{Device, TraversalMode};
 use candela_core::driver::{self, Image, RenderSettings, RenderStats, SilentHost};
 use candela_core::geometry::{Hit, Ray};
+use candela_core::integrator::FrameParams;
 use candela_core::scene::PreparedScene;
+use candela_core::tiles::TileGrid;
 use candela_cpu::CpuDevice;
 
 /// What a hard case needs from a backend: closest hits of a ray batch, and a full render.
@@ -143,4 +145,22 @@ pub fn pixel_stats(img: &Image, channel: usize) -> (f64, f64, f64) {
 /// True when every channel of every pixel is finite.
 pub fn all_finite(img: &Image) -> bool {
     img.pixels.iter().flatten().all(|c| c.is_finite())
+}
+
+/// `begin_frame` on `dev` (its scene already loaded) for a frame of `s`, as the driver begins
+/// one; returns the frame constants and the tile grid, for tests that drive the stages or the
+/// cache phase themselves.
+pub fn begin_frame<D: Device>(
+    dev: &mut D,
+    scene: &PreparedScene,
+    s: &RenderSettings,
+) -> (FrameParams, TileGrid)
+where
+    D::Error: std::fmt::Debug,
+{
+    let grid = TileGrid::new(s.width, s.height, s.tile_size);
+    let frame = driver::frame_params(scene, s, &grid);
+    let camera = scene.camera.frame(grid.width, grid.height);
+    dev.begin_frame(&frame, &camera, grid.slot_count()).unwrap();
+    (frame, grid)
 }

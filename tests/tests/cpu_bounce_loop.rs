@@ -6,10 +6,10 @@
 use candela_core::accel::KdParams;
 use candela_core::convergence::{FilmPixel, TileRecord};
 use candela_core::device::{step_bounces, Device, DeviceCounters, TraversalMode};
-use candela_core::driver::{build_cache, frame_params, RenderMode, RenderSettings};
+use candela_core::driver::{build_cache, RenderMode, RenderSettings};
 use candela_core::scene::PreparedScene;
-use candela_core::tiles::TileGrid;
 use candela_cpu::CpuDevice;
+use candela_tests::harness::begin_frame;
 
 /// Two passes of 2 samples per pixel over every tile of a 64×48 frame of the built-in scene;
 /// returns the film as bits, the tiles and the counters.
@@ -25,12 +25,9 @@ fn render(
         mode,
         ..RenderSettings::default()
     };
-    let grid = TileGrid::new(settings.width, settings.height, settings.tile_size);
-    let mut frame = frame_params(scene, &settings, &grid);
-    let camera = scene.camera.frame(settings.width, settings.height);
     let mut dev = CpuDevice::new(2);
     dev.load_scene(scene).unwrap();
-    dev.begin_frame(&frame, &camera, grid.slot_count()).unwrap();
+    let (mut frame, grid) = begin_frame(&mut dev, scene, &settings);
     if mode == RenderMode::Hybrid {
         build_cache(
             &mut dev,

@@ -8,15 +8,15 @@
 //!   refinement is off.
 
 use candela_core::device::Device;
-use candela_core::driver::{build_cache, frame_params, RenderMode, RenderSettings};
+use candela_core::driver::{build_cache, RenderMode, RenderSettings};
 use candela_core::irradiance::{
     place_points, relative_standard_error, CachePoint, CacheRecord, GBufferTexel, GatherSample,
     PlacementParams, RefineParams, RoundMerge, Stratification,
 };
 use candela_core::scene::lights::luminance;
 use candela_core::scene::PreparedScene;
-use candela_core::tiles::TileGrid;
 use candela_cpu::CpuDevice;
+use candela_tests::harness::begin_frame;
 
 const W: u32 = 64;
 const H: u32 = 48;
@@ -39,11 +39,8 @@ fn scene() -> PreparedScene {
 }
 
 fn begin(dev: &mut CpuDevice, scene: &PreparedScene, s: &RenderSettings) {
-    let grid = TileGrid::new(s.width, s.height, s.tile_size);
-    let frame = frame_params(scene, s, &grid);
-    let camera = scene.camera.frame(grid.width, grid.height);
     dev.load_scene(scene).unwrap();
-    dev.begin_frame(&frame, &camera, grid.slot_count()).unwrap();
+    begin_frame(dev, scene, s);
 }
 
 /// Luminance of `E = π · mean L` of one gather.

@@ -19,9 +19,9 @@ use candela_core::irradiance::{
 };
 use candela_core::scene::lights::luminance;
 use candela_core::scene::PreparedScene;
-use candela_core::tiles::TileGrid;
 use candela_core::Vec3;
 use candela_cpu::CpuDevice;
+use candela_tests::harness::begin_frame;
 
 /// The built-in emitter's footprint in x and z (from the scene's OBJ, McGuire's Cornell box: the
 /// emitter at y = 1.98, the ceiling at 1.99), grown by the 2-cm rim outside the gap where the
@@ -58,10 +58,7 @@ fn cached_irradiance_in_a_thin_gap_is_the_gaps_own() {
     let (w, h) = (settings.width, settings.height);
     let mut dev = CpuDevice::new(0);
     dev.load_scene(&scene).unwrap();
-    let grid = TileGrid::new(w, h, settings.tile_size);
-    let frame = driver::frame_params(&scene, &settings, &grid);
-    let camera = scene.camera.frame(w, h);
-    dev.begin_frame(&frame, &camera, grid.slot_count()).unwrap();
+    begin_frame(&mut dev, &scene, &settings);
     let (cache, report) = driver::build_cache(&mut dev, &scene, w, h, 1, &settings.cache).unwrap();
     let mut gbuf = vec![GBufferTexel::MISS; (w * h) as usize];
     dev.gbuffer(&mut gbuf).unwrap();

@@ -24,19 +24,17 @@ mod wgpu_common;
 
 use candela_core::convergence::TileRecord;
 use candela_core::device::{Device, DeviceCounters};
-use candela_core::driver::{
-    self, build_cache, frame_params, RenderMode, RenderSettings, SilentHost,
-};
-use candela_core::integrator::{self, CacheUse, FrameParams};
+use candela_core::driver::{self, build_cache, RenderMode, RenderSettings, SilentHost};
+use candela_core::integrator::{self, CacheUse};
 use candela_core::irradiance::{
     place_points, CachePoint, CacheRecord, FirstRound, GBufferTexel, GatherRounds, GatherSample,
     HashGrid, InterpParams, IrradianceCache, LookupKind, PlacementParams, RadiusEstimate,
     RecordParams, Stratification,
 };
 use candela_core::scene::PreparedScene;
-use candela_core::tiles::TileGrid;
 use candela_core::Vec3;
 use candela_cpu::CpuDevice;
+use candela_tests::harness::begin_frame;
 use candela_tests::relmse;
 use candela_wgpu::WgpuDevice;
 use wgpu_common::{builtin, device, Rnd, TRAVERSALS};
@@ -59,27 +57,11 @@ fn settings(seed: u32) -> RenderSettings {
     }
 }
 
-/// `begin_frame` for `s`; returns the frame constants and the tile grid.
-fn begin<D: Device>(
-    dev: &mut D,
-    scene: &PreparedScene,
-    s: &RenderSettings,
-) -> (FrameParams, TileGrid)
-where
-    D::Error: std::fmt::Debug,
-{
-    let grid = TileGrid::new(s.width, s.height, s.tile_size);
-    let frame = frame_params(scene, s, &grid);
-    let camera = scene.camera.frame(grid.width, grid.height);
-    dev.begin_frame(&frame, &camera, grid.slot_count()).unwrap();
-    (frame, grid)
-}
-
 /// The CPU's cache for `s` (the whole cache phase on the CPU device).
 fn cpu_cache(scene: &PreparedScene, s: &RenderSettings) -> IrradianceCache {
     let mut cpu = CpuDevice::new(0);
     cpu.load_scene(scene).unwrap();
-    begin(&mut cpu, scene, s);
+    begin_frame(&mut cpu, scene, s);
     let (cache, report) =
         build_cache(&mut cpu, scene, s.width, s.height, s.seed, &s.cache).unwrap();
     eprintln!(
@@ -102,8 +84,8 @@ fn gbuffer_matches_the_cpu_gbuffer() {
     let mut cpu = CpuDevice::new(0);
     cpu.load_scene(&scene).unwrap();
     gpu.load_scene(&scene).unwrap();
-    begin(&mut cpu, &scene, &s);
-    begin(&mut gpu, &scene, &s);
+    begin_frame(&mut cpu, &scene, &s);
+    begin_frame(&mut gpu, &scene, &s);
     let n = (W * H) as usize;
     let mut cg = vec![GBufferTexel::MISS; n];
     let mut gg = vec![GBufferTexel::MISS; n];
@@ -155,9 +137,9 @@ fn gather_matches_the_cpu_gather() {
     cpu.load_scene(&scene).unwrap();
     gpu.load_scene(&scene).unwrap();
     gpu_small.load_scene(&scene).unwrap();
-    begin(&mut cpu, &scene, &s);
-    begin(&mut gpu, &scene, &s);
-    begin(&mut gpu_small, &scene, &s);
+    begin_frame(&mut cpu, &scene, &s);
+    begin_frame(&mut gpu, &scene, &s);
+    begin_frame(&mut gpu_small, &scene, &s);
     let mut gbuf = vec![GBufferTexel::MISS; (W * H) as usize];
     cpu.gbuffer(&mut gbuf).unwrap();
     let all = place_points(&gbuf, W, H, &PlacementParams::default(), s.seed);
@@ -321,8 +303,8 @@ fn merged_gather_on_the_gpu_matches_host_merging() {
     let s = settings(3);
     gpu.load_scene(&scene).unwrap();
     gpu_small.load_scene(&scene).unwrap();
-    begin(&mut gpu, &scene, &s);
-    begin(&mut gpu_small, &scene, &s);
+    begin_frame(&mut gpu, &scene, &s);
+    begin_frame(&mut gpu_small, &scene, &s);
     let mut gbuf = vec![GBufferTexel::MISS; (W * H) as usize];
     gpu.gbuffer(&mut gbuf).unwrap();
     let points: Vec<CachePoint> = place_points(&gbuf, W, H, &PlacementParams::default(), s.seed)
@@ -495,7 +477,7 @@ fn gpu_cache_lookups_match_the_cpu_lookups() {
     let s = settings(3);
     let mut cache = cpu_cache(&scene, &s);
     gpu.load_scene(&scene).unwrap();
-    begin(&mut gpu, &scene, &s);
+    begin_frame(&mut gpu, &scene, &s);
     let mut gbuf = vec![GBufferTexel::MISS; (W * H) as usize];
     gpu.gbuffer(&mut gbuf).unwrap();
     let q = queries(&gbuf, &scene);
@@ -590,7 +572,7 @@ fn hybrid_shade_stage_matches_the_cpu_stage() {
     let s = settings(4);
     let cache = cpu_cache(&scene, &s);
     gpu.load_scene(&scene).unwrap();
-    let (mut frame, grid) = begin(&mut gpu, &scene, &s);
+    let (mut frame, grid) = begin_frame(&mut gpu, &scene, &s);
     gpu.upload_cache(&cache).unwrap();
     frame.rays_per_pixel = 2;
     let tiles: Vec<TileRecord> = (0..grid.tile_count())
