@@ -25,7 +25,7 @@ pub fn generate(
     let t2 = frame.tile_edge * frame.tile_edge;
     let total = tiles.len() * (frame.rays_per_pixel.max(1) * t2) as usize;
     wave.results.clear();
-    wave.results.resize(total, [0.0; 3]);
+    wave.results.resize(total, [0.0; 4]);
     let mut slots: Vec<Option<Lane>> = vec![None; total];
     for_chunks(threads, &mut slots, |off, chunk| {
         for (i, s) in chunk.iter_mut().enumerate() {
@@ -262,9 +262,8 @@ pub fn save(
     let invalid = for_chunks(threads, &mut work, |_, chunk| {
         let mut invalid = 0u64;
         for (k, t, px) in chunk.iter_mut() {
-            let (out, bad) = integrator::save_tile(frame, *k as u32, t, px, |id| {
-                Vec3::from_array(results[id as usize])
-            });
+            let (out, bad) =
+                integrator::save_tile(frame, *k as u32, t, px, |id| results[id as usize]);
             *t = out;
             invalid += bad as u64;
         }
@@ -356,7 +355,7 @@ pub fn gather(
     for (b, batch) in out.chunks_mut(BATCH).enumerate() {
         let base = b * BATCH;
         wave.results.clear();
-        wave.results.resize(batch.len(), [0.0; 3]);
+        wave.results.resize(batch.len(), [0.0; 4]);
         wave.lanes.clear();
         wave.lanes.extend((0..batch.len()).map(|i| {
             let g = base + i;
@@ -396,7 +395,7 @@ pub fn gather(
         wave.compact();
         for (i, s) in batch.iter_mut().enumerate() {
             let l = wave.results[i];
-            *s = GatherSample::new(Vec3::from_array(l), first_t[i]);
+            *s = GatherSample::new(Vec3::new(l[0], l[1], l[2]), first_t[i]);
         }
     }
     rays

@@ -60,8 +60,9 @@ impl SplitState {
 pub struct Wavefront {
     /// Live lanes, in slot (Morton) order.
     pub lanes: Vec<Lane>,
-    /// Radiance of every path of the pass by path id, written when the path ends.
-    pub results: Vec<[f32; 3]>,
+    /// Every path of the pass by path id, written when the path ends: radiance and cache noise
+    /// ([`candela_core::integrator::PathState::result`]).
+    pub results: Vec<[f32; 4]>,
     /// Split traversal state, one per live lane (valid while `split_fresh` is false).
     pub split: Vec<SplitState>,
     /// The lanes have new rays: `split` must be reset before the next traversal round.
@@ -83,7 +84,7 @@ impl Wavefront {
             if l.path.alive() {
                 true
             } else {
-                results[l.path.id as usize] = l.path.radiance;
+                results[l.path.id as usize] = l.path.result();
                 false
             }
         });

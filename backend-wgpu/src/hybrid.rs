@@ -63,6 +63,9 @@ pub struct CacheProbe {
     pub irradiance: Vec3,
     /// The lookup's verdict: `Σw > 0` and `Σw ≥ w_min` (`IrradianceCache::lookup` is `Some`).
     pub hit: bool,
+    /// The standard deviation of the irradiance's luminance from the records' gather noise
+    /// (`IrradianceCache::lookup_with_noise`; 0 when `Σw = 0`).
+    pub noise: f32,
 }
 
 /// A storage buffer and how many elements it holds.
@@ -902,6 +905,7 @@ impl WgpuDevice {
                 weight_sum: a[0][3],
                 irradiance: Vec3::new(a[0][0], a[0][1], a[0][2]),
                 hit: a[1][0] > 0.5,
+                noise: a[1][1],
             }));
         }
         Ok(answers)

@@ -128,6 +128,10 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
             ("passes", Value::Num(stats.passes as f64)),
             ("tiles", Value::Num(stats.tiles as f64)),
             ("error_estimate", Value::Num(stats.error_estimate)),
+            (
+                "cache_error_estimate",
+                Value::Num(stats.cache_error_estimate),
+            ),
             ("max_tile_error", Value::Num(stats.max_tile_error as f64)),
             ("cache_points", Value::Num(stats.cache_points as f64)),
             (

@@ -38,6 +38,12 @@ const DISPATCH_LANES: u32 = 0u;
 const DISPATCH_SCAN: u32 = 3u;
 const DISPATCH_MAX_DIM: u32 = 65535u;
 
+// PathState::result: what an ended path leaves in `results` — its radiance, and in w its cache
+// noise (PathState::cache_noise: bsdf_pdf once PATH_CACHED is set, else 0).
+fn path_result(p: PathState) -> vec4<f32> {
+    return vec4<f32>(p.radiance, select(0.0, p.bsdf_pdf, (p.flags & PATH_CACHED) != 0u));
+}
+
 fn f_inf() -> f32 {
     return bitcast<f32>(INF_BITS);
 }

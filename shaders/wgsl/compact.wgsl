@@ -83,7 +83,7 @@ fn compact_scatter(@builtin(local_invocation_index) lid: u32, @builtin(workgroup
         paths_out[dst] = p;
         rays_out[dst] = rays[i];
     } else if p.id < arrayLength(&results) {
-        results[p.id] = vec4<f32>(p.radiance, 0.0);
+        results[p.id] = path_result(p);
     }
 }
 

@@ -279,13 +279,35 @@ fn gather_records(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
     let fp = point.position.w;
     let inv_mn = 1.0 / f32(m * n);
 
+    // The irradiance, and its relative standard error (record::paired_relative_error: the
+    // collapsed-strata estimate over azimuthal pairs (j, 2k), (j, 2k + 1), in this order).
     var sum = vec3<f32>(0.0);
+    var y_total = 0.0;
+    var y_var = 0.0;
     for (var j = 0u; j < m; j++) {
-        for (var k = 0u; k < n; k++) {
-            sum += merged_sample(i, j, k, rounds).l;
+        for (var k = 0u; k < n; k += 2u) {
+            let a = merged_sample(i, j, k, rounds).l;
+            sum += a;
+            var b = vec3<f32>(0.0);
+            if k + 1u < n {
+                b = merged_sample(i, j, k + 1u, rounds).l;
+                sum += b;
+            }
+            let ya = luminance(a);
+            let yb = luminance(b);
+            y_total += ya + yb;
+            y_var += (ya - yb) * (ya - yb);
         }
     }
     let e = sum * (PI * inv_mn);
+    var rel_err = f_inf();
+    if m * n >= 2u && n % 2u == 0u {
+        if y_var == 0.0 {
+            rel_err = 0.0;
+        } else if y_total > 0.0 {
+            rel_err = sqrt(y_var) / y_total;
+        }
+    }
 
     let tau_n = TAU / f32(n);
     var rot0 = vec3<f32>(0.0);
@@ -380,7 +402,7 @@ fn gather_records(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
     gather_result[o + 3u] = vec4<f32>(rot0, r_hi);
     gather_result[o + 4u] = vec4<f32>(rot1, fp);
     gather_result[o + 5u] = vec4<f32>(rot2, r_min_hit);
-    gather_result[o + 6u] = vec4<f32>(tr0, 0.0);
+    gather_result[o + 6u] = vec4<f32>(tr0, rel_err);
     gather_result[o + 7u] = vec4<f32>(tr1, 0.0);
     gather_result[o + 8u] = vec4<f32>(tr2, 0.0);
 }
@@ -413,17 +435,24 @@ struct CachedLight {
     // CACHE_NONE (no lookup: not a Lambertian vertex of a hybrid frame), CACHE_HIT or
     // CACHE_MISS (the path goes on tracing at this vertex).
     cache: u32,
+    // With CACHE_HIT: the standard deviation of `light`'s luminance from the records' gather
+    // noise (stages::cached_noise), which the path keeps in bsdf_pdf (PathState::cache_noise).
+    noise: f32,
 }
 
 // The cache lookup of stage 5 at vertex `v` of `path` (shade_hybrid and the fused kernels).
 fn cached_light(path: PathState, v: Vertex) -> CachedLight {
-    var out = CachedLight(vec3<f32>(0.0), CACHE_NONE);
+    var out = CachedLight(vec3<f32>(0.0), CACHE_NONE, 0.0);
     if frame.mode == MODE_HYBRID && v.material.kind == KIND_LAMBERT {
         let n = select(v.sp.ns, -v.sp.ns, v.wo.z < 0.0);
         let c = cache_lookup(v.sp.p, n);
         if c.hit {
             out.light = path.throughput * v.material.albedo.xyz * FRAC_1_PI * c.e;
             out.cache = CACHE_HIT;
+            let y = luminance(c.e);
+            if y > 0.0 {
+                out.noise = luminance(out.light) * (c.sd / y);
+            }
         } else {
             out.cache = CACHE_MISS;
         }
@@ -485,6 +514,9 @@ fn shade_hybrid_lane(i: u32) {
         path.flags = path.flags | PATH_CACHED;
     }
     path.radiance = add_direct(l, path, v, masks[i], c.cache == CACHE_HIT);
+    if c.cache == CACHE_HIT {
+        path.bsdf_pdf = c.noise;
+    }
     paths[i] = path;
 }
 
@@ -531,6 +563,9 @@ fn bounce_lane_hybrid(path_in: PathState, ray: Ray, hit: Hit) -> HybridLaneOut {
         path.flags = path.flags | PATH_CACHED;
     }
     path.radiance = add_direct(l, path, v, sm.mask, cached.cache == CACHE_HIT);
+    if cached.cache == CACHE_HIT {
+        path.bsdf_pdf = cached.noise;
+    }
     out.lane.path = path;
     let c = continue_path(path, v);
     if c.ok {
@@ -619,5 +654,5 @@ fn cache_probe(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
     let q = gather_points[i];
     let c = cache_lookup(q.position.xyz, q.normal.xyz);
     gather_out[2u * i] = vec4<f32>(c.e, c.weight_sum);
-    gather_out[2u * i + 1u] = vec4<f32>(select(0.0, 1.0, c.hit), 0.0, 0.0, 0.0);
+    gather_out[2u * i + 1u] = vec4<f32>(select(0.0, 1.0, c.hit), c.sd, 0.0, 0.0);
 }

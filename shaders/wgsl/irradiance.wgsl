@@ -147,6 +147,9 @@ struct CacheAnswer {
     e: vec3<f32>,
     // Σw > 0 and Σw ≥ w_min (CacheLookup::lookup).
     hit: bool,
+    // The standard deviation of e's luminance from the records' gather noise
+    // (CacheLookup::lookup_with_noise; 0 when Σw = 0).
+    sd: f32,
 }
 
 // CacheLookup::interpolate + lookup through HashGrid::select.
@@ -178,20 +181,29 @@ fn cache_lookup(x: vec3<f32>, n: vec3<f32>) -> CacheAnswer {
     }
     // Selection::finish: sums in record-index order.
     sel_sort();
+    // Selection::finish_with_noise: also Σ w_i²·(s_i·Y(E_i))² over the finite s_i.
     var sw = 0.0;
     var se = vec3<f32>(0.0);
+    var var_sum = 0.0;
     for (var s = 0u; s < sel_len; s++) {
         let rec = cache_records[sel_i[s]];
         var e = rec.irradiance.xyz;
         if cache_info.use_gradients != 0u {
             e = cache_contribution(rec, x, n);
         }
-        sw += sel_w[s];
-        se += e * sel_w[s];
+        let w = sel_w[s];
+        sw += w;
+        se += e * w;
+        let sd = rec.trans_grad[0].w * luminance(rec.irradiance.xyz);
+        if is_finite_f(sd) {
+            var_sum += (w * sd) * (w * sd);
+        }
     }
     var e = vec3<f32>(0.0);
+    var sd = 0.0;
     if sw > 0.0 {
         e = se / sw;
+        sd = sqrt(var_sum) / sw;
     }
-    return CacheAnswer(sw, e, sw > 0.0 && sw >= cache_info.w_min);
+    return CacheAnswer(sw, e, sw > 0.0 && sw >= cache_info.w_min, sd);
 }

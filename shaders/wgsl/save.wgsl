@@ -1,6 +1,6 @@
 // Stage 7, save (integrator::save_tile): paths still alive end here; then one workgroup per
-// tile adds each pixel's samples into its odd/even sums (by sample-index parity) and reduces
-// the tile's max_diff.
+// tile adds each pixel's samples into its odd/even sums (by sample-index parity; the cache
+// noise into w) and reduces the tile's max_diff.
 
 const SAVE_WG: u32 = 256u;
 
@@ -16,7 +16,7 @@ fn save_flush(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
     }
     let p = paths[i];
     if p.id < arrayLength(&results) {
-        results[p.id] = vec4<f32>(p.radiance, 0.0);
+        results[p.id] = path_result(p);
     }
 }
 
@@ -66,15 +66,23 @@ fn save(@builtin(local_invocation_index) m: u32, @builtin(workgroup_id) wid: vec
             var px = film[slot];
             var bad = 0u;
             for (var s = 0u; s < tile.samples; s++) {
-                var r = results[(k * rpp + s) * t2 + m].xyz;
+                let res = results[(k * rpp + s) * t2 + m];
+                var r = res.xyz;
+                // The cache noise (w) goes into w, as save_tile sums it.
+                var noise = res.w;
                 if !is_finite3(r) {
                     r = vec3<f32>(0.0);
+                    noise = 0.0;
                     bad += 1u;
                 }
+                if !is_finite_f(noise) {
+                    noise = 0.0;
+                }
+                let add = vec4<f32>(r, noise);
                 if (tile.counter + s) % 2u == 1u {
-                    px.odd = vec4<f32>(px.odd.x + r.x, px.odd.y + r.y, px.odd.z + r.z, px.odd.w);
+                    px.odd = px.odd + add;
                 } else {
-                    px.even = vec4<f32>(px.even.x + r.x, px.even.y + r.y, px.even.z + r.z, px.even.w);
+                    px.even = px.even + add;
                 }
             }
             film[slot] = px;

@@ -84,7 +84,7 @@ fn continue_path(path_in: PathState, v: Vertex) -> Continuation {
 // rays as bounce_tail does).
 fn end_tail_lane(path: PathState, continued: u32, shadow: u32) {
     if path.id < arrayLength(&results) {
-        results[path.id] = vec4<f32>(path.radiance, 0.0);
+        results[path.id] = path_result(path);
     }
     if continued > 0u {
         atomicAdd(&ctrl[CTRL_RAYS], continued);
@@ -152,7 +152,7 @@ fn append_tail_lane(lid: u32, live: bool, out: TailOut) {
         paths_out[dst] = out.path;
         rays_out[dst] = out.ray;
     } else if live && out.path.id < arrayLength(&results) {
-        results[out.path.id] = vec4<f32>(out.path.radiance, 0.0);
+        results[out.path.id] = path_result(out.path);
     }
     if lid == 0u {
         let t = atomicLoad(&tail_shadow);

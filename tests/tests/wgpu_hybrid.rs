@@ -361,7 +361,9 @@ fn merged_gather_on_the_gpu_matches_host_merging() {
                 && close(h.r_hi(), d.r_hi(), 1e-6, 0.0)
                 && h.rot_grad[1][3] == d.rot_grad[1][3]
                 && (h.rot_grad[2][3] == d.rot_grad[2][3]
-                    || close(h.rot_grad[2][3], d.rot_grad[2][3], 1e-5, 0.0));
+                    || close(h.rot_grad[2][3], d.rot_grad[2][3], 1e-5, 0.0))
+                && (h.rel_std_error() == d.rel_std_error()
+                    || close(h.rel_std_error(), d.rel_std_error(), 1e-4, 1e-7));
             for c in 0..3 {
                 ok &= ok_vec(v(h.rot_grad[c]), v(d.rot_grad[c]), e)
                     && ok_vec(v(h.trans_grad[c]), v(d.trans_grad[c]), e / h.r_lo());
@@ -486,7 +488,7 @@ fn gpu_cache_lookups_match_the_cpu_lookups() {
         gpu.upload_cache(cache).unwrap();
         let answers = gpu.probe_cache(&q).unwrap();
         assert_eq!(answers.len(), q.len());
-        let (mut hits, mut verdict_bad, mut value_bad) = (0, 0, 0);
+        let (mut hits, mut verdict_bad, mut value_bad, mut noisy) = (0, 0, 0, 0);
         for (i, (&(x, n), a)) in q.iter().zip(&answers).enumerate() {
             let want = cache.lookup(x, n);
             let (sw, e) =
@@ -506,8 +508,11 @@ fn gpu_cache_lookups_match_the_cpu_lookups() {
                 continue;
             }
             if let Some(e_cpu) = want {
+                let (_, sd) = cache.lookup_with_noise(x, n).unwrap();
+                noisy += (sd > 0.0) as usize;
                 let ok = close(sw, a.weight_sum, 1e-4, 0.0)
-                    && (0..3).all(|k| close(e_cpu[k], a.irradiance[k], 1e-4, 1e-6));
+                    && (0..3).all(|k| close(e_cpu[k], a.irradiance[k], 1e-4, 1e-6))
+                    && close(sd, a.noise, 1e-4, 1e-7);
                 if !ok {
                     eprintln!(
                         "{label}: query {i}: cpu ({sw}, {e}) gpu ({}, {})",
@@ -528,6 +533,10 @@ fn gpu_cache_lookups_match_the_cpu_lookups() {
             "{label}: {verdict_bad} verdicts differ"
         );
         assert_eq!(value_bad, 0, "{label}: {value_bad} lookups differ");
+        assert!(
+            noisy * 2 > hits,
+            "{label}: the records carry no gather noise"
+        );
         answers
     };
 
@@ -725,6 +734,15 @@ fn hybrid_render_matches_cpu_render_of_the_same_seed() {
             "{label}: {differing} of {n} pixels differ"
         );
         assert!(e < 1e-3, "{label}: relMSE gpu vs cpu {e:.2e}");
+        // The cache's frozen noise, summed on both sides from the same records.
+        assert!(cs.cache_error_estimate > 0.0, "{label}: no cache noise");
+        assert!(
+            (gs.cache_error_estimate - cs.cache_error_estimate).abs()
+                <= 0.02 * cs.cache_error_estimate,
+            "{label}: cache noise gpu {:.4e} cpu {:.4e}",
+            gs.cache_error_estimate,
+            cs.cache_error_estimate
+        );
     }
 }
 

@@ -20,7 +20,6 @@ use candela_core::device::Device;
 use candela_core::driver::{frame_params, RenderSettings};
 use candela_core::integrator::{self, PathState};
 use candela_core::tiles::{TileGrid, TileSize};
-use candela_core::Vec3;
 use candela_wgpu::LaneData;
 use wgpu_common::{builtin, device};
 
@@ -194,10 +193,8 @@ fn every_stage_matches_the_cpu_stage() {
     for (k, t) in tiles.iter().enumerate() {
         let start = (t.index * t2) as usize;
         let mut film = vec![FilmPixel::default(); t2 as usize];
-        let (ct, _) = integrator::save_tile(&frame, k as u32, t, &mut film, |id| {
-            let r = results[id as usize];
-            Vec3::new(r[0], r[1], r[2])
-        });
+        let (ct, _) =
+            integrator::save_tile(&frame, k as u32, t, &mut film, |id| results[id as usize]);
         assert_eq!(
             (ct.index, ct.counter, ct.samples),
             (gt[k].index, gt[k].counter, gt[k].samples)
@@ -213,7 +210,8 @@ fn every_stage_matches_the_cpu_stage() {
             .zip(&gfilm[start..start + t2 as usize])
             .enumerate()
         {
-            for c4 in 0..3 {
+            // rgb and w (the cache noise, 0 in pt mode).
+            for c4 in 0..4 {
                 assert!(
                     close(c.odd[c4], g.odd[c4], 1e-6, 0.0),
                     "save: tile {k} pixel {m}"

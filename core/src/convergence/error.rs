@@ -24,7 +24,9 @@ use glam::Vec3;
 use crate::math;
 
 /// The film record of one pixel (32 bytes, mirrors `FilmPixel` in WGSL): radiance sums of the
-/// odd- and even-indexed samples (w unused).
+/// odd- and even-indexed samples in rgb; in w, the sums of the same samples' cache noise
+/// ([`crate::integrator::PathState::cache_noise`], hybrid mode), which the halves share and
+/// their difference cannot see ([`pixel_cache_relmse`]).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct FilmPixel {
@@ -101,6 +103,34 @@ pub fn pixel_relmse_estimate(p: &FilmPixel, n: u32) -> f32 {
     (v.x / (m.x * m.x + 0.01) + v.y / (m.y * m.y + 0.01) + v.z / (m.z * m.z + 0.01)) / 3.0
 }
 
+/// Estimated relMSE contribution of a pixel from the irradiance cache's frozen noise: every
+/// sample of the pixel carries the same records' gather error, so the error of the mean is the
+/// mean of the samples' cache noise `σ̄ = (w_odd + w_even)/n` (luminance), not `σ/√n`. Spread
+/// over the channels in the pixel's own proportions (`σ_c = σ̄·m_c / Y(m)`), divided by
+/// `m_c² + 0.01` as in [`pixel_relmse_estimate`]. 0 in pt mode.
+pub fn pixel_cache_relmse(p: &FilmPixel, n: u32) -> f32 {
+    if n == 0 {
+        return 0.0;
+    }
+    let sd = (p.odd[3] + p.even[3]) / n as f32;
+    if !(sd > 0.0) {
+        return 0.0;
+    }
+    let m = p.mean(n);
+    let y = crate::scene::lights::luminance(m);
+    if !(y > 0.0) {
+        return 0.0;
+    }
+    let s = m * (sd / y);
+    let v = s * s;
+    let r = (v.x / (m.x * m.x + 0.01) + v.y / (m.y * m.y + 0.01) + v.z / (m.z * m.z + 0.01)) / 3.0;
+    if r.is_finite() {
+        r
+    } else {
+        0.0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -115,6 +145,27 @@ mod tests {
         assert_eq!(pixel_error(&p, 16), 0.0);
         assert_eq!(pixel_relmse_estimate(&p, 16), 0.0);
         assert_eq!(pixel_error(&p, 1), f32::INFINITY);
+    }
+
+    #[test]
+    fn cache_noise_is_the_mean_of_the_samples_noise_relative_to_the_pixel() {
+        // A grey pixel of mean 0.5 over 8 samples, each with cache noise 0.05 (luminance).
+        let p = FilmPixel {
+            odd: [2.0, 2.0, 2.0, 0.2],
+            even: [2.0, 2.0, 2.0, 0.2],
+        };
+        let want = 0.05f32 * 0.05 / (0.25 + 0.01);
+        assert!((pixel_cache_relmse(&p, 8) - want).abs() <= 1e-6 * want);
+        // The half-means agree: the variance estimate sees none of it.
+        assert_eq!(pixel_relmse_estimate(&p, 8), 0.0);
+        // No noise, no samples, a black pixel: 0.
+        assert_eq!(pixel_cache_relmse(&FilmPixel::default(), 8), 0.0);
+        assert_eq!(pixel_cache_relmse(&p, 0), 0.0);
+        let black = FilmPixel {
+            odd: [0.0, 0.0, 0.0, 0.2],
+            even: [0.0; 4],
+        };
+        assert_eq!(pixel_cache_relmse(&black, 8), 0.0);
     }
 
     #[test]

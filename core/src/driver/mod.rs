@@ -12,7 +12,7 @@ use alloc::vec::Vec;
 
 pub use cache_phase::{build_cache, build_cache_timed, CacheReport, CacheSettings};
 
-use crate::convergence::error::pixel_relmse_estimate;
+use crate::convergence::error::{pixel_cache_relmse, pixel_relmse_estimate};
 use crate::convergence::{FilmPixel, Schedule, ScheduleSettings, TileRecord};
 use crate::device::{Device, TraversalMode};
 use crate::integrator::{FrameParams, MODE_HYBRID, MODE_PT};
@@ -190,8 +190,13 @@ pub struct RenderStats {
     pub render_s: f64,
     /// Largest tile `max_diff` at the end.
     pub max_tile_error: f32,
-    /// Estimated relMSE of the image from the odd/even halves (variance only).
+    /// Estimated relMSE of the image: the film's variance from the odd/even halves, plus
+    /// `cache_error_estimate` (bias is invisible to both).
     pub error_estimate: f64,
+    /// Of `error_estimate`: the irradiance cache's frozen gather noise, which every sample of a
+    /// pixel shares, so that the halves cannot see it and more samples do not reduce it (0 in
+    /// pt mode; [`cache_relmse_estimate`]).
+    pub cache_error_estimate: f64,
     /// Non-finite samples replaced by zero.
     pub invalid_samples: u64,
     /// Why it stopped.
@@ -371,7 +376,9 @@ pub fn render<D: Device, H: Host>(
             .all_tiles()
             .map(|t| t.max_diff)
             .fold(0.0f32, f32::max),
-        error_estimate: relmse_estimate(&grid, &film, &counters),
+        error_estimate: relmse_estimate(&grid, &film, &counters)
+            + cache_relmse_estimate(&grid, &film, &counters),
+        cache_error_estimate: cache_relmse_estimate(&grid, &film, &counters),
         invalid_samples: invalid,
         stop,
         cache_s,
@@ -413,6 +420,22 @@ fn spp_mean(grid: &TileGrid, counters: &[u32]) -> f64 {
 
 /// The image-wide relMSE the odd/even halves predict.
 pub fn relmse_estimate(grid: &TileGrid, film: &[FilmPixel], counters: &[u32]) -> f64 {
+    image_mean(grid, film, counters, pixel_relmse_estimate)
+}
+
+/// The image-wide relMSE the irradiance cache's frozen noise adds
+/// ([`crate::convergence::error::pixel_cache_relmse`]; 0 in pt mode).
+pub fn cache_relmse_estimate(grid: &TileGrid, film: &[FilmPixel], counters: &[u32]) -> f64 {
+    image_mean(grid, film, counters, pixel_cache_relmse)
+}
+
+/// The mean of a per-pixel figure over the image's pixels where it is finite (`+inf` if none).
+fn image_mean(
+    grid: &TileGrid,
+    film: &[FilmPixel],
+    counters: &[u32],
+    per_pixel: impl Fn(&FilmPixel, u32) -> f32,
+) -> f64 {
     let t2 = grid.size.pixels();
     let mut sum = 0.0f64;
     let mut count = 0usize;
@@ -420,7 +443,7 @@ pub fn relmse_estimate(grid: &TileGrid, film: &[FilmPixel], counters: &[u32]) ->
         let n = counters[tile as usize];
         for m in 0..t2 {
             if grid.pixel_of(tile, m).is_some() {
-                let e = pixel_relmse_estimate(&film[(tile * t2 + m) as usize], n);
+                let e = per_pixel(&film[(tile * t2 + m) as usize], n);
                 if e.is_finite() {
                     sum += e as f64;
                     count += 1;

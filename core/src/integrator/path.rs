@@ -54,7 +54,10 @@ pub struct PathState {
     pub bounce: u32,
     /// `PATH_*` flags.
     pub flags: u32,
-    /// Solid-angle pdf of the BSDF sample that produced the current ray (for MIS).
+    /// Solid-angle pdf of the BSDF sample that produced the current ray (for MIS). Once the
+    /// cache has answered ([`PATH_CACHED`]: the path ends and needs no pdf), the standard
+    /// deviation of the cached light's luminance from the records' frozen gather noise
+    /// ([`PathState::cache_noise`]).
     pub bsdf_pdf: f32,
     /// Product of relative indices of refraction crossed (for Russian roulette).
     pub eta: f32,
@@ -83,6 +86,28 @@ impl PathState {
     #[inline]
     pub fn alive(&self) -> bool {
         self.flags & PATH_ALIVE != 0
+    }
+    /// The standard deviation of the luminance the cache added to this path's radiance, from the
+    /// records' gather noise (0 if the cache did not answer). The same noise stays in every
+    /// sample of a pixel, so the film sums it per pixel apart from the radiance
+    /// ([`crate::convergence::FilmPixel`]'s `w`).
+    #[inline]
+    pub fn cache_noise(&self) -> f32 {
+        if self.flags & PATH_CACHED != 0 {
+            self.bsdf_pdf
+        } else {
+            0.0
+        }
+    }
+    /// The path's result as the save stage takes it: radiance, and [`PathState::cache_noise`].
+    #[inline]
+    pub fn result(&self) -> [f32; 4] {
+        [
+            self.radiance[0],
+            self.radiance[1],
+            self.radiance[2],
+            self.cache_noise(),
+        ]
     }
 }
 

@@ -13,6 +13,7 @@ use crate::geometry::{offset_ray_origin_bounded, Hit, Ray};
 use crate::irradiance::IrradianceCache;
 use crate::math;
 use crate::sampling::{Dim, Frame, PathRng};
+use crate::scene::lights::luminance;
 use crate::scene::MaterialKind;
 use crate::scene::{CameraFrame, Material, PreparedScene, SurfacePoint};
 
@@ -314,10 +315,12 @@ pub fn shade_at(
     if frame.mode == MODE_HYBRID && material.kind() == MaterialKind::Lambert {
         if let Some(cache) = cache {
             let n = if v.wo.z < 0.0 { -v.sp.ns } else { v.sp.ns };
-            match cache.lookup(v.sp.p, n) {
-                Some(e) => {
-                    l += beta * material.albedo() * core::f32::consts::FRAC_1_PI * e;
+            match cache.lookup_with_noise(v.sp.p, n) {
+                Some((e, sd)) => {
+                    let c = beta * material.albedo() * core::f32::consts::FRAC_1_PI * e;
+                    l += c;
                     path.flags |= PATH_CACHED;
+                    path.bsdf_pdf = cached_noise(c, e, sd);
                     used = CacheUse::Hit;
                 }
                 None => used = CacheUse::Miss,
@@ -350,6 +353,19 @@ pub fn shade_at(
     }
     path.radiance = l.to_array();
     used
+}
+
+/// The standard deviation of the luminance of the cached light `c = β·(ρ/π)·E`, given the
+/// standard deviation `sd` of `E`'s luminance: the relative error `sd / Y(E)` carried over to
+/// `Y(c)` (0 where `E` is black).
+#[inline]
+fn cached_noise(c: Vec3, e: Vec3, sd: f32) -> f32 {
+    let y = luminance(e);
+    if y > 0.0 {
+        luminance(c) * (sd / y)
+    } else {
+        0.0
+    }
 }
 
 /// Stage 6, materials: samples the continuation ray, applies Russian roulette (Mitsuba's rule:
@@ -444,15 +460,15 @@ pub fn materials_at(
 }
 
 /// Stage 7, save, for the `k`-th tile of the pass: adds each pixel's `tile.samples` results
-/// (`result(id)` gives a path's radiance by slot id) into its odd/even sums (by sample-index
-/// parity) and returns the tile with `counter` advanced and `max_diff` measured, plus the number
-/// of non-finite samples replaced by zero.
+/// (`result(id)` gives a path's [`PathState::result`] by slot id) into its odd/even sums (by
+/// sample-index parity; the cache noise into `w`) and returns the tile with `counter` advanced
+/// and `max_diff` measured, plus the number of non-finite samples replaced by zero.
 pub fn save_tile(
     frame: &FrameParams,
     k: u32,
     tile: &TileRecord,
     film: &mut [FilmPixel],
-    result: impl Fn(u32) -> Vec3,
+    result: impl Fn(u32) -> [f32; 4],
 ) -> (TileRecord, u32) {
     let t2 = frame.tile_edge * frame.tile_edge;
     let rpp = frame.rays_per_pixel.max(1);
@@ -468,10 +484,14 @@ pub fn save_tile(
         }
         let px = &mut film[m as usize];
         for s in 0..tile.samples {
-            let mut l = result((k * rpp + s) * t2 + m);
+            let r = result((k * rpp + s) * t2 + m);
+            let (mut l, mut noise) = (Vec3::new(r[0], r[1], r[2]), r[3]);
             if !l.is_finite() {
-                l = Vec3::ZERO;
+                (l, noise) = (Vec3::ZERO, 0.0);
                 invalid += 1;
+            }
+            if !noise.is_finite() {
+                noise = 0.0;
             }
             let sums = if (tile.counter + s) % 2 == 1 {
                 &mut px.odd
@@ -481,6 +501,7 @@ pub fn save_tile(
             sums[0] += l.x;
             sums[1] += l.y;
             sums[2] += l.z;
+            sums[3] += noise;
         }
         max_diff = max_diff.max(pixel_error(px, counter));
     }

@@ -144,6 +144,13 @@ impl IrradianceCache {
             .lookup(&self.records, x, n, &self.params)
     }
 
+    /// [`IrradianceCache::lookup`] and the standard deviation of the answer's luminance that the
+    /// records' gather noise leaves in it ([`CacheLookup::lookup_with_noise`]).
+    pub fn lookup_with_noise(&self, x: Vec3, n: Vec3) -> Option<(Vec3, f32)> {
+        self.structure(self.kind)
+            .lookup_with_noise(&self.records, x, n, &self.params)
+    }
+
     /// `Σw` at `(x, n)`.
     pub fn coverage(&self, x: Vec3, n: Vec3) -> f32 {
         self.structure(self.kind)

@@ -30,6 +30,7 @@ use glam::Vec3;
 use super::record::CacheRecord;
 use super::SQRT_ONE_MINUS_COS_10;
 use crate::math;
+use crate::scene::lights::luminance;
 
 /// The plane test's allowance for rounding, relative to the largest coordinate of the two points
 /// (`2⁻¹⁸ = 32·f32::EPSILON`): hit points and cache points carry absolute errors of a few units in
@@ -278,9 +279,26 @@ impl Selection {
         n: Vec3,
         p: &InterpParams,
     ) -> (f32, Vec3) {
+        let (sw, se, _) = self.finish_with_noise(records, x, n, p);
+        (sw, se)
+    }
+
+    /// [`Selection::finish`] and `Σ w_i²·(s_i·Y(E_i))²`, the variance of `Σ w_i·E_i`'s
+    /// luminance that the records' gather noise gives it (`s_i` =
+    /// [`CacheRecord::rel_std_error`], `Y` the luminance; the records' gathers are independent).
+    /// A record whose error is not finite adds nothing (its noise is unknown). Ends the
+    /// selection.
+    pub fn finish_with_noise(
+        &mut self,
+        records: &[CacheRecord],
+        x: Vec3,
+        n: Vec3,
+        p: &InterpParams,
+    ) -> (f32, Vec3, f32) {
         self.sort();
         let mut sw = 0.0;
         let mut se = Vec3::ZERO;
+        let mut var = 0.0;
         for s in 0..self.len {
             let rec = &records[self.idx[s] as usize];
             let e = if p.use_gradients {
@@ -288,10 +306,15 @@ impl Selection {
             } else {
                 rec.e()
             };
-            sw += self.w[s];
-            se += e * self.w[s];
+            let w = self.w[s];
+            sw += w;
+            se += e * w;
+            let sd = rec.rel_std_error() * luminance(rec.e());
+            if sd.is_finite() {
+                var += (w * sd) * (w * sd);
+            }
         }
-        (sw, se)
+        (sw, se, var)
     }
 }
 
@@ -455,6 +478,22 @@ pub trait CacheLookup {
         (sw > 0.0 && sw >= p.w_min).then_some(e)
     }
 
+    /// [`CacheLookup::lookup`] and the standard deviation of the answer's luminance from the
+    /// records' frozen gather noise, `√(Σ w_i²·(s_i·Y(E_i))²) / Σ w_i`
+    /// ([`Selection::finish_with_noise`]). The irradiance is bit for bit `lookup`'s.
+    fn lookup_with_noise(
+        &self,
+        records: &[CacheRecord],
+        x: Vec3,
+        n: Vec3,
+        p: &InterpParams,
+    ) -> Option<(Vec3, f32)> {
+        let mut sel = Selection::new(p.max_records);
+        self.select(records, x, n, p, &mut sel);
+        let (sw, se, var) = sel.finish_with_noise(records, x, n, p);
+        (sw > 0.0 && sw >= p.w_min).then(|| (se / sw, math::sqrt(var) / sw))
+    }
+
     /// `Σw` at `(x, n)` (over the kept records; bit for bit [`CacheLookup::interpolate`]'s first
     /// value, without evaluating contributions).
     fn coverage(&self, records: &[CacheRecord], x: Vec3, n: Vec3, p: &InterpParams) -> f32 {
@@ -613,6 +652,49 @@ mod tests {
             }
         }
         assert!(pairs > 5000, "{pairs}");
+    }
+
+    /// The frozen noise of a lookup: one record's `s·Y(E)`; `n` independent records of the same
+    /// weight and error average it down by `√n`; a record of unknown error adds none; and the
+    /// irradiance is `lookup`'s, bit for bit.
+    #[test]
+    fn irradiance_lookup_noise_combines_independent_records() {
+        let p = InterpParams::default();
+        let e = Vec3::new(2.0, 1.0, 0.5);
+        let y = luminance(e);
+        let rec = |x: f32, s: f32| {
+            let mut r = CacheRecord::constant(Vec3::new(x, 0.0, 0.0), Vec3::Z, e, 1.0);
+            r.trans_grad[0][3] = s;
+            r
+        };
+        let at = Vec3::new(0.0, 0.1, 0.0);
+        let one = [rec(0.0, 0.05)];
+        let (got, sd) = BruteForce.lookup_with_noise(&one, at, Vec3::Z, &p).unwrap();
+        assert_eq!(Some(got), BruteForce.lookup(&one, at, Vec3::Z, &p));
+        assert!((sd - 0.05 * y).abs() <= 1e-6 * y, "{sd}");
+        // Four records at the same distance from the query: the same weight each.
+        let four: Vec<_> = [(0.1, 0.1), (-0.1, 0.1), (0.0, 0.2), (0.0, 0.0)]
+            .iter()
+            .map(|&(dx, dy)| {
+                let mut r = rec(dx, 0.05);
+                r.position[1] = dy;
+                r
+            })
+            .collect();
+        let (got, sd) = BruteForce
+            .lookup_with_noise(&four, at, Vec3::Z, &p)
+            .unwrap();
+        assert_eq!(Some(got), BruteForce.lookup(&four, at, Vec3::Z, &p));
+        assert!((sd - 0.05 * y / 2.0).abs() <= 1e-5 * y, "{sd}");
+        // Unknown (infinite) errors add nothing; an exact record lowers the noise.
+        let mixed = [rec(0.0, f32::INFINITY), rec(0.0, 0.05)];
+        let (_, sd) = BruteForce
+            .lookup_with_noise(&mixed, at, Vec3::Z, &p)
+            .unwrap();
+        assert!((sd - 0.05 * y / 2.0).abs() <= 1e-5 * y, "{sd}");
+        assert!(BruteForce
+            .lookup_with_noise(&one, Vec3::new(5.0, 0.0, 0.0), Vec3::Z, &p)
+            .is_none());
     }
 
     /// Records on the plane z = 0 carrying the exact linear field `E(x) = a + G·x`: the

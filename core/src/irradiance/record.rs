@@ -15,6 +15,7 @@ use super::placement::CachePoint;
 use super::stratify::Stratification;
 use crate::math;
 use crate::sampling::warp::Frame;
+use crate::scene::lights::luminance;
 
 /// What the device returns per gather ray. 16 bytes; WGSL: `vec4<f32>`.
 #[repr(C)]
@@ -67,7 +68,9 @@ pub struct CacheRecord {
     /// row 1: the pixel footprint; row 2: the smallest hit distance of the rays at least 10°
     /// above the horizon (`+inf` if they all missed).
     pub rot_grad: [[f32; 4]; 3],
-    /// Translational gradient `∇_t E`, one row per channel (xyz, in the tangent plane). w: 0,
+    /// Translational gradient `∇_t E`, one row per channel (xyz, in the tangent plane). w of
+    /// row 0: the relative standard error of `E`'s luminance, the gather's noise that the record
+    /// freezes into every pixel it covers ([`CacheRecord::rel_std_error`]); rows 1 and 2: 0,
     /// reserved.
     pub trans_grad: [[f32; 4]; 3],
 }
@@ -116,6 +119,13 @@ impl CacheRecord {
     #[inline]
     pub fn r_hi(&self) -> f32 {
         self.rot_grad[0][3]
+    }
+    /// Relative standard error of the irradiance's luminance: the collapsed-strata estimate of
+    /// [`super::refine::relative_standard_error`] over the merged samples of every round (0 for
+    /// a record built without gathering, `+inf` where the gather cannot tell).
+    #[inline]
+    pub fn rel_std_error(&self) -> f32 {
+        self.trans_grad[0][3]
     }
     /// A record without gradients (tests, and constant fills).
     pub fn constant(p: Vec3, n: Vec3, e: Vec3, radius: f32) -> CacheRecord {
@@ -485,7 +495,31 @@ pub fn build_record_in(
     rec.rot_grad[0][3] = r_hi;
     rec.rot_grad[1][3] = fp;
     rec.rot_grad[2][3] = r_min_hit;
+    rec.trans_grad[0][3] = paired_relative_error(m, n, |jk| luminance(l(jk)));
     rec
+}
+
+/// [`super::refine::relative_standard_error`] of `m × n` strata given each stratum's luminance
+/// `y(j·n + k)`, in `f32` and in the order of WGSL's `gather_records`: `√(Σ (y_a − y_b)²) / Σ y`
+/// over the azimuthal pairs `(j, 2k)`, `(j, 2k + 1)`.
+fn paired_relative_error(m: usize, n: usize, y: impl Fn(usize) -> f32) -> f32 {
+    if m * n < 2 || !n.is_multiple_of(2) {
+        return f32::INFINITY;
+    }
+    let (mut total, mut var_sum) = (0.0f32, 0.0f32);
+    for jk in (0..m * n).step_by(2) {
+        let (a, b) = (y(jk), y(jk + 1));
+        total += a + b;
+        var_sum += (a - b) * (a - b);
+    }
+    // √(var_sum / (mn)²) / (total / mn).
+    if var_sum == 0.0 {
+        0.0
+    } else if total > 0.0 {
+        math::sqrt(var_sum) / total
+    } else {
+        f32::INFINITY
+    }
 }
 
 #[cfg(test)]
@@ -901,6 +935,8 @@ mod tests {
         rec.rot_grad[0][3] = r_hi;
         rec.rot_grad[1][3] = fp;
         rec.rot_grad[2][3] = r_min_hit;
+        // The f64 estimator of the refinement step; build_record_in's f32 sum differs in rounding.
+        rec.trans_grad[0][3] = super::super::refine::relative_standard_error(samples, strat);
         rec
     }
 
@@ -953,9 +989,15 @@ mod tests {
                             GatherSample::new(l, r)
                         })
                         .collect();
-                    let want = reference_build_record(&pt, &strat, &samples, &rp);
+                    let mut want = reference_build_record(&pt, &strat, &samples, &rp);
                     let with = build_record_with(&pt, &strat, &samples, &rp);
                     let shared = build_record_in(&basis, &pt, &samples, &rp);
+                    let (a, b) = (shared.rel_std_error(), want.rel_std_error());
+                    assert!(
+                        a == b || (a - b).abs() <= 1e-5 * b,
+                        "{m}×{n} case {case}: relative error {a} against {b}"
+                    );
+                    want.trans_grad[0][3] = a;
                     assert_eq!(bits(&with), bits(&want), "{m}×{n} case {case}: {rp:?}");
                     assert_eq!(bits(&shared), bits(&want), "{m}×{n} case {case}: {rp:?}");
                 }
