@@ -365,6 +365,7 @@ pub fn render<D: Device, H: Host>(
     let image = resolve(&grid, &film, &counters);
     let totals = device.counters()?;
     let (rays, invalid) = (totals.rays, totals.invalid_samples);
+    let cache_error = cache_relmse_estimate(&grid, &film, &counters);
     let stats = RenderStats {
         passes,
         tiles: grid.tile_count(),
@@ -376,9 +377,8 @@ pub fn render<D: Device, H: Host>(
             .all_tiles()
             .map(|t| t.max_diff)
             .fold(0.0f32, f32::max),
-        error_estimate: relmse_estimate(&grid, &film, &counters)
-            + cache_relmse_estimate(&grid, &film, &counters),
-        cache_error_estimate: cache_relmse_estimate(&grid, &film, &counters),
+        error_estimate: relmse_estimate(&grid, &film, &counters) + cache_error,
+        cache_error_estimate: cache_error,
         invalid_samples: invalid,
         stop,
         cache_s,
