@@ -78,15 +78,22 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
         StopReason::Interrupted => "interrupted",
     };
     if !a.quiet {
+        // The cache's share of the estimate, in hybrid mode: noise more samples cannot reduce.
+        let cache = if a.mode == Mode::Hybrid {
+            format!(", of it the cache {:.2e}", stats.cache_error_estimate)
+        } else {
+            String::new()
+        };
         eprintln!(
-            "candela: wrote {} ({}x{}, {:.1} spp mean, {} passes, {:.2} s render, {:.1} Mrays/s, {how})",
+            "candela: wrote {} ({}x{}, {:.1} spp mean, {} passes, {:.2} s render, {:.1} Mrays/s, estimated relMSE {:.2e}{cache}, {how})",
             a.output.display(),
             image.width,
             image.height,
             stats.spp_mean,
             stats.passes,
             stats.render_s,
-            stats.rays as f64 / stats.render_s.max(1e-9) / 1e6
+            stats.rays as f64 / stats.render_s.max(1e-9) / 1e6,
+            stats.error_estimate
         );
     }
     if let Some(p) = &a.stats {
