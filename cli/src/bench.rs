@@ -152,8 +152,14 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
             .map_err(|e| e.to_string())?;
             let time_s = t.elapsed().as_secs_f64();
             let err = metrics::compare(&img.pixels, &reference);
+            // Hybrid mode: the cache's frozen share of the estimate.
+            let cache = if stats.cache_points > 0 {
+                format!(", cache {:.3e}", stats.cache_error_estimate)
+            } else {
+                String::new()
+            };
             eprintln!(
-                "{kind} {value:<8} seed {} : {time_s:>8.3} s, {:>7.1} spp, relMSE {:.3e} (estimated {:.3e}, ×{:.2}){}",
+                "{kind} {value:<8} seed {} : {time_s:>8.3} s, {:>7.1} spp, relMSE {:.3e} (estimated {:.3e}, ×{:.2}{cache}){}",
                 seed + 1,
                 stats.spp_mean,
                 err.relmse,
