@@ -153,7 +153,7 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
             let time_s = t.elapsed().as_secs_f64();
             let err = metrics::compare(&img.pixels, &reference);
             // Hybrid mode: the cache's frozen share of the estimate.
-            let cache = if stats.cache_points > 0 {
+            let cache = if a.mode == Mode::Hybrid {
                 format!(", cache {:.3e}", stats.cache_error_estimate)
             } else {
                 String::new()

@@ -218,9 +218,40 @@ fn merged_sample(p: u32, j: u32, k: u32, rounds: f32) -> MergedSample {
     return MergedSample(s.xyz / rounds, fmax(r, 1e-12));
 }
 
+// refine::paired_relative_error of point p's gather after `rounds` merged rounds, in f32: the
+// collapsed-strata estimate over the azimuthal neighbour pairs (j, 2k), (j, 2k + 1) of the
+// luminance (+inf unless M·N ≥ 2 and N is even). The first round's error (gather_round_stats,
+// rounds = 1) and the record's (gather_records, every round).
+fn gather_rel_error(p: u32, rounds: f32) -> f32 {
+    let m = hybrid.strat_m;
+    let n = hybrid.strat_n;
+    if m * n < 2u || n % 2u != 0u {
+        return f_inf();
+    }
+    var total = 0.0;
+    var var_sum = 0.0;
+    for (var j = 0u; j < m; j++) {
+        for (var k = 0u; k < n; k += 2u) {
+            let a = luminance(merged_sample(p, j, k, rounds).l);
+            let b = luminance(merged_sample(p, j, k + 1u, rounds).l);
+            total += a + b;
+            var_sum += (a - b) * (a - b);
+        }
+    }
+    let nf = f32(m * n);
+    let mean = total / nf;
+    let variance = var_sum / (nf * nf);
+    if variance == 0.0 {
+        return 0.0;
+    }
+    if !(mean > 0.0) {
+        return f_inf();
+    }
+    return sqrt(variance) / mean;
+}
+
 // FirstRound::of for point i of a merged batch after round 0: (relative standard error,
-// indirect luminance, 0, 0). The error is relative_standard_error's collapsed-strata estimate
-// (azimuthal neighbour pairs (j, 2k), (j, 2k + 1)), in f32.
+// indirect luminance, 0, 0).
 @compute @workgroup_size(WG)
 fn gather_round_stats(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let i = lane_index(gid, nwg, WG);
@@ -228,33 +259,14 @@ fn gather_round_stats(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(nu
         return;
     }
     let per = hybrid.rays_per_point;
-    let m = hybrid.strat_m;
-    let n = hybrid.strat_n;
     var y_sum = 0.0;
     for (var ray = 0u; ray < per; ray++) {
         y_sum += luminance(gather_sums[i * per + ray].xyz);
     }
     let y_ind = PI * y_sum / f32(max(per, 1u));
     var rse = f_inf();
-    if per >= 2u && per == m * n && n % 2u == 0u {
-        var total = 0.0;
-        var var_sum = 0.0;
-        for (var j = 0u; j < m; j++) {
-            for (var k = 0u; k < n; k += 2u) {
-                let a = luminance(gather_sums[i * per + strat_ray(j, k)].xyz);
-                let b = luminance(gather_sums[i * per + strat_ray(j, k + 1u)].xyz);
-                total += a + b;
-                var_sum += (a - b) * (a - b);
-            }
-        }
-        let nf = f32(per);
-        let mean = total / nf;
-        let variance = var_sum / (nf * nf);
-        if variance == 0.0 {
-            rse = 0.0;
-        } else if mean > 0.0 {
-            rse = sqrt(variance) / mean;
-        }
+    if per == hybrid.strat_m * hybrid.strat_n {
+        rse = gather_rel_error(i, 1.0);
     }
     gather_result[i] = vec4<f32>(rse, y_ind, 0.0, 0.0);
 }
@@ -279,35 +291,13 @@ fn gather_records(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
     let fp = point.position.w;
     let inv_mn = 1.0 / f32(m * n);
 
-    // The irradiance, and its relative standard error (record::paired_relative_error: the
-    // collapsed-strata estimate over azimuthal pairs (j, 2k), (j, 2k + 1), in this order).
     var sum = vec3<f32>(0.0);
-    var y_total = 0.0;
-    var y_var = 0.0;
     for (var j = 0u; j < m; j++) {
-        for (var k = 0u; k < n; k += 2u) {
-            let a = merged_sample(i, j, k, rounds).l;
-            sum += a;
-            var b = vec3<f32>(0.0);
-            if k + 1u < n {
-                b = merged_sample(i, j, k + 1u, rounds).l;
-                sum += b;
-            }
-            let ya = luminance(a);
-            let yb = luminance(b);
-            y_total += ya + yb;
-            y_var += (ya - yb) * (ya - yb);
+        for (var k = 0u; k < n; k++) {
+            sum += merged_sample(i, j, k, rounds).l;
         }
     }
     let e = sum * (PI * inv_mn);
-    var rel_err = f_inf();
-    if m * n >= 2u && n % 2u == 0u {
-        if y_var == 0.0 {
-            rel_err = 0.0;
-        } else if y_total > 0.0 {
-            rel_err = sqrt(y_var) / y_total;
-        }
-    }
 
     let tau_n = TAU / f32(n);
     var rot0 = vec3<f32>(0.0);
@@ -402,7 +392,7 @@ fn gather_records(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
     gather_result[o + 3u] = vec4<f32>(rot0, r_hi);
     gather_result[o + 4u] = vec4<f32>(rot1, fp);
     gather_result[o + 5u] = vec4<f32>(rot2, r_min_hit);
-    gather_result[o + 6u] = vec4<f32>(tr0, rel_err);
+    gather_result[o + 6u] = vec4<f32>(tr0, gather_rel_error(i, rounds));
     gather_result[o + 7u] = vec4<f32>(tr1, 0.0);
     gather_result[o + 8u] = vec4<f32>(tr2, 0.0);
 }

@@ -12,6 +12,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
 use super::placement::CachePoint;
+use super::refine::paired_relative_error;
 use super::stratify::Stratification;
 use crate::math;
 use crate::sampling::warp::Frame;
@@ -495,31 +496,8 @@ pub fn build_record_in(
     rec.rot_grad[0][3] = r_hi;
     rec.rot_grad[1][3] = fp;
     rec.rot_grad[2][3] = r_min_hit;
-    rec.trans_grad[0][3] = paired_relative_error(m, n, |jk| luminance(l(jk)));
+    rec.trans_grad[0][3] = paired_relative_error(m, n, |jk| luminance(l(jk)) as f64);
     rec
-}
-
-/// [`super::refine::relative_standard_error`] of `m × n` strata given each stratum's luminance
-/// `y(j·n + k)`, in `f32` and in the order of WGSL's `gather_records`: `√(Σ (y_a − y_b)²) / Σ y`
-/// over the azimuthal pairs `(j, 2k)`, `(j, 2k + 1)`.
-fn paired_relative_error(m: usize, n: usize, y: impl Fn(usize) -> f32) -> f32 {
-    if m * n < 2 || !n.is_multiple_of(2) {
-        return f32::INFINITY;
-    }
-    let (mut total, mut var_sum) = (0.0f32, 0.0f32);
-    for jk in (0..m * n).step_by(2) {
-        let (a, b) = (y(jk), y(jk + 1));
-        total += a + b;
-        var_sum += (a - b) * (a - b);
-    }
-    // √(var_sum / (mn)²) / (total / mn).
-    if var_sum == 0.0 {
-        0.0
-    } else if total > 0.0 {
-        math::sqrt(var_sum) / total
-    } else {
-        f32::INFINITY
-    }
 }
 
 #[cfg(test)]
@@ -935,7 +913,6 @@ mod tests {
         rec.rot_grad[0][3] = r_hi;
         rec.rot_grad[1][3] = fp;
         rec.rot_grad[2][3] = r_min_hit;
-        // The f64 estimator of the refinement step; build_record_in's f32 sum differs in rounding.
         rec.trans_grad[0][3] = super::super::refine::relative_standard_error(samples, strat);
         rec
     }
@@ -989,15 +966,9 @@ mod tests {
                             GatherSample::new(l, r)
                         })
                         .collect();
-                    let mut want = reference_build_record(&pt, &strat, &samples, &rp);
+                    let want = reference_build_record(&pt, &strat, &samples, &rp);
                     let with = build_record_with(&pt, &strat, &samples, &rp);
                     let shared = build_record_in(&basis, &pt, &samples, &rp);
-                    let (a, b) = (shared.rel_std_error(), want.rel_std_error());
-                    assert!(
-                        a == b || (a - b).abs() <= 1e-5 * b,
-                        "{m}×{n} case {case}: relative error {a} against {b}"
-                    );
-                    want.trans_grad[0][3] = a;
                     assert_eq!(bits(&with), bits(&want), "{m}×{n} case {case}: {rp:?}");
                     assert_eq!(bits(&shared), bits(&want), "{m}×{n} case {case}: {rp:?}");
                 }

@@ -124,7 +124,7 @@ fn luminance(s: &GatherSample) -> f64 {
 pub fn relative_standard_error(samples: &[GatherSample], strat: &Stratification) -> f32 {
     let n = samples.len();
     let (m_rings, n_sectors) = (strat.m as usize, strat.n as usize);
-    if n < 2 || n != m_rings * n_sectors || n_sectors % 2 != 0 {
+    if n != m_rings * n_sectors {
         return f32::INFINITY;
     }
     let mut y = alloc::vec![0.0f64; n];
@@ -132,12 +132,28 @@ pub fn relative_standard_error(samples: &[GatherSample], strat: &Stratification)
         let (j, k) = strat.stratum(i as u32);
         y[j as usize * n_sectors + k as usize] = luminance(s);
     }
-    let mean = y.iter().sum::<f64>() / n as f64;
-    let var = y
-        .chunks_exact(2)
-        .map(|p| (p[0] - p[1]) * (p[0] - p[1]))
-        .sum::<f64>()
-        / (n * n) as f64;
+    paired_relative_error(m_rings, n_sectors, |jk| y[jk])
+}
+
+/// [`relative_standard_error`] of `m × n` strata given each stratum's luminance `y(j·n + k)`:
+/// the one estimator behind the refinement's first-round errors and the records' own
+/// ([`super::CacheRecord::rel_std_error`], over the merged rounds). `+inf` unless `m·n ≥ 2` and
+/// `n` is even.
+pub(crate) fn paired_relative_error(m: usize, n: usize, y: impl Fn(usize) -> f64) -> f32 {
+    let count = m * n;
+    if count < 2 || !n.is_multiple_of(2) {
+        return f32::INFINITY;
+    }
+    let (mut total, mut pairs) = (0.0f64, 0.0f64);
+    for jk in (0..count).step_by(2) {
+        let (a, b) = (y(jk), y(jk + 1));
+        // One term at a time: the sum in stratum order.
+        total += a;
+        total += b;
+        pairs += (a - b) * (a - b);
+    }
+    let mean = total / count as f64;
+    let var = pairs / (count * count) as f64;
     if var == 0.0 {
         return 0.0;
     }
