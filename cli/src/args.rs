@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use candela_core::driver::{CacheSettings, RenderMode};
+use candela_core::driver::{CacheSettings, RefineSchedule, RenderMode};
 use candela_core::irradiance::{LookupKind, RefineParams};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
@@ -70,9 +70,10 @@ pub struct CacheArgs {
     /// Hybrid mode: gather strata per cache record, MxN (M·N rays, a multiple of 32) [default: 8x16].
     #[arg(long = "gather-strata", value_parser = parse_strata, default_value = "8x16")]
     pub gather_strata: (u32, u32),
-    /// Hybrid mode: target RMS relative error of the cache records' irradiance (weighed by each
-    /// point's share of indirect light); the noisiest records are gathered again until it is
-    /// met (0 = one gather per record).
+    /// Hybrid mode, with `--gather-refine upfront`: target RMS relative error of the cache
+    /// records' irradiance (weighed by each point's share of indirect light); the noisiest
+    /// records are gathered again until it is met. 0 = one gather per record, with either
+    /// `--gather-refine`.
     #[arg(long = "gather-error", value_parser = parse_gather_error, default_value = "0.03")]
     pub gather_error: f32,
     /// Hybrid mode: gathers per record at most (the first included), 1–64.
@@ -82,10 +83,25 @@ pub struct CacheArgs {
     /// cache leaves pixels uncovered; a lookup that still misses falls back to path tracing).
     #[arg(long = "coverage-passes", default_value = "2", value_parser = clap::value_parser!(u32).range(0..=2), allow_negative_numbers = true)]
     pub coverage_passes: u32,
+    /// Hybrid mode: when the extra gather rounds are decided: `balanced` weighs the cache's
+    /// frozen noise against the film's, and their cost in rays, once every tile has two samples
+    /// (rounds for the samples the render plans; a short render gathers once); `upfront`
+    /// refines in the cache phase until `--gather-error` is met.
+    #[arg(long = "gather-refine", value_enum, default_value = "balanced")]
+    pub gather_refine: GatherRefine,
     /// Hybrid mode: the cache's lookup structure (same answers, different speed; wgpu looks up
     /// the grid only) [default: octree on the CPU backend, grid on wgpu].
     #[arg(long = "lookup", value_enum)]
     pub lookup: Option<Lookup>,
+}
+
+/// When the cache's extra gather rounds are decided (`--gather-refine`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum GatherRefine {
+    /// By the render, once the film's error can be weighed against the cache's.
+    Balanced,
+    /// In the cache phase, against `--gather-error`.
+    Upfront,
 }
 
 /// Irradiance-cache lookup structures (`--lookup`).
@@ -121,6 +137,10 @@ impl CacheArgs {
             },
             coverage_passes: self.coverage_passes,
             lookup,
+            refine_schedule: match self.gather_refine {
+                GatherRefine::Balanced => RefineSchedule::Balanced,
+                GatherRefine::Upfront => RefineSchedule::Upfront,
+            },
             ..CacheSettings::default()
         })
     }

@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-use candela_core::driver::{CacheReport, Control, Host, Image, PassReport};
+use candela_core::driver::{CacheReport, Control, Host, Image, PassReport, RefineReport};
 use candela_core::parallel::Join;
 use candela_cpu::ThreadJoin;
 
@@ -68,6 +68,16 @@ impl Host for CliHost {
         }
     }
 
+    fn on_cache_refine(&mut self, r: &RefineReport) {
+        if !self.quiet {
+            // Its own line, after the pass line it follows.
+            if self.tty {
+                eprintln!();
+            }
+            eprintln!("{}", refine_line(r));
+        }
+    }
+
     fn on_pass(&mut self, r: &PassReport, _snapshot: &mut dyn FnMut() -> Option<Image>) -> Control {
         if !self.quiet {
             let mrays = r.rays as f64 / r.elapsed_s.max(1e-9) / 1e6;
@@ -114,4 +124,20 @@ pub fn cache_line(r: &CacheReport, cache_s: f64) -> String {
         r.coverage_s,
         r.upload_s
     )
+}
+
+/// The progress line of the balanced refinement: what it weighed and what it gathered.
+pub fn refine_line(r: &RefineReport) -> String {
+    let head = format!(
+        "cache refinement at {:.1} spp (planned {:.0} spp, cache relMSE {:.2e}): {:.2} rounds a record",
+        r.at_spp, r.planned_spp, r.cache_relmse, r.factor
+    );
+    if r.points == 0 {
+        format!("{head}, none worth their rays")
+    } else {
+        format!(
+            "{head}; {} records gathered again, {} rays, cache relMSE x{:.2} from here, {:.3} s",
+            r.points, r.gather_rays, r.error_ratio, r.seconds
+        )
+    }
 }

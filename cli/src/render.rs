@@ -124,6 +124,8 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
             ("cache_records_s", Value::Num(stats.cache_records_s)),
             ("cache_coverage_s", Value::Num(stats.cache_coverage_s)),
             ("cache_upload_s", Value::Num(stats.cache_upload_s)),
+            ("cache_refine_s", Value::Num(stats.cache_refine_s)),
+            ("cache_refine_factor", Value::Num(stats.cache_refine_factor)),
             ("render_s", Value::Num(stats.render_s)),
             ("rays", Value::Num(stats.rays as f64)),
             (

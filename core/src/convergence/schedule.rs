@@ -40,6 +40,9 @@ pub struct Schedule {
     active: VecDeque<TileRecord>,
     done: Vec<TileRecord>,
     rays_per_pixel: u32,
+    /// While set, `rays_per_pixel` stays at most this and no tile is taken past it in one pass
+    /// ([`Schedule::hold_at`]).
+    hold: Option<u32>,
 }
 
 impl Schedule {
@@ -57,6 +60,29 @@ impl Schedule {
             active: (0..tile_count).map(TileRecord::new).collect(),
             done: Vec::new(),
             rays_per_pixel,
+            hold: None,
+        }
+    }
+
+    /// Holds the passes at `spp` samples per pixel: `rays_per_pixel` at most `spp`, and a
+    /// tile below `spp` takes no more than it needs to reach it, until [`Schedule::release`].
+    /// The driver holds at two samples to weigh the film's error before it decides how far to
+    /// refine the irradiance cache.
+    pub fn hold_at(&mut self, spp: u32) {
+        let spp = spp.max(1);
+        self.hold = Some(spp);
+        self.rays_per_pixel = self.rays_per_pixel.min(spp);
+    }
+
+    /// Ends [`Schedule::hold_at`]: `rays_per_pixel` doubles again as the budget allows.
+    pub fn release(&mut self) {
+        if self.hold.take().is_some() {
+            self.rays_per_pixel = doubled_rpp(
+                &self.settings,
+                self.rays_per_pixel,
+                self.active.len(),
+                u32::MAX,
+            );
         }
     }
 
@@ -97,10 +123,14 @@ impl Schedule {
             .len()
             .min((self.settings.tmax / rpp).max(1) as usize);
         let max_spp = self.settings.max_spp;
+        let hold = self.hold;
         self.active
             .drain(..sz)
             .map(|mut t| {
                 t.samples = rpp.min(max_spp - t.counter);
+                if let Some(h) = hold.filter(|&h| t.counter < h) {
+                    t.samples = t.samples.min(h - t.counter);
+                }
                 // Keep the counter even after the pass (equal odd/even halves, so the tile can be
                 // tested): a tile left odd by a pass at rpp = 1 takes one sample less.
                 if (t.counter + t.samples) % 2 == 1 && t.samples > 1 {
@@ -128,7 +158,7 @@ impl Schedule {
             &self.settings,
             self.rays_per_pixel,
             self.active.len(),
-            u32::MAX,
+            self.hold.unwrap_or(u32::MAX),
         );
     }
 
@@ -234,6 +264,38 @@ mod tests {
         assert!(s.next_batch().iter().all(|t| t.samples == 4));
         // A large image (8 tiles at TMAX 16) starts at one ray per pixel.
         assert_eq!(Schedule::new(8, settings(16)).rays_per_pixel(), 1);
+    }
+
+    #[test]
+    fn a_hold_stops_every_tile_at_its_samples_then_lets_go() {
+        // 4 tiles, TMAX 64: unheld, the first pass would be 8 spp.
+        let mut s = Schedule::new(4, settings(64));
+        s.hold_at(2);
+        assert_eq!(s.rays_per_pixel(), 2);
+        let pass = |s: &mut Schedule| {
+            let mut b = s.next_batch();
+            for t in b.iter_mut() {
+                t.counter += t.samples;
+                t.max_diff = 1.0;
+            }
+            s.finish_batch(&b);
+            b
+        };
+        let b = pass(&mut s);
+        assert!(b.iter().all(|t| t.counter == 2), "{b:?}");
+        // Still held: the doubling rule stops at the hold.
+        assert_eq!(s.rays_per_pixel(), 2);
+        s.release();
+        assert_eq!(s.rays_per_pixel(), 8);
+        let b = pass(&mut s);
+        assert!(b.iter().all(|t| t.counter == 10), "{b:?}");
+        // A large image at one ray per pixel reaches the hold in two passes, never past it.
+        let mut s = Schedule::new(8, settings(16));
+        s.hold_at(2);
+        for _ in 0..2 {
+            pass(&mut s);
+        }
+        assert!(s.all_tiles().all(|t| t.counter == 2));
     }
 
     #[test]

@@ -1,11 +1,15 @@
 //! The hybrid mode's cache phase (PAPER §5.2, ALGORITHMS §9): G-buffer → edge map and quadtree
 //! placement → merged gather (round 0, then more rounds where a gather's own error estimate asks
 //! for them, merged where they are traced) → records → neighbour clamping → lookup structures →
-//! coverage passes (their records clamped with the others) → upload.
+//! coverage passes (their records clamped with the others) → upload. With
+//! [`RefineSchedule::Balanced`] (the default) the phase gathers one round a record and hands the
+//! driver what it needs to refine the cache once the film has two samples per pixel
+//! ([`super::cache_refine`]).
 
 use alloc::vec;
 use alloc::vec::Vec;
 
+use super::cache_refine::{Refinable, RefineSchedule};
 use super::{Host, SilentHost};
 use crate::device::{Device, TraversalMode};
 use crate::geometry::Hit;
@@ -38,6 +42,9 @@ pub struct CacheSettings {
     pub coverage_passes: u32,
     /// More gather rounds where a record's own error estimate asks for them.
     pub refine: RefineParams,
+    /// When those rounds are decided: in the cache phase against `refine.tolerance`, or by the
+    /// render once the film's error can be weighed against the cache's (the default).
+    pub refine_schedule: RefineSchedule,
 }
 
 impl Default for CacheSettings {
@@ -50,7 +57,15 @@ impl Default for CacheSettings {
             lookup: LookupKind::HashGrid,
             coverage_passes: 2,
             refine: RefineParams::default(),
+            refine_schedule: RefineSchedule::default(),
         }
+    }
+}
+
+impl CacheSettings {
+    /// Whether extra gather rounds can happen at all (`refine` allows more than one).
+    pub fn refines(&self) -> bool {
+        self.refine.max_rounds > 1 && self.refine.tolerance > 0.0
     }
 }
 
@@ -122,7 +137,7 @@ impl CacheReport {
 
 /// Gather rays per merged-gather batch at most (4 Mi rays: enough paths to fill a large GPU;
 /// a device keeps 64 MiB of per-ray sums for them).
-const GATHER_BATCH_SAMPLES: usize = 1 << 22;
+pub(super) const GATHER_BATCH_SAMPLES: usize = 1 << 22;
 
 /// Light samples per point of the direct-light probe that weighs a record's noise.
 const DIRECT_PROBE_SAMPLES: u32 = 8;
@@ -169,12 +184,21 @@ struct GatherJob<'a> {
     settings: &'a CacheSettings,
 }
 
+/// What a balanced refinement needs of each record, in record order: its point (first-round
+/// stream) and its weighed first-round error.
+#[derive(Default)]
+struct Deferred {
+    points: Vec<CachePoint>,
+    weighed: Vec<f32>,
+}
+
 /// Gathers `points` (their random streams numbered from `*next_stream`) and builds their
 /// records, through the device's merged gather ([`Device::gather_begin`], `gather_rounds`,
 /// `gather_end`): round 0 everywhere, then, in one call, the extra rounds
 /// [`RefineParams::allocate`] gives each batch from its points' weighed first-round errors
-/// ([`FirstRound::weighed_error`]). Adds the rounds (and the direct-light probes) to
-/// `report.gather_s`, the record building to `report.records_s`.
+/// ([`FirstRound::weighed_error`]). With `deferred` the first round is all: the points and their
+/// weighed errors are appended there for the driver's balanced refinement. Adds the rounds (and
+/// the direct-light probes) to `report.gather_s`, the record building to `report.records_s`.
 fn gather_records<D: Device, H: Host + ?Sized>(
     device: &mut D,
     host: &H,
@@ -182,6 +206,7 @@ fn gather_records<D: Device, H: Host + ?Sized>(
     job: &GatherJob<'_>,
     next_stream: &mut u32,
     report: &mut CacheReport,
+    mut deferred: Option<&mut Deferred>,
 ) -> Result<Vec<CacheRecord>, D::Error> {
     let (strat, s) = (job.strat, job.settings);
     let rays = strat.rays() as usize;
@@ -201,7 +226,7 @@ fn gather_records<D: Device, H: Host + ?Sized>(
             .map(|(i, p)| p.with_gather_stream(stream(i, 0)))
             .collect();
         // The first round's statistics only where they decide further rounds.
-        let refine = s.refine.max_rounds > 1 && s.refine.tolerance > 0.0;
+        let refine = s.refines();
         let mut stats = vec![FirstRound::default(); if refine { chunk.len() } else { 0 }];
         device.gather_begin(&first, strat, &mut merged, &mut stats)?;
         report.gather_rays += (chunk.len() * rays) as u64;
@@ -214,15 +239,21 @@ fn gather_records<D: Device, H: Host + ?Sized>(
                 .zip(&direct)
                 .map(|(f, &y)| f.weighed_error(y))
                 .collect();
-            let need = s.refine.allocate(&se);
-            for (e, &k) in se.iter().zip(&need) {
-                if e.is_finite() {
-                    report.error_first_sq += (*e as f64) * (*e as f64);
-                    report.error_final_sq += (*e as f64) * (*e as f64) / k as f64;
-                    report.error_points += 1;
+            if let Some(d) = deferred.as_deref_mut() {
+                d.points.extend_from_slice(&first);
+                d.weighed.extend_from_slice(&se);
+                vec![1; chunk.len()]
+            } else {
+                let need = s.refine.allocate(&se);
+                for (e, &k) in se.iter().zip(&need) {
+                    if e.is_finite() {
+                        report.error_first_sq += (*e as f64) * (*e as f64);
+                        report.error_final_sq += (*e as f64) * (*e as f64) / k as f64;
+                        report.error_points += 1;
+                    }
                 }
+                need
             }
-            need
         } else {
             vec![1; chunk.len()]
         };
@@ -253,7 +284,10 @@ fn gather_records<D: Device, H: Host + ?Sized>(
 /// Runs the cache phase for a `width`×`height` frame already begun on `device`, and uploads the
 /// cache. The frame must have been started with `begin_frame`.
 ///
-/// The report's step times are 0: this is [`build_cache_timed`] with [`SilentHost`]'s clock.
+/// This builds the whole cache at once: with no film to weigh the cache against, a
+/// [`RefineSchedule::Balanced`] setting refines upfront as [`RefineSchedule::Upfront`] does
+/// (the driver's renders use [`build_cache_staged`]). The report's step times are 0: this is
+/// [`build_cache_timed`] with [`SilentHost`]'s clock.
 pub fn build_cache<D: Device>(
     device: &mut D,
     scene: &PreparedScene,
@@ -275,15 +309,79 @@ pub fn build_cache_timed<D: Device, H: Host + ?Sized>(
     s: &CacheSettings,
     host: &H,
 ) -> Result<(IrradianceCache, CacheReport), D::Error> {
+    build_cache_phase(device, scene, width, height, seed, s, host, None)
+}
+
+/// The cache phase of a render: [`build_cache_timed`], except that with
+/// [`RefineSchedule::Balanced`] (and refinement on) it gathers one round a record and returns
+/// the [`Refinable`] cache the driver refines once the film can be weighed against it
+/// ([`super::cache_refine`]); `None` where the cache is final.
+pub fn build_cache_staged<D: Device, H: Host + ?Sized>(
+    device: &mut D,
+    scene: &PreparedScene,
+    width: u32,
+    height: u32,
+    seed: u32,
+    s: &CacheSettings,
+    host: &H,
+) -> Result<(CacheReport, Option<Refinable>), D::Error> {
+    if s.refine_schedule == RefineSchedule::Upfront || !s.refines() {
+        let (_, report) = build_cache_timed(device, scene, width, height, seed, s, host)?;
+        return Ok((report, None));
+    }
+    let rays0 = device.counters()?.rays;
+    let mut deferred = Deferred::default();
+    let (cache, report) = build_cache_phase(
+        device,
+        scene,
+        width,
+        height,
+        seed,
+        s,
+        host,
+        Some(&mut deferred),
+    )?;
+    let cache_rays = device.counters()?.rays.saturating_sub(rays0);
+    let strat = gather_stratification(s);
+    let refinable = Refinable::new(
+        cache,
+        cache_rays,
+        deferred.points,
+        deferred.weighed,
+        strat,
+        s.record,
+        s.refine,
+    );
+    Ok((report, Some(refinable)))
+}
+
+/// The settings' stratification (8 × 16 where theirs is not whole warps, which
+/// [`Stratification::new`] refuses).
+fn gather_stratification(s: &CacheSettings) -> Stratification {
+    Stratification::new(s.strata.0, s.strata.1)
+        .unwrap_or_else(|| Stratification::new(8, 16).expect("8 x 16 = 128 rays is valid"))
+}
+
+/// The steps of the cache phase, `deferred` collecting each record's point and first-round
+/// error instead of refining (see [`gather_records`]).
+#[allow(clippy::too_many_arguments)]
+fn build_cache_phase<D: Device, H: Host + ?Sized>(
+    device: &mut D,
+    scene: &PreparedScene,
+    width: u32,
+    height: u32,
+    seed: u32,
+    s: &CacheSettings,
+    host: &H,
+    mut deferred: Option<&mut Deferred>,
+) -> Result<(IrradianceCache, CacheReport), D::Error> {
     let mut report = CacheReport::default();
     let t0 = host.now();
     let mut gbuf = vec![GBufferTexel::MISS; (width * height) as usize];
     device.gbuffer(&mut gbuf)?;
     let t1 = host.now();
     report.gbuffer_s = t1 - t0;
-    // Stratification::new refuses counts that are not whole warps; fall back to 8 × 16.
-    let strat = Stratification::new(s.strata.0, s.strata.1)
-        .unwrap_or_else(|| Stratification::new(8, 16).expect("8 x 16 = 128 rays is valid"));
+    let strat = gather_stratification(s);
     // One edge map for the placement and the coverage passes.
     let edges = s.placement.edge_map_with(&gbuf, width, height, host.join());
     let points = place_points_with(&gbuf, &edges, &s.placement, seed);
@@ -295,7 +393,15 @@ pub fn build_cache_timed<D: Device, H: Host + ?Sized>(
         settings: s,
     };
     let mut next_stream = 0u32;
-    let mut records = gather_records(device, host, &points, &job, &mut next_stream, &mut report)?;
+    let mut records = gather_records(
+        device,
+        host,
+        &points,
+        &job,
+        &mut next_stream,
+        &mut report,
+        deferred.as_deref_mut(),
+    )?;
     let t0 = host.now();
     clamp_neighbours_with(&mut records, host.join());
     let mut cache = IrradianceCache::for_kind(records, s.interp, s.lookup, host.join());
@@ -308,7 +414,15 @@ pub fn build_cache_timed<D: Device, H: Host + ?Sized>(
         if extra.is_empty() {
             break;
         }
-        let more = gather_records(device, host, &extra, &job, &mut next_stream, &mut report)?;
+        let more = gather_records(
+            device,
+            host,
+            &extra,
+            &job,
+            &mut next_stream,
+            &mut report,
+            deferred.as_deref_mut(),
+        )?;
         let t0 = host.now();
         cache.extend_clamped_with(&more, host.join());
         report.records_s += host.now() - t0;

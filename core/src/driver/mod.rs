@@ -6,11 +6,17 @@
 //! and may stop the render there; the image it has is returned either way.
 
 pub mod cache_phase;
+pub mod cache_refine;
 
 use alloc::vec;
 use alloc::vec::Vec;
 
-pub use cache_phase::{build_cache, build_cache_timed, CacheReport, CacheSettings};
+pub use cache_phase::{
+    build_cache, build_cache_staged, build_cache_timed, CacheReport, CacheSettings,
+};
+pub use cache_refine::{
+    balanced_rounds_factor, Refinable, RefineInputs, RefineReport, RefineSchedule,
+};
 
 use crate::convergence::error::{pixel_cache_relmse, pixel_relmse_estimate};
 use crate::convergence::{FilmPixel, Schedule, ScheduleSettings, TileRecord};
@@ -157,6 +163,12 @@ pub trait Host {
     fn on_cache(&mut self, report: &CacheReport, cache_s: f64) {
         let _ = (report, cache_s);
     }
+    /// Called once in a hybrid render with [`RefineSchedule::Balanced`], when the driver has
+    /// weighed the cache against the film (after the pass that gave every tile two samples):
+    /// what the refinement did (`points` 0 where it judged none worth its rays).
+    fn on_cache_refine(&mut self, report: &RefineReport) {
+        let _ = report;
+    }
     /// The threads the host lends the cache phase's host-side steps (records, neighbour
     /// clamping, lookup structures, coverage passes); results do not depend on it. Default:
     /// none ([`Serial`]).
@@ -201,7 +213,8 @@ pub struct RenderStats {
     pub invalid_samples: u64,
     /// Why it stopped.
     pub stop: StopReason,
-    /// Seconds spent building the irradiance cache (0 in pt mode), included in `render_s`.
+    /// Seconds spent building the irradiance cache (0 in pt mode), included in `render_s`: the
+    /// cache phase and the balanced refinement (`cache_refine_s`).
     pub cache_s: f64,
     /// Of `cache_s`: seconds rendering and reading back the G-buffer.
     pub cache_gbuffer_s: f64,
@@ -216,11 +229,19 @@ pub struct RenderStats {
     pub cache_coverage_s: f64,
     /// Of `cache_s`: seconds uploading the cache to the device.
     pub cache_upload_s: f64,
+    /// Of `cache_s`: seconds of the balanced refinement between passes (its gathers, merges and
+    /// upload; 0 where none ran).
+    pub cache_refine_s: f64,
+    /// The balanced refinement's mean rounds a record ([`balanced_rounds_factor`]; 1 where none
+    /// ran, 0 without a balanced decision).
+    pub cache_refine_factor: f64,
     /// Records in the irradiance cache.
     pub cache_points: usize,
-    /// Gather rays traced for the cache (every round of every record).
+    /// Gather rays traced for the cache (every round of every record, the balanced
+    /// refinement's included).
     pub cache_gather_rays: u64,
-    /// Records gathered in more than one round (their first gather was too noisy).
+    /// Records gathered in more than one round (their first gather was too noisy), upfront or
+    /// by the balanced refinement.
     pub cache_refined_points: usize,
     /// Cache lookups that found records.
     pub cache_hits: u64,
@@ -287,9 +308,12 @@ pub fn render<D: Device, H: Host>(
     let camera = scene.camera.frame(grid.width, grid.height);
     device.begin_frame(&frame, &camera, grid.slot_count())?;
     let (mut cache_s, mut cache) = (0.0, CacheReport::default());
+    let mut refinable = None;
+    let mut refined = RefineReport::default();
+    let mut rays_after_cache = 0;
     if settings.mode == RenderMode::Hybrid {
         let t0 = host.now();
-        let (_, report) = build_cache_timed(
+        let (report, r) = build_cache_staged(
             device,
             scene,
             grid.width,
@@ -300,6 +324,10 @@ pub fn render<D: Device, H: Host>(
         )?;
         cache_s = host.now() - t0;
         cache = report;
+        refinable = r;
+        if refinable.is_some() {
+            rays_after_cache = device.counters()?.rays;
+        }
         host.on_cache(&cache, cache_s);
     }
     let tmax = (device.info().max_paths / t2).max(1);
@@ -313,6 +341,10 @@ pub fn render<D: Device, H: Host>(
             max_rays_per_pixel: settings.max_rays_per_pixel,
         },
     );
+    if refinable.is_some() {
+        // The balanced refinement weighs the film at two samples per pixel.
+        schedule.hold_at(2);
+    }
     let mut counters = vec![0u32; grid.tile_count() as usize];
     let mut film = vec![FilmPixel::default(); grid.slot_count()];
     let mut passes = 0;
@@ -360,6 +392,34 @@ pub fn render<D: Device, H: Host>(
             schedule.stop_all();
             break;
         }
+        // The balanced refinement, once, when every tile has two samples.
+        if refinable.is_some() && !schedule.is_finished() && counters.iter().all(|&c| c >= 2) {
+            let mut r = refinable.take().expect("checked");
+            schedule.release();
+            device.read_film(&mut film)?;
+            let spp = report.spp_mean;
+            let inputs = RefineInputs {
+                film_relmse: relmse_estimate(&grid, &film, &counters),
+                cache_relmse: cache_relmse_estimate(&grid, &film, &counters),
+                spp,
+                planned_spp: planned_spp(
+                    &grid,
+                    &schedule,
+                    spp,
+                    elapsed - cache_s,
+                    settings.time_limit.map(|t| t - elapsed),
+                ),
+                film_rays: rays.saturating_sub(rays_after_cache),
+                cache_rays: r.cache_rays,
+            };
+            let factor = balanced_rounds_factor(&inputs);
+            refined = r.refine(device, factor, host)?;
+            refined.at_spp = spp;
+            refined.planned_spp = inputs.planned_spp;
+            refined.cache_relmse = inputs.cache_relmse;
+            cache_s += refined.seconds;
+            host.on_cache_refine(&refined);
+        }
     }
     device.read_film(&mut film)?;
     let image = resolve(&grid, &film, &counters);
@@ -388,13 +448,60 @@ pub fn render<D: Device, H: Host>(
         cache_records_s: cache.records_s,
         cache_coverage_s: cache.coverage_s,
         cache_upload_s: cache.upload_s,
+        cache_refine_s: refined.seconds,
+        cache_refine_factor: refined.factor,
         cache_points: cache.points,
-        cache_gather_rays: cache.gather_rays,
-        cache_refined_points: cache.refined_points,
+        cache_gather_rays: cache.gather_rays + refined.gather_rays,
+        cache_refined_points: cache.refined_points + refined.points,
         cache_hits: totals.cache_hits,
         cache_misses: totals.cache_misses,
     };
     Ok((image, stats))
+}
+
+/// The mean samples per pixel the render will have taken when its stopping rules end it, as
+/// far as they can be told now (`spp` taken in `film_s` seconds of passes): each finished tile
+/// its count; each active one `max_spp` if `min_spp = max_spp`, else the count at which its
+/// error, falling as `1/√n`, meets the threshold, within `[min_spp, max_spp]`; no more than
+/// `time_left` seconds leave room for at the rate so far.
+fn planned_spp(
+    grid: &TileGrid,
+    schedule: &Schedule,
+    spp: f64,
+    film_s: f64,
+    time_left: Option<f64>,
+) -> f64 {
+    let st = schedule.settings();
+    let (lo, hi) = (st.min_spp as f64, st.max_spp.max(st.min_spp) as f64);
+    let e = grid.size.edge();
+    let (mut sum, mut pixels) = (0.0f64, 0.0f64);
+    for t in schedule.all_tiles() {
+        let n = t.counter as f64;
+        let planned = if schedule.tile_finished(t) {
+            n
+        } else if lo >= hi {
+            hi
+        } else {
+            let ratio = t.max_diff as f64 / st.error as f64;
+            let want = n * ratio * ratio;
+            if want.is_finite() {
+                want.clamp(lo, hi)
+            } else {
+                hi
+            }
+        };
+        let (tx, ty) = (t.index % grid.tiles_x, t.index / grid.tiles_x);
+        let area = ((grid.width - tx * e).min(e) * (grid.height - ty * e).min(e)) as f64;
+        sum += planned * area;
+        pixels += area;
+    }
+    let mut planned = sum / pixels.max(1.0);
+    if let Some(left) = time_left {
+        if film_s > 0.0 {
+            planned = planned.min(spp * (1.0 + left.max(0.0) / film_s));
+        }
+    }
+    planned.max(spp)
 }
 
 fn max_active_error(s: &Schedule) -> f32 {

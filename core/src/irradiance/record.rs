@@ -147,6 +147,45 @@ impl CacheRecord {
         self.rot_grad[c][..3].copy_from_slice(&rot.to_array());
         self.trans_grad[c][..3].copy_from_slice(&trans.to_array());
     }
+
+    /// This record's estimate combined with `later`'s, an independent gather of the same point
+    /// with the same stratification, of `rounds` and `later_rounds` rounds: irradiance and
+    /// gradients become the means weighed by rounds (each is an unbiased estimate from its own
+    /// rays, and the irradiance and rotational gradient are linear in them: the same as one
+    /// record built from all the rays). Position, normal, the radius and its bounds stay this
+    /// record's, so lookup structures built over it stay valid.
+    ///
+    /// The relative standard error is this record's per-round noise over all the rounds,
+    /// `σ·√(rounds/(rounds + later_rounds))` relative to the merged irradiance (`+inf` if this
+    /// record's is). `later`'s own estimate is not used: the collapsed-strata estimate counts
+    /// the differences between neighbouring strata as noise, and over merged rounds, whose
+    /// noise falls while those differences stay, it overstates the noise more the more rounds
+    /// it sees.
+    pub fn merged_with(&self, later: &CacheRecord, rounds: u32, later_rounds: u32) -> CacheRecord {
+        let (a, b) = (rounds as f32, later_rounds as f32);
+        let (wa, wb) = (a / (a + b), b / (a + b));
+        let mut out = *self;
+        for c in 0..3 {
+            out.irradiance[c] = wa * self.irradiance[c] + wb * later.irradiance[c];
+            for i in 0..3 {
+                out.rot_grad[c][i] = wa * self.rot_grad[c][i] + wb * later.rot_grad[c][i];
+                out.trans_grad[c][i] = wa * self.trans_grad[c][i] + wb * later.trans_grad[c][i];
+            }
+        }
+        // The absolute luminance error per round falls as 1/√rounds; relative to the merged mean.
+        let sigma = self.rel_std_error() * luminance(self.e()) * math::sqrt(wa);
+        let y = luminance(out.e());
+        out.trans_grad[0][3] = if !sigma.is_finite() {
+            f32::INFINITY
+        } else if y > 0.0 {
+            sigma / y
+        } else if sigma > 0.0 {
+            f32::INFINITY
+        } else {
+            0.0
+        };
+        out
+    }
 }
 
 /// Which hit-distance statistic gives the radius estimate.
@@ -974,5 +1013,71 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn merged_records_equal_the_record_of_all_rays() {
+        use crate::sampling::rng::{pcg_hash, to_unit_float};
+        let mut state = 0xD1CE_u32;
+        let mut next = move || {
+            state = pcg_hash(state);
+            to_unit_float(state)
+        };
+        let strat = Stratification::default();
+        let rp = RecordParams {
+            gradient_limit: false,
+            ..RecordParams::default()
+        };
+        let pt = point(Vec3::new(0.5, -1.0, 2.0), Vec3::new(0.2, 0.3, 1.0), 0.01);
+        // Three rounds of the same rays' distances (a fixed scene) with independent radiance.
+        let dist: Vec<f32> = (0..strat.rays()).map(|_| 0.05 + next() * 3.0).collect();
+        let round = |next: &mut dyn FnMut() -> f32| -> Vec<GatherSample> {
+            dist.iter()
+                .map(|&r| GatherSample::new(Vec3::new(next(), next(), next()) * 2.0, r))
+                .collect()
+        };
+        let rounds: Vec<Vec<GatherSample>> = (0..3).map(|_| round(&mut next)).collect();
+        let first = build_record_with(&pt, &strat, &rounds[0], &rp);
+        let later_samples: Vec<GatherSample> = (0..strat.rays() as usize)
+            .map(|i| GatherSample::new((rounds[1][i].l() + rounds[2][i].l()) * 0.5, dist[i]))
+            .collect();
+        let all: Vec<GatherSample> = (0..strat.rays() as usize)
+            .map(|i| {
+                let l = (rounds[0][i].l() + rounds[1][i].l() + rounds[2][i].l()) / 3.0;
+                GatherSample::new(l, dist[i])
+            })
+            .collect();
+        let later = build_record_with(&pt, &strat, &later_samples, &rp);
+        let whole = build_record_with(&pt, &strat, &all, &rp);
+        let merged = first.merged_with(&later, 1, 2);
+        // With the same distances every estimate is linear in the radiance.
+        assert!((merged.e() - whole.e()).length() < 1e-5 * whole.e().length());
+        for c in 0..3 {
+            assert!((merged.rot(c) - whole.rot(c)).length() < 1e-4 * (1.0 + whole.rot(c).length()));
+            assert!(
+                (merged.trans(c) - whole.trans(c)).length()
+                    < 1e-4 * (1.0 + whole.trans(c).length())
+            );
+        }
+        // Geometry and radius stay the first record's.
+        assert_eq!(merged.position, first.position);
+        assert_eq!(merged.normal, first.normal);
+        assert_eq!(merged.irradiance[3], first.irradiance[3]);
+        assert_eq!(merged.rot_grad[0][3], first.rot_grad[0][3]);
+        // The first round's noise over three rounds.
+        let s1 = first.rel_std_error() * luminance(first.e());
+        let want = s1 / math::sqrt(3.0) / luminance(merged.e());
+        assert!(
+            (merged.rel_std_error() - want).abs() < 1e-6 * want.max(1.0),
+            "{want}"
+        );
+        assert!(merged.rel_std_error() < first.rel_std_error());
+        // A first estimate that cannot tell its error leaves the merge's unknown too.
+        let mut blind = first;
+        blind.trans_grad[0][3] = f32::INFINITY;
+        assert_eq!(
+            blind.merged_with(&later, 1, 2).rel_std_error(),
+            f32::INFINITY
+        );
     }
 }

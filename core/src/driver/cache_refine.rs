@@ -1,0 +1,301 @@
+//! Balanced gather refinement: the extra gather rounds decided by the render, not by a fixed
+//! tolerance.
+//!
+//! The cache phase's upfront refinement ([`RefineSchedule::Upfront`]) gives each record the
+//! rounds that bring the records' RMS error down to [`RefineParams::tolerance`]. That tolerance
+//! cannot know the render: a frame that ends at a few samples per pixel pays for rounds whose
+//! noise its film's noise hides, and a frame rendered to hundreds keeps a floor of frozen cache
+//! noise that more samples cannot lower.
+//!
+//! With [`RefineSchedule::Balanced`] the cache phase gathers one round a record and keeps each
+//! record's weighed first-round error ([`crate::irradiance::FirstRound::weighed_error`]). Once
+//! every tile has two samples the driver knows, from the film, its relMSE `F` after `n` samples
+//! per pixel and the cache's frozen relMSE `C` ([`super::relmse_estimate`],
+//! [`super::cache_relmse_estimate`]); what a sample per pixel (`R_s` rays) and a round of the
+//! whole cache (`R_c`) cost; and how many samples the render plans (`n_end`, from its stopping
+//! rules). `k` rounds a record leave `C/k` for `k·R_c` rays, and `n_end` samples leave the film
+//! `F·n/n_end` for `n_end·R_s`. The cheapest way to any error spends where the two marginal
+//! costs match:
+//!
+//! `k = n_end · √(C·R_s / (R_c·F·n))` ([`balanced_rounds_factor`]).
+//!
+//! The records' rounds follow [`RefineParams::allocate`] with the tolerance that divides their
+//! RMS error by `√k` (capped at [`RefineParams::max_rounds`]); the extra rounds go through the
+//! same merged gather, each record is merged with its first ([`CacheRecord::merged_with`]), the
+//! lookup structures stay as they are, and the cache is uploaded again. The `n` samples taken
+//! before keep the first cache's noise: `(n/n_end)²` of it in the final image. Costs are counted
+//! in rays, not seconds, so the decision, and the image, do not depend on the machine's speed.
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use super::Host;
+use crate::device::Device;
+use crate::irradiance::{
+    CachePoint, CacheRecord, GatherRounds, IrradianceCache, RecordParams, RefineParams,
+    Stratification,
+};
+
+/// When a hybrid render decides its extra gather rounds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum RefineSchedule {
+    /// In the cache phase, from each record's first-round error against
+    /// [`RefineParams::tolerance`].
+    Upfront,
+    /// After the film's first two samples per pixel, from the film's error against the cache's
+    /// and the cost of each (the module's documentation). The tolerance is not used.
+    #[default]
+    Balanced,
+}
+
+/// Rounds a record below which a balanced refinement is not worth a gather (an extra round
+/// where the factor says 1.2 would cut the cache's error by a sixth).
+pub const MIN_REFINE_FACTOR: f64 = 1.5;
+
+/// What [`balanced_rounds_factor`] weighs, measured once every tile has two samples.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RefineInputs {
+    /// The film's relMSE estimate so far (odd/even halves).
+    pub film_relmse: f64,
+    /// The cache's frozen relMSE estimate so far.
+    pub cache_relmse: f64,
+    /// Mean samples per pixel so far.
+    pub spp: f64,
+    /// Mean samples per pixel the render plans in all.
+    pub planned_spp: f64,
+    /// Rays the passes traced so far.
+    pub film_rays: u64,
+    /// Rays the cache phase traced (one round a record).
+    pub cache_rays: u64,
+}
+
+/// The mean rounds a record that minimise the rays to the render's error (the module's
+/// documentation): `n_end·√(C·R_s/(R_c·F·n))`, 1 where an input is missing or not finite.
+pub fn balanced_rounds_factor(i: &RefineInputs) -> f64 {
+    let rays_per_spp = i.film_rays as f64 / i.spp;
+    let k = i.planned_spp
+        * libm::sqrt(i.cache_relmse * rays_per_spp / (i.cache_rays as f64 * i.film_relmse * i.spp));
+    if k.is_finite() && k > 1.0 {
+        k
+    } else {
+        1.0
+    }
+}
+
+/// What a balanced refinement did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RefineReport {
+    /// Mean samples per pixel when it ran.
+    pub at_spp: f64,
+    /// The samples per pixel the render planned then.
+    pub planned_spp: f64,
+    /// [`balanced_rounds_factor`]'s answer.
+    pub factor: f64,
+    /// The cache's frozen relMSE estimate before (from the film).
+    pub cache_relmse: f64,
+    /// The predicted fraction of the records' weighed squared error left after it (Σ se²/k over
+    /// Σ se²): the cache's frozen relMSE from here on, relative to before.
+    pub error_ratio: f64,
+    /// Records gathered again.
+    pub points: usize,
+    /// Gather rays traced (every extra round).
+    pub gather_rays: u64,
+    /// Seconds of the gathers, the merge and the upload (host clock).
+    pub seconds: f64,
+}
+
+/// A cache built with one gather round a record, and what refining it needs: each record's
+/// point (first-round random stream) and weighed first-round error. Built by
+/// [`super::build_cache_staged`] with [`RefineSchedule::Balanced`].
+#[derive(Clone, Debug)]
+pub struct Refinable {
+    /// The cache (as uploaded).
+    pub cache: IrradianceCache,
+    /// Rays the cache phase traced: the G-buffer, one gather round a record, the direct-light
+    /// probes.
+    pub cache_rays: u64,
+    /// `cache.records[i]`'s point, with its first round's stream; round `r` draws stream
+    /// `gather_stream() + r` (the cache phase reserves `max_rounds` streams a point).
+    points: Vec<CachePoint>,
+    /// `cache.records[i]`'s weighed first-round error (non-finite where the gather could not
+    /// tell).
+    weighed: Vec<f32>,
+    strat: Stratification,
+    record: RecordParams,
+    refine: RefineParams,
+}
+
+impl Refinable {
+    /// Assembles the refinement state; `points` and `weighed` are in `cache.records`' order.
+    pub(crate) fn new(
+        cache: IrradianceCache,
+        cache_rays: u64,
+        points: Vec<CachePoint>,
+        weighed: Vec<f32>,
+        strat: Stratification,
+        record: RecordParams,
+        refine: RefineParams,
+    ) -> Refinable {
+        debug_assert_eq!(points.len(), cache.records.len());
+        debug_assert_eq!(weighed.len(), cache.records.len());
+        Refinable {
+            cache,
+            cache_rays,
+            points,
+            weighed,
+            strat,
+            record,
+            refine,
+        }
+    }
+
+    /// Rounds per record in all (the first included) for a mean factor `factor`: the
+    /// allocation of [`RefineParams::allocate`] at the tolerance that divides the records' RMS
+    /// weighed error by `√factor`, at most `max_rounds`. One round everywhere for a factor
+    /// below [`MIN_REFINE_FACTOR`] or with refinement off.
+    pub fn plan(&self, factor: f64) -> Vec<u32> {
+        let n = self.weighed.len();
+        let cap = self.refine.max_rounds.max(1);
+        if !(factor >= MIN_REFINE_FACTOR) || cap == 1 || !(self.refine.tolerance > 0.0) {
+            return vec![1; n];
+        }
+        let (mut sum, mut count) = (0.0f64, 0usize);
+        for &e in &self.weighed {
+            if e.is_finite() {
+                sum += (e as f64) * (e as f64);
+                count += 1;
+            }
+        }
+        let rms = libm::sqrt(sum / count.max(1) as f64);
+        if !(rms > 0.0) {
+            return vec![1; n];
+        }
+        RefineParams {
+            tolerance: (rms / libm::sqrt(factor)) as f32,
+            max_rounds: cap,
+        }
+        .allocate(&self.weighed)
+    }
+
+    /// Gathers the extra rounds of [`Refinable::plan`]`(factor)`, merges each record with them
+    /// and uploads the cache again. The report's `at_spp`, `planned_spp` and `cache_relmse` are
+    /// left for the caller.
+    pub fn refine<D: Device, H: Host + ?Sized>(
+        &mut self,
+        device: &mut D,
+        factor: f64,
+        host: &H,
+    ) -> Result<RefineReport, D::Error> {
+        let t0 = host.now();
+        let need = self.plan(factor);
+        let mut report = RefineReport {
+            factor,
+            ..RefineReport::default()
+        };
+        let (mut before, mut after) = (0.0f64, 0.0f64);
+        for (&e, &k) in self.weighed.iter().zip(&need) {
+            if e.is_finite() {
+                let e2 = (e as f64) * (e as f64);
+                before += e2;
+                after += e2 / k as f64;
+            }
+        }
+        report.error_ratio = if before > 0.0 { after / before } else { 1.0 };
+        let todo: Vec<usize> = (0..need.len()).filter(|&i| need[i] > 1).collect();
+        if todo.is_empty() {
+            report.error_ratio = 1.0;
+            return Ok(report);
+        }
+        let rays = self.strat.rays() as usize;
+        let batch = (super::cache_phase::GATHER_BATCH_SAMPLES / rays).max(1);
+        let mut merged = GatherRounds::new(host.join());
+        let mut fresh = Vec::new();
+        for chunk in todo.chunks(batch) {
+            let round = |i: usize, r: u32| {
+                let p = self.points[i];
+                p.with_gather_stream(p.gather_stream().wrapping_add(r))
+            };
+            // Round 1 opens the batch; rounds 2.. follow in one call, each point's in order.
+            let first: Vec<CachePoint> = chunk.iter().map(|&i| round(i, 1)).collect();
+            device.gather_begin(&first, &self.strat, &mut merged, &mut [])?;
+            let (owners, pts): (Vec<u32>, Vec<CachePoint>) = chunk
+                .iter()
+                .enumerate()
+                .flat_map(|(j, &i)| (2..need[i]).map(move |r| (j as u32, round(i, r))))
+                .unzip();
+            if !owners.is_empty() {
+                device.gather_rounds(&pts, &owners, &self.strat, &mut merged)?;
+            }
+            report.gather_rays += ((first.len() + pts.len()) * rays) as u64;
+            fresh.clear();
+            fresh.resize(chunk.len(), CacheRecord::default());
+            device.gather_end(&self.record, &mut merged, &mut fresh)?;
+            for (later, &i) in fresh.iter().zip(chunk) {
+                let r = &mut self.cache.records[i];
+                *r = r.merged_with(later, 1, need[i] - 1);
+            }
+        }
+        device.upload_cache(&self.cache)?;
+        report.points = todo.len();
+        report.seconds = host.now() - t0;
+        Ok(report)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn inputs() -> RefineInputs {
+        RefineInputs {
+            film_relmse: 1e-3,
+            cache_relmse: 4e-5,
+            spp: 2.0,
+            planned_spp: 256.0,
+            film_rays: 2_000_000,
+            cache_rays: 8_000_000,
+        }
+    }
+
+    #[test]
+    fn balanced_factor_matches_the_marginal_costs() {
+        let i = inputs();
+        let k = balanced_rounds_factor(&i);
+        // At the optimum a round's rays per unit of error removed equal a sample's.
+        let (rs, rc) = (i.film_rays as f64 / i.spp, i.cache_rays as f64);
+        let cache_marginal = rc * k * k / i.cache_relmse; // d(k·R_c)/d(C/k)
+        let n = i.planned_spp;
+        let film_marginal = rs * n * n / (i.film_relmse * i.spp); // d(n·R_s)/d(F·spp/n)
+        assert!(
+            (cache_marginal / film_marginal - 1.0).abs() < 1e-9,
+            "k = {k}"
+        );
+        // More planned samples, a noisier cache or cheaper rounds ask for more rounds.
+        let more = |f: &dyn Fn(&mut RefineInputs)| {
+            let mut j = i;
+            f(&mut j);
+            balanced_rounds_factor(&j)
+        };
+        assert!((more(&|j| j.planned_spp *= 2.0) / k - 2.0).abs() < 1e-9);
+        assert!((more(&|j| j.cache_relmse *= 4.0) / k - 2.0).abs() < 1e-9);
+        assert!((more(&|j| j.cache_rays /= 4) / k - 2.0).abs() < 1e-9);
+        // A short render asks for none.
+        assert_eq!(more(&|j| j.planned_spp = 4.0), 1.0);
+    }
+
+    #[test]
+    fn balanced_factor_is_one_without_inputs() {
+        for f in [
+            |j: &mut RefineInputs| j.film_relmse = 0.0,
+            |j: &mut RefineInputs| j.film_relmse = f64::INFINITY,
+            |j: &mut RefineInputs| j.cache_relmse = 0.0,
+            |j: &mut RefineInputs| j.cache_relmse = f64::NAN,
+            |j: &mut RefineInputs| j.cache_rays = 0,
+            |j: &mut RefineInputs| j.spp = 0.0,
+        ] {
+            let mut j = inputs();
+            f(&mut j);
+            assert_eq!(balanced_rounds_factor(&j), 1.0, "{j:?}");
+        }
+    }
+}
