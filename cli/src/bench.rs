@@ -152,9 +152,18 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
             .map_err(|e| e.to_string())?;
             let time_s = t.elapsed().as_secs_f64();
             let err = metrics::compare(&img.pixels, &reference);
-            // Hybrid mode: the cache's frozen share of the estimate.
+            // Hybrid mode: the cache's frozen share of the estimate, and the balanced
+            // refinement's rounds a record where it decided.
             let cache = if a.mode == Mode::Hybrid {
-                format!(", cache {:.3e}", stats.cache_error_estimate)
+                let refine = if stats.cache_refine_factor > 0.0 {
+                    format!(
+                        ", refined ×{:.2} in {:.2} s",
+                        stats.cache_refine_factor, stats.cache_refine_s
+                    )
+                } else {
+                    String::new()
+                };
+                format!(", cache {:.3e}{refine}", stats.cache_error_estimate)
             } else {
                 String::new()
             };

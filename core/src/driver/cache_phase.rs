@@ -313,9 +313,9 @@ pub fn build_cache_timed<D: Device, H: Host + ?Sized>(
 }
 
 /// The cache phase of a render: [`build_cache_timed`], except that with
-/// [`RefineSchedule::Balanced`] (and refinement on) it gathers one round a record and returns
-/// the [`Refinable`] cache the driver refines once the film can be weighed against it
-/// ([`super::cache_refine`]); `None` where the cache is final.
+/// [`RefineSchedule::Balanced`] (and refinement on) it gathers one round a record and returns,
+/// beside the cache, the [`Refinable`] state the driver refines it with once the film can be
+/// weighed against it ([`super::cache_refine`]); `None` where the cache is final.
 pub fn build_cache_staged<D: Device, H: Host + ?Sized>(
     device: &mut D,
     scene: &PreparedScene,
@@ -324,10 +324,10 @@ pub fn build_cache_staged<D: Device, H: Host + ?Sized>(
     seed: u32,
     s: &CacheSettings,
     host: &H,
-) -> Result<(CacheReport, Option<Refinable>), D::Error> {
+) -> Result<(IrradianceCache, CacheReport, Option<Refinable>), D::Error> {
     if s.refine_schedule == RefineSchedule::Upfront || !s.refines() {
-        let (_, report) = build_cache_timed(device, scene, width, height, seed, s, host)?;
-        return Ok((report, None));
+        let (cache, report) = build_cache_timed(device, scene, width, height, seed, s, host)?;
+        return Ok((cache, report, None));
     }
     let rays0 = device.counters()?.rays;
     let mut deferred = Deferred::default();
@@ -344,7 +344,6 @@ pub fn build_cache_staged<D: Device, H: Host + ?Sized>(
     let cache_rays = device.counters()?.rays.saturating_sub(rays0);
     let strat = gather_stratification(s);
     let refinable = Refinable::new(
-        cache,
         cache_rays,
         deferred.points,
         deferred.weighed,
@@ -352,7 +351,7 @@ pub fn build_cache_staged<D: Device, H: Host + ?Sized>(
         s.record,
         s.refine,
     );
-    Ok((report, Some(refinable)))
+    Ok((cache, report, Some(refinable)))
 }
 
 /// The settings' stratification (8 × 16 where theirs is not whole warps, which

@@ -104,21 +104,18 @@ pub struct RefineReport {
     pub seconds: f64,
 }
 
-/// A cache built with one gather round a record, and what refining it needs: each record's
-/// point (first-round random stream) and weighed first-round error. Built by
+/// What refining a cache built with one gather round a record needs: each record's point
+/// (first-round random stream) and weighed first-round error. Built, beside the cache, by
 /// [`super::build_cache_staged`] with [`RefineSchedule::Balanced`].
 #[derive(Clone, Debug)]
 pub struct Refinable {
-    /// The cache (as uploaded).
-    pub cache: IrradianceCache,
     /// Rays the cache phase traced: the G-buffer, one gather round a record, the direct-light
     /// probes.
     pub cache_rays: u64,
-    /// `cache.records[i]`'s point, with its first round's stream; round `r` draws stream
+    /// Record `i`'s point, with its first round's stream; round `r` draws stream
     /// `gather_stream() + r` (the cache phase reserves `max_rounds` streams a point).
     points: Vec<CachePoint>,
-    /// `cache.records[i]`'s weighed first-round error (non-finite where the gather could not
-    /// tell).
+    /// Record `i`'s weighed first-round error (non-finite where the gather could not tell).
     weighed: Vec<f32>,
     strat: Stratification,
     record: RecordParams,
@@ -126,9 +123,8 @@ pub struct Refinable {
 }
 
 impl Refinable {
-    /// Assembles the refinement state; `points` and `weighed` are in `cache.records`' order.
+    /// Assembles the refinement state; `points` and `weighed` are in the cache's record order.
     pub(crate) fn new(
-        cache: IrradianceCache,
         cache_rays: u64,
         points: Vec<CachePoint>,
         weighed: Vec<f32>,
@@ -136,10 +132,8 @@ impl Refinable {
         record: RecordParams,
         refine: RefineParams,
     ) -> Refinable {
-        debug_assert_eq!(points.len(), cache.records.len());
-        debug_assert_eq!(weighed.len(), cache.records.len());
+        debug_assert_eq!(points.len(), weighed.len());
         Refinable {
-            cache,
             cache_rays,
             points,
             weighed,
@@ -177,15 +171,27 @@ impl Refinable {
         .allocate(&self.weighed)
     }
 
-    /// Gathers the extra rounds of [`Refinable::plan`]`(factor)`, merges each record with them
-    /// and uploads the cache again. The report's `at_spp`, `planned_spp` and `cache_relmse` are
-    /// left for the caller.
+    /// Records this refinement covers (the cache's records, in order).
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Whether it covers no record.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// Gathers the extra rounds of [`Refinable::plan`]`(factor)`, merges each of `cache`'s
+    /// records with them and uploads `cache` again; `cache` is the one built beside `self`.
+    /// The report's `at_spp`, `planned_spp` and `cache_relmse` are left for the caller.
     pub fn refine<D: Device, H: Host + ?Sized>(
-        &mut self,
+        &self,
         device: &mut D,
+        cache: &mut IrradianceCache,
         factor: f64,
         host: &H,
     ) -> Result<RefineReport, D::Error> {
+        assert_eq!(cache.records.len(), self.len(), "the cache built beside it");
         let t0 = host.now();
         let need = self.plan(factor);
         let mut report = RefineReport {
@@ -231,11 +237,11 @@ impl Refinable {
             fresh.resize(chunk.len(), CacheRecord::default());
             device.gather_end(&self.record, &mut merged, &mut fresh)?;
             for (later, &i) in fresh.iter().zip(chunk) {
-                let r = &mut self.cache.records[i];
+                let r = &mut cache.records[i];
                 *r = r.merged_with(later, 1, need[i] - 1);
             }
         }
-        device.upload_cache(&self.cache)?;
+        device.upload_cache(cache)?;
         report.points = todo.len();
         report.seconds = host.now() - t0;
         Ok(report)

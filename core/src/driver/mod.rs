@@ -308,12 +308,12 @@ pub fn render<D: Device, H: Host>(
     let camera = scene.camera.frame(grid.width, grid.height);
     device.begin_frame(&frame, &camera, grid.slot_count())?;
     let (mut cache_s, mut cache) = (0.0, CacheReport::default());
-    let mut refinable = None;
+    let (mut refinable, mut built) = (None, None);
     let mut refined = RefineReport::default();
     let mut rays_after_cache = 0;
     if settings.mode == RenderMode::Hybrid {
         let t0 = host.now();
-        let (report, r) = build_cache_staged(
+        let (c, report, r) = build_cache_staged(
             device,
             scene,
             grid.width,
@@ -324,9 +324,9 @@ pub fn render<D: Device, H: Host>(
         )?;
         cache_s = host.now() - t0;
         cache = report;
-        refinable = r;
-        if refinable.is_some() {
+        if r.is_some() {
             rays_after_cache = device.counters()?.rays;
+            (refinable, built) = (r, Some(c));
         }
         host.on_cache(&cache, cache_s);
     }
@@ -394,7 +394,8 @@ pub fn render<D: Device, H: Host>(
         }
         // The balanced refinement, once, when every tile has two samples.
         if refinable.is_some() && !schedule.is_finished() && counters.iter().all(|&c| c >= 2) {
-            let mut r = refinable.take().expect("checked");
+            let r = refinable.take().expect("checked");
+            let mut irradiance = built.take().expect("built beside it");
             schedule.release();
             device.read_film(&mut film)?;
             let spp = report.spp_mean;
@@ -413,7 +414,7 @@ pub fn render<D: Device, H: Host>(
                 cache_rays: r.cache_rays,
             };
             let factor = balanced_rounds_factor(&inputs);
-            refined = r.refine(device, factor, host)?;
+            refined = r.refine(device, &mut irradiance, factor, host)?;
             refined.at_spp = spp;
             refined.planned_spp = inputs.planned_spp;
             refined.cache_relmse = inputs.cache_relmse;

@@ -312,7 +312,8 @@ fn cache_phase_only(
     let host = Clock::new();
     dev.begin_frame(&frame, &camera, grid.slot_count())
         .map_err(|e| e.to_string())?;
-    let (cache, _) = driver::build_cache_timed(
+    // The render's own cache phase (one round a record under the balanced schedule).
+    let (cache, _, _) = driver::build_cache_staged(
         &mut dev,
         scene,
         grid.width,
