@@ -49,3 +49,18 @@ pub fn relmse(x: &[[f32; 3]], r: &[[f32; 3]]) -> f64 {
     assert_eq!(x.len(), r.len());
     compare(x, r).relmse
 }
+
+/// DESIGN.md's relMSE between two renders of the same scene, each pixel normalised by the
+/// pair's mean: with independent seeds, the sum of both images' squared errors.
+pub fn relmse_between(a: &[[f32; 3]], b: &[[f32; 3]]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let mut sum = 0.0f64;
+    for (p, q) in a.iter().zip(b) {
+        for c in 0..3 {
+            let (x, y) = (p[c] as f64, q[c] as f64);
+            let m = 0.5 * (x + y);
+            sum += (x - y) * (x - y) / (m * m + 0.01);
+        }
+    }
+    sum / (3 * a.len()) as f64
+}

@@ -15,6 +15,7 @@ use candela_core::irradiance::RefineParams;
 use candela_core::scene::{Material, PreparedScene};
 use candela_core::Vec3;
 use candela_tests::harness::for_each_backend;
+use candela_tests::relmse_between;
 use candela_tests::scenes::{fixed_spp, lit_room};
 
 const W: u32 = 96;
@@ -53,19 +54,6 @@ fn scene() -> PreparedScene {
         Vec3::new(0.0, -0.3, 0.0),
         70.0,
     )
-}
-
-/// DESIGN.md's relMSE of `a` against `b`, each pixel normalised by the pair's mean.
-fn relmse_between(a: &[[f32; 3]], b: &[[f32; 3]]) -> f64 {
-    let mut sum = 0.0f64;
-    for (p, q) in a.iter().zip(b) {
-        for c in 0..3 {
-            let (x, y) = (p[c] as f64, q[c] as f64);
-            let m = 0.5 * (x + y);
-            sum += (x - y) * (x - y) / (m * m + 0.01);
-        }
-    }
-    sum / (3 * a.len()) as f64
 }
 
 #[test]

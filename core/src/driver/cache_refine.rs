@@ -24,7 +24,9 @@
 //! same merged gather, each record is merged with its first ([`CacheRecord::merged_with`]), the
 //! lookup structures stay as they are, and the cache is uploaded again. The `n` samples taken
 //! before keep the first cache's noise: `(n/n_end)²` of it in the final image. Costs are counted
-//! in rays, not seconds, so the decision, and the image, do not depend on the machine's speed.
+//! in rays, not seconds, so the decision, and the image, do not depend on the machine's speed;
+//! only a time limit brings the clock in (the driver then cuts `k` to the rounds that fit in
+//! half the time left, at the cache phase's gather time a round).
 
 use alloc::vec;
 use alloc::vec::Vec;

@@ -413,7 +413,14 @@ pub fn render<D: Device, H: Host>(
                 film_rays: rays.saturating_sub(rays_after_cache),
                 cache_rays: r.cache_rays,
             };
-            let factor = balanced_rounds_factor(&inputs);
+            let mut factor = balanced_rounds_factor(&inputs);
+            if let Some(t) = settings.time_limit {
+                // Under a time limit, rounds that would take more than half the time left are
+                // cut (the cache phase's gather time is one round's).
+                if cache.gather_s > 0.0 {
+                    factor = factor.min(1.0 + 0.5 * (t - elapsed).max(0.0) / cache.gather_s);
+                }
+            }
             refined = r.refine(device, &mut irradiance, factor, host)?;
             refined.at_spp = spp;
             refined.planned_spp = inputs.planned_spp;
@@ -474,7 +481,6 @@ fn planned_spp(
 ) -> f64 {
     let st = schedule.settings();
     let (lo, hi) = (st.min_spp as f64, st.max_spp.max(st.min_spp) as f64);
-    let e = grid.size.edge();
     let (mut sum, mut pixels) = (0.0f64, 0.0f64);
     for t in schedule.all_tiles() {
         let n = t.counter as f64;
@@ -491,8 +497,7 @@ fn planned_spp(
                 hi
             }
         };
-        let (tx, ty) = (t.index % grid.tiles_x, t.index / grid.tiles_x);
-        let area = ((grid.width - tx * e).min(e) * (grid.height - ty * e).min(e)) as f64;
+        let area = image_pixels(grid, t.index) as f64;
         sum += planned * area;
         pixels += area;
     }
@@ -514,16 +519,18 @@ fn max_active_error(s: &Schedule) -> f32 {
 
 /// Mean samples per *image* pixel (padding excluded).
 fn spp_mean(grid: &TileGrid, counters: &[u32]) -> f64 {
-    let e = grid.size.edge();
     let mut sum = 0.0f64;
     for (tile, &n) in counters.iter().enumerate() {
-        let tx = tile as u32 % grid.tiles_x;
-        let ty = tile as u32 / grid.tiles_x;
-        let w = (grid.width - tx * e).min(e);
-        let h = (grid.height - ty * e).min(e);
-        sum += n as f64 * (w * h) as f64;
+        sum += n as f64 * image_pixels(grid, tile as u32) as f64;
     }
     sum / (grid.width as f64 * grid.height as f64)
+}
+
+/// The image pixels of tile `tile` (edge tiles are cut by the image border).
+fn image_pixels(grid: &TileGrid, tile: u32) -> u32 {
+    let e = grid.size.edge();
+    let (tx, ty) = (tile % grid.tiles_x, tile / grid.tiles_x);
+    (grid.width - tx * e).min(e) * (grid.height - ty * e).min(e)
 }
 
 /// The image-wide relMSE the odd/even halves predict.
