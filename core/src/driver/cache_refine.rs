@@ -84,6 +84,16 @@ pub fn balanced_rounds_factor(i: &RefineInputs) -> f64 {
     }
 }
 
+/// `factor` cut, under a time limit with `time_left` seconds left, to the rounds that fit in
+/// half of them at `round_s` seconds a round (the cache phase's gather time); unchanged without
+/// a limit or a measured round.
+pub fn time_limited_factor(factor: f64, time_left: Option<f64>, round_s: f64) -> f64 {
+    match time_left {
+        Some(left) if round_s > 0.0 => factor.min(1.0 + 0.5 * left.max(0.0) / round_s),
+        _ => factor,
+    }
+}
+
 /// What a balanced refinement did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RefineReport {
@@ -289,6 +299,18 @@ mod tests {
         assert!((more(&|j| j.cache_rays /= 4) / k - 2.0).abs() < 1e-9);
         // A short render asks for none.
         assert_eq!(more(&|j| j.planned_spp = 4.0), 1.0);
+    }
+
+    #[test]
+    fn a_time_limit_cuts_the_rounds_to_half_the_time_left() {
+        // 10 s left at 2 s a round: 2.5 more rounds at most.
+        assert_eq!(time_limited_factor(8.0, Some(10.0), 2.0), 3.5);
+        assert_eq!(time_limited_factor(3.0, Some(10.0), 2.0), 3.0);
+        // Past the limit: nothing more.
+        assert_eq!(time_limited_factor(8.0, Some(-1.0), 2.0), 1.0);
+        // No limit, or no clock to time a round: unchanged.
+        assert_eq!(time_limited_factor(8.0, None, 2.0), 8.0);
+        assert_eq!(time_limited_factor(8.0, Some(10.0), 0.0), 8.0);
     }
 
     #[test]

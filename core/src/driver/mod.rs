@@ -15,7 +15,8 @@ pub use cache_phase::{
     build_cache, build_cache_staged, build_cache_timed, CacheReport, CacheSettings,
 };
 pub use cache_refine::{
-    balanced_rounds_factor, Refinable, RefineInputs, RefineReport, RefineSchedule,
+    balanced_rounds_factor, time_limited_factor, Refinable, RefineInputs, RefineReport,
+    RefineSchedule,
 };
 
 use crate::convergence::error::{pixel_cache_relmse, pixel_relmse_estimate};
@@ -413,14 +414,11 @@ pub fn render<D: Device, H: Host>(
                 film_rays: rays.saturating_sub(rays_after_cache),
                 cache_rays: r.cache_rays,
             };
-            let mut factor = balanced_rounds_factor(&inputs);
-            if let Some(t) = settings.time_limit {
-                // Under a time limit, rounds that would take more than half the time left are
-                // cut (the cache phase's gather time is one round's).
-                if cache.gather_s > 0.0 {
-                    factor = factor.min(1.0 + 0.5 * (t - elapsed).max(0.0) / cache.gather_s);
-                }
-            }
+            let factor = time_limited_factor(
+                balanced_rounds_factor(&inputs),
+                settings.time_limit.map(|t| t - elapsed),
+                cache.gather_s,
+            );
             refined = r.refine(device, &mut irradiance, factor, host)?;
             refined.at_spp = spp;
             refined.planned_spp = inputs.planned_spp;
