@@ -184,6 +184,21 @@ struct GatherJob<'a> {
     settings: &'a CacheSettings,
 }
 
+/// Σ se² and Σ se²/k over the finite weighed errors `se` with `rounds(i)` rounds each, and
+/// their count: the records' squared error before and after their extra rounds.
+pub(super) fn weighed_error_sums(se: &[f32], rounds: impl Fn(usize) -> u32) -> (f64, f64, usize) {
+    let (mut first, mut last, mut count) = (0.0f64, 0.0f64, 0usize);
+    for (i, &e) in se.iter().enumerate() {
+        if e.is_finite() {
+            let e2 = (e as f64) * (e as f64);
+            first += e2;
+            last += e2 / rounds(i) as f64;
+            count += 1;
+        }
+    }
+    (first, last, count)
+}
+
 /// What a balanced refinement needs of each record, in record order: its point (first-round
 /// stream) and its weighed first-round error.
 #[derive(Default)]
@@ -245,13 +260,10 @@ fn gather_records<D: Device, H: Host + ?Sized>(
                 vec![1; chunk.len()]
             } else {
                 let need = s.refine.allocate(&se);
-                for (e, &k) in se.iter().zip(&need) {
-                    if e.is_finite() {
-                        report.error_first_sq += (*e as f64) * (*e as f64);
-                        report.error_final_sq += (*e as f64) * (*e as f64) / k as f64;
-                        report.error_points += 1;
-                    }
-                }
+                let (first, last, count) = weighed_error_sums(&se, |i| need[i]);
+                report.error_first_sq += first;
+                report.error_final_sq += last;
+                report.error_points += count;
                 need
             }
         } else {
@@ -341,10 +353,11 @@ pub fn build_cache_staged<D: Device, H: Host + ?Sized>(
         host,
         Some(&mut deferred),
     )?;
-    let cache_rays = device.counters()?.rays.saturating_sub(rays0);
+    let rays_after = device.counters()?.rays;
     let strat = gather_stratification(s);
     let refinable = Refinable::new(
-        cache_rays,
+        rays_after.saturating_sub(rays0),
+        rays_after,
         deferred.points,
         deferred.weighed,
         strat,

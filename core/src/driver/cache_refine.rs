@@ -31,6 +31,7 @@
 use alloc::vec;
 use alloc::vec::Vec;
 
+use super::cache_phase::{weighed_error_sums, GATHER_BATCH_SAMPLES};
 use super::Host;
 use crate::device::Device;
 use crate::irradiance::{
@@ -45,7 +46,8 @@ pub enum RefineSchedule {
     /// [`RefineParams::tolerance`].
     Upfront,
     /// After the film's first two samples per pixel, from the film's error against the cache's
-    /// and the cost of each (the module's documentation). The tolerance is not used.
+    /// and the cost of each (the module's documentation). The tolerance only turns refinement
+    /// off (0), as [`crate::driver::CacheSettings::refines`] says.
     #[default]
     Balanced,
 }
@@ -124,6 +126,9 @@ pub struct Refinable {
     /// Rays the cache phase traced: the G-buffer, one gather round a record, the direct-light
     /// probes.
     pub cache_rays: u64,
+    /// The device's ray counter when the cache phase ended: the passes' rays are counted from
+    /// it.
+    pub rays_after: u64,
     /// Record `i`'s point, with its first round's stream; round `r` draws stream
     /// `gather_stream() + r` (the cache phase reserves `max_rounds` streams a point).
     points: Vec<CachePoint>,
@@ -138,6 +143,7 @@ impl Refinable {
     /// Assembles the refinement state; `points` and `weighed` are in the cache's record order.
     pub(crate) fn new(
         cache_rays: u64,
+        rays_after: u64,
         points: Vec<CachePoint>,
         weighed: Vec<f32>,
         strat: Stratification,
@@ -147,6 +153,7 @@ impl Refinable {
         debug_assert_eq!(points.len(), weighed.len());
         Refinable {
             cache_rays,
+            rays_after,
             points,
             weighed,
             strat,
@@ -158,20 +165,14 @@ impl Refinable {
     /// Rounds per record in all (the first included) for a mean factor `factor`: the
     /// allocation of [`RefineParams::allocate`] at the tolerance that divides the records' RMS
     /// weighed error by `√factor`, at most `max_rounds`. One round everywhere for a factor
-    /// below [`MIN_REFINE_FACTOR`] or with refinement off.
+    /// below [`MIN_REFINE_FACTOR`] (the cache phase builds no `Refinable` with refinement off).
     pub fn plan(&self, factor: f64) -> Vec<u32> {
         let n = self.weighed.len();
         let cap = self.refine.max_rounds.max(1);
-        if !(factor >= MIN_REFINE_FACTOR) || cap == 1 || !(self.refine.tolerance > 0.0) {
+        if !(factor >= MIN_REFINE_FACTOR) || cap == 1 {
             return vec![1; n];
         }
-        let (mut sum, mut count) = (0.0f64, 0usize);
-        for &e in &self.weighed {
-            if e.is_finite() {
-                sum += (e as f64) * (e as f64);
-                count += 1;
-            }
-        }
+        let (sum, _, count) = weighed_error_sums(&self.weighed, |_| 1);
         let rms = libm::sqrt(sum / count.max(1) as f64);
         if !(rms > 0.0) {
             return vec![1; n];
@@ -210,22 +211,14 @@ impl Refinable {
             factor,
             ..RefineReport::default()
         };
-        let (mut before, mut after) = (0.0f64, 0.0f64);
-        for (&e, &k) in self.weighed.iter().zip(&need) {
-            if e.is_finite() {
-                let e2 = (e as f64) * (e as f64);
-                before += e2;
-                after += e2 / k as f64;
-            }
-        }
+        let (before, after, _) = weighed_error_sums(&self.weighed, |i| need[i]);
         report.error_ratio = if before > 0.0 { after / before } else { 1.0 };
         let todo: Vec<usize> = (0..need.len()).filter(|&i| need[i] > 1).collect();
         if todo.is_empty() {
-            report.error_ratio = 1.0;
             return Ok(report);
         }
         let rays = self.strat.rays() as usize;
-        let batch = (super::cache_phase::GATHER_BATCH_SAMPLES / rays).max(1);
+        let batch = (GATHER_BATCH_SAMPLES / rays).max(1);
         let mut merged = GatherRounds::new(host.join());
         let mut fresh = Vec::new();
         for chunk in todo.chunks(batch) {

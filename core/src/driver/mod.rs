@@ -311,7 +311,6 @@ pub fn render<D: Device, H: Host>(
     let (mut cache_s, mut cache) = (0.0, CacheReport::default());
     let (mut refinable, mut built) = (None, None);
     let mut refined = RefineReport::default();
-    let mut rays_after_cache = 0;
     if settings.mode == RenderMode::Hybrid {
         let t0 = host.now();
         let (c, report, r) = build_cache_staged(
@@ -326,7 +325,6 @@ pub fn render<D: Device, H: Host>(
         cache_s = host.now() - t0;
         cache = report;
         if r.is_some() {
-            rays_after_cache = device.counters()?.rays;
             (refinable, built) = (r, Some(c));
         }
         host.on_cache(&cache, cache_s);
@@ -411,7 +409,7 @@ pub fn render<D: Device, H: Host>(
                     elapsed - cache_s,
                     settings.time_limit.map(|t| t - elapsed),
                 ),
-                film_rays: rays.saturating_sub(rays_after_cache),
+                film_rays: rays.saturating_sub(r.rays_after),
                 cache_rays: r.cache_rays,
             };
             let factor = time_limited_factor(
