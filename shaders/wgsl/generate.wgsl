@@ -23,8 +23,9 @@ fn generate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgrou
         let pixel = y * frame.width + x;
         let sample = tile.counter + s;
         let key = rng_key(frame.seed, pixel, sample);
-        let fx = f32(x) + rng_get(key, 0u, DIM_PIXEL_X);
-        let fy = f32(y) + rng_get(key, 0u, DIM_PIXEL_Y);
+        let j = pixel_jitter(frame.seed, pixel, sample);
+        let fx = f32(x) + j.x;
+        let fy = f32(y) + j.y;
         let lens = vec2<f32>(rng_get(key, 0u, DIM_LENS_U), rng_get(key, 0u, DIM_LENS_V));
         let cs = camera_generate(camera, fx, fy, lens, rng_get(key, 0u, DIM_TIME));
         path = PathState(vec3<f32>(1.0), key, vec3<f32>(0.0), tile.index * t2 + m, 0u,

@@ -45,8 +45,8 @@ pub fn generate(
     let pixel = y * frame.width + x;
     let sample = tile.counter + s;
     let rng = PathRng::new(frame.seed, pixel, sample);
-    let fx = x as f32 + rng.at(0, Dim::PixelX);
-    let fy = y as f32 + rng.at(0, Dim::PixelY);
+    let (jx, jy) = crate::sampling::pixel_jitter(frame.seed, pixel, sample);
+    let (fx, fy) = (x as f32 + jx, y as f32 + jy);
     let lens = [rng.at(0, Dim::LensU), rng.at(0, Dim::LensV)];
     let (origin, dir, time) = cam.generate(fx, fy, lens, rng.at(0, Dim::Time));
     let path = PathState {

@@ -7,5 +7,5 @@
 pub mod rng;
 pub mod warp;
 
-pub use rng::{Dim, PathRng};
+pub use rng::{owen_scramble, pixel_jitter, sobol_second_dim, Dim, PathRng};
 pub use warp::{concentric_disk, cosine_hemisphere, orthonormal_basis, uniform_triangle, Frame};
