@@ -125,8 +125,9 @@ pub const OWEN_STEPS: [u32; 4] = [0x6C50_B47C, 0xB82F_1E52, 0xC7AF_E638, 0x8D22_
 /// Owen-scrambled with seeds of its own drawn from `(seed, pixel, parity)`. So:
 /// - every sample is uniform on the pixel, and the pixel's mean stays unbiased;
 /// - a half's samples cover the pixel far more evenly than independent ones, so edges (an
-///   emitter's outline, a silhouette) converge faster (at 8 samples a half, a straight edge's
-///   coverage error is ≈ 4× smaller in mean square, an axis-aligned one's ≈ 4×; tests below);
+///   emitter's outline, a silhouette) converge faster: at 8 samples a half, an edge's coverage
+///   error is ≈ 4× smaller in mean square, at random angles and axis-aligned alike (the test
+///   below asserts 3× at random angles);
 /// - the two halves are independent of each other, so the odd/even error estimate
 ///   ([`crate::convergence::error`]) still measures the error of their mean: `(m_o − m_e)²/4`
 ///   estimates it without bias, as with independent samples. One sequence over all samples
