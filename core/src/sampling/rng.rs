@@ -174,29 +174,44 @@ mod tests {
         assert_ne!(a.get(0, 0), b.get(0, 0));
     }
 
-    /// The fraction of samples `samples` of pixel `pixel` below a random straight edge of that
-    /// pixel, and the true covered area (an edge through a random point at a random angle,
-    /// area found on a fine grid).
-    fn edge_coverage(pixel: u32, samples: impl Iterator<Item = (f32, f32)>) -> (f32, f32) {
-        let r = PathRng::new(99, pixel, 0);
-        let (a, px, py) = (
-            r.get(0, 0) * core::f32::consts::TAU,
-            r.get(0, 1),
-            r.get(0, 2),
-        );
-        let (nx, ny) = (libm::cosf(a), libm::sinf(a));
-        let below = |x: f32, y: f32| (x - px) * nx + (y - py) * ny < 0.0;
-        let g = 64;
-        let area = (0..g * g)
-            .filter(|i| below((i % g) as f32 / g as f32, (i / g) as f32 / g as f32))
-            .count() as f32
-            / (g * g) as f32;
-        let (mut hit, mut n) = (0, 0);
-        for (x, y) in samples {
-            hit += below(x, y) as u32;
-            n += 1;
+    /// A random straight edge across pixel `pixel` (through a random point, at a random angle)
+    /// and the area of the pixel below it (found on a fine grid).
+    struct Edge {
+        point: (f32, f32),
+        normal: (f32, f32),
+        area: f32,
+    }
+
+    impl Edge {
+        fn of(pixel: u32) -> Edge {
+            let r = PathRng::new(99, pixel, 0);
+            let a = r.get(0, 0) * core::f32::consts::TAU;
+            let mut edge = Edge {
+                point: (r.get(0, 1), r.get(0, 2)),
+                normal: (libm::cosf(a), libm::sinf(a)),
+                area: 0.0,
+            };
+            let g = 64;
+            edge.area = (0..g * g)
+                .filter(|i| edge.below(((i % g) as f32 / g as f32, (i / g) as f32 / g as f32)))
+                .count() as f32
+                / (g * g) as f32;
+            edge
         }
-        (hit as f32 / n as f32, area)
+
+        fn below(&self, (x, y): (f32, f32)) -> bool {
+            (x - self.point.0) * self.normal.0 + (y - self.point.1) * self.normal.1 < 0.0
+        }
+
+        /// The fraction of `samples` below the edge.
+        fn coverage(&self, samples: impl Iterator<Item = (f32, f32)>) -> f32 {
+            let (mut hit, mut n) = (0, 0);
+            for p in samples {
+                hit += self.below(p) as u32;
+                n += 1;
+            }
+            hit as f32 / n as f32
+        }
     }
 
     #[test]
@@ -224,11 +239,12 @@ mod tests {
         // Eight samples of one half (even indices), over many pixels with random edges.
         let (mut sobol, mut independent) = (0.0f64, 0.0f64);
         for pixel in 0..4000 {
-            let (c, area) = edge_coverage(pixel, (0..8).map(|i| pixel_jitter(3, pixel, 2 * i)));
-            sobol += ((c - area) as f64).powi(2);
+            let edge = Edge::of(pixel);
+            let c = edge.coverage((0..8).map(|i| pixel_jitter(3, pixel, 2 * i)));
+            sobol += ((c - edge.area) as f64).powi(2);
             let rng = |i: u32| PathRng::new(3, pixel, i);
-            let (c, _) = edge_coverage(pixel, (0..8).map(|i| (rng(i).get(0, 0), rng(i).get(0, 1))));
-            independent += ((c - area) as f64).powi(2);
+            let c = edge.coverage((0..8).map(|i| (rng(i).get(0, 0), rng(i).get(0, 1))));
+            independent += ((c - edge.area) as f64).powi(2);
         }
         assert!(
             sobol * 3.0 < independent,
@@ -244,13 +260,11 @@ mod tests {
         let (mut estimate, mut actual, mut cross, mut sq) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
         let pixels = 20_000;
         for pixel in 0..pixels {
+            let edge = Edge::of(pixel);
             let half = |parity: u32| {
-                edge_coverage(
-                    pixel,
-                    (0..4).map(|i| pixel_jitter(11, pixel, 2 * i + parity)),
-                )
+                edge.coverage((0..4).map(|i| pixel_jitter(11, pixel, 2 * i + parity)))
             };
-            let ((ce, area), (co, _)) = (half(0), half(1));
+            let (ce, co, area) = (half(0), half(1), edge.area);
             let (ee, eo) = ((ce - area) as f64, (co - area) as f64);
             estimate += ((co - ce) as f64).powi(2) / 4.0;
             actual += ((ee + eo) / 2.0).powi(2);
