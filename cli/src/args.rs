@@ -23,7 +23,7 @@ pub enum Command {
     /// Trace a file of rays through the kd-tree and write the closest hits.
     Trace(TraceArgs),
     /// Measure speed against error: render at a ladder of thresholds or spp, compare each image
-    /// with a reference, write PREFIX.csv (after one untimed 1-spp warm-up render).
+    /// with a reference, write PREFIX.csv (after a second of untimed 1-spp warm-up renders).
     Bench(BenchArgs),
 }
 

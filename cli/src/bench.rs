@@ -43,6 +43,9 @@ pub struct Point {
     pub estimated: f64,
 }
 
+/// Seconds of untimed warm-up renders before a ladder (at least one render).
+const WARM_UP_S: f64 = 1.0;
+
 /// Time at which a log-log interpolation of (time, relMSE) first reaches `target`.
 pub fn time_to(points: &[(f64, f64)], target: f64) -> Option<f64> {
     let mut p: Vec<(f64, f64)> = points
@@ -120,21 +123,27 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
         }
         s
     };
-    // One untimed 1-spp render first: pipeline creation and first-use allocations are a
-    // per-process cost, which would otherwise land on the first ladder step alone.
+    // Untimed 1-spp renders first, for at least WARM_UP_S: pipeline creation and first-use
+    // allocations are a per-process cost, which would otherwise land on the first ladder step
+    // alone, and a GPU idles at a low clock until it has been busy for a while (an H200 at
+    // 345 MHz before, 1155 MHz after half a second of renders: BENCHMARKS §6, session 17).
     if let Some(&(kind, _)) = ladder.first() {
         let mut warm = settings(kind, 1.0, 1);
         (warm.min_spp, warm.max_spp, warm.error) = (1, 1, 0.0);
         let t = std::time::Instant::now();
-        driver::render(
-            &mut device,
-            &setup.scene,
-            &warm,
-            &mut BenchHost::new(a.threads),
-        )
-        .map_err(|e| e.to_string())?;
+        let mut renders = 0;
+        while renders == 0 || t.elapsed().as_secs_f64() < WARM_UP_S {
+            driver::render(
+                &mut device,
+                &setup.scene,
+                &warm,
+                &mut BenchHost::new(a.threads),
+            )
+            .map_err(|e| e.to_string())?;
+            renders += 1;
+        }
         eprintln!(
-            "warm-up: one 1-spp render, {:.3} s (not counted)",
+            "warm-up: {renders} 1-spp renders, {:.3} s (not counted)",
             t.elapsed().as_secs_f64()
         );
     }

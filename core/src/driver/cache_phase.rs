@@ -12,13 +12,14 @@ use alloc::vec::Vec;
 use super::cache_refine::{Refinable, RefineSchedule};
 use super::{Host, SilentHost};
 use crate::device::{Device, TraversalMode};
-use crate::geometry::Hit;
+use crate::geometry::{Hit, Ray};
 use crate::integrator::cache_stages::direct_probe;
 use crate::irradiance::{
     clamp_neighbours_with, coverage_pass_with, place_points_with, CachePoint, CacheRecord,
     FirstRound, GBufferTexel, GatherRounds, InterpParams, IrradianceCache, LookupKind,
     PlacementParams, RecordParams, RefineParams, Stratification,
 };
+use crate::parallel::{concat_jobs, Join};
 use crate::scene::lights::luminance;
 use crate::scene::PreparedScene;
 
@@ -142,24 +143,44 @@ pub(super) const GATHER_BATCH_SAMPLES: usize = 1 << 22;
 /// Light samples per point of the direct-light probe that weighs a record's noise.
 const DIRECT_PROBE_SAMPLES: u32 = 8;
 
+/// The direct-light probe rays of `points`: [`DIRECT_PROBE_SAMPLES`] light samples each
+/// ([`direct_probe`]), and beside each ray its point's index and the luminance it brings where
+/// nothing blocks it. Built in pieces of points through `join`: the same rays in the same order
+/// whatever the thread count.
+pub fn direct_probe_rays_with(
+    scene: &PreparedScene,
+    seed: u32,
+    points: &[CachePoint],
+    join: &dyn Join,
+) -> (Vec<Ray>, Vec<(u32, f32)>) {
+    const PIECE: usize = 256;
+    let piece = |c: usize| -> Vec<(Ray, (u32, f32))> {
+        let lo = c * PIECE;
+        let mut out = Vec::with_capacity(PIECE * DIRECT_PROBE_SAMPLES as usize);
+        for (i, p) in points.iter().enumerate().skip(lo).take(PIECE) {
+            for k in 0..DIRECT_PROBE_SAMPLES {
+                if let Some((ray, e)) = direct_probe(scene, seed, p, i as u32, k) {
+                    out.push((ray, (i as u32, luminance(e))));
+                }
+            }
+        }
+        out
+    };
+    concat_jobs(join, points.len().div_ceil(PIECE), &piece)
+        .into_iter()
+        .unzip()
+}
+
 /// Luminance of the direct irradiance at each of `points`, from [`DIRECT_PROBE_SAMPLES`] light
-/// samples each ([`direct_probe`]) traced through the device; also the number of rays.
+/// samples each ([`direct_probe_rays_with`]) traced through the device; also the number of rays.
 fn direct_luminance<D: Device>(
     device: &mut D,
     scene: &PreparedScene,
     seed: u32,
     points: &[CachePoint],
+    join: &dyn Join,
 ) -> Result<(Vec<f32>, u64), D::Error> {
-    let mut rays = Vec::new();
-    let mut gains = Vec::new();
-    for (i, p) in points.iter().enumerate() {
-        for k in 0..DIRECT_PROBE_SAMPLES {
-            if let Some((ray, e)) = direct_probe(scene, seed, p, i as u32, k) {
-                rays.push(ray);
-                gains.push((i, luminance(e)));
-            }
-        }
-    }
+    let (rays, gains) = direct_probe_rays_with(scene, seed, points, join);
     let mut hits = vec![Hit::MISS; rays.len()];
     if !rays.is_empty() {
         device.trace(&rays, &mut hits, TraversalMode::Merged)?;
@@ -167,7 +188,7 @@ fn direct_luminance<D: Device>(
     let mut out = vec![0.0f32; points.len()];
     for (h, &(i, y)) in hits.iter().zip(&gains) {
         if !h.is_hit() {
-            out[i] += y;
+            out[i as usize] += y;
         }
     }
     for y in &mut out {
@@ -247,7 +268,8 @@ fn gather_records<D: Device, H: Host + ?Sized>(
         report.gather_rays += (chunk.len() * rays) as u64;
         // Further rounds where the first one's own error estimate asks for them.
         let need: Vec<u32> = if refine {
-            let (direct, probe_rays) = direct_luminance(device, job.scene, job.seed, &first)?;
+            let (direct, probe_rays) =
+                direct_luminance(device, job.scene, job.seed, &first, host.join())?;
             report.gather_rays += probe_rays;
             let se: Vec<f32> = stats
                 .iter()

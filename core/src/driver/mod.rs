@@ -12,7 +12,8 @@ use alloc::vec;
 use alloc::vec::Vec;
 
 pub use cache_phase::{
-    build_cache, build_cache_staged, build_cache_timed, CacheReport, CacheSettings,
+    build_cache, build_cache_staged, build_cache_timed, direct_probe_rays_with, CacheReport,
+    CacheSettings,
 };
 pub use cache_refine::{
     balanced_rounds_factor, time_limited_factor, Refinable, RefineInputs, RefineReport,
@@ -23,7 +24,7 @@ use crate::convergence::error::{pixel_cache_relmse, pixel_relmse_estimate};
 use crate::convergence::{FilmPixel, Schedule, ScheduleSettings, TileRecord};
 use crate::device::{Device, TraversalMode};
 use crate::integrator::{FrameParams, MODE_HYBRID, MODE_PT};
-use crate::parallel::{Join, Serial};
+use crate::parallel::{concat_jobs, fill_with, Join, Serial};
 use crate::scene::PreparedScene;
 use crate::tiles::{TileGrid, TileSize};
 
@@ -273,21 +274,40 @@ pub fn frame_params(scene: &PreparedScene, s: &RenderSettings, grid: &TileGrid) 
 
 /// Resolves a film into an image, each pixel the mean of its tile's `counter` samples.
 pub fn resolve(grid: &TileGrid, film: &[FilmPixel], counters: &[u32]) -> Image {
-    let mut pixels = vec![[0.0f32; 3]; (grid.width * grid.height) as usize];
+    resolve_with(grid, film, counters, &Serial)
+}
+
+/// [`resolve`] with the rows of tiles resolved in parallel through `join` (the same image).
+pub fn resolve_with(
+    grid: &TileGrid,
+    film: &[FilmPixel],
+    counters: &[u32],
+    join: &dyn Join,
+) -> Image {
     let t2 = grid.size.pixels();
-    for tile in 0..grid.tile_count() {
-        let n = counters[tile as usize];
-        for m in 0..t2 {
-            if let Some((x, y)) = grid.pixel_of(tile, m) {
-                let p = film[(tile * t2 + m) as usize].mean(n);
-                pixels[(y * grid.width + x) as usize] = p.to_array();
+    let e = grid.size.edge();
+    // The image rows a row of tiles covers, in row-major order.
+    let band = |ty: usize| -> Vec<[f32; 3]> {
+        let y0 = ty as u32 * e;
+        let rows = (grid.height - y0).min(e);
+        let mut out = vec![[0.0f32; 3]; (rows * grid.width) as usize];
+        for tx in 0..grid.tiles_x {
+            let tile = ty as u32 * grid.tiles_x + tx;
+            let n = counters[tile as usize];
+            for m in 0..t2 {
+                if let Some((x, y)) = grid.pixel_of(tile, m) {
+                    let p = film[(tile * t2 + m) as usize].mean(n);
+                    out[((y - y0) * grid.width + x) as usize] = p.to_array();
+                }
             }
         }
-    }
+        out
+    };
+    let tiles_y = grid.tiles_y as usize;
     Image {
         width: grid.width,
         height: grid.height,
-        pixels,
+        pixels: concat_jobs(join, tiles_y, &band),
     }
 }
 
@@ -399,8 +419,8 @@ pub fn render<D: Device, H: Host>(
             device.read_film(&mut film)?;
             let spp = report.spp_mean;
             let inputs = RefineInputs {
-                film_relmse: relmse_estimate(&grid, &film, &counters),
-                cache_relmse: cache_relmse_estimate(&grid, &film, &counters),
+                film_relmse: relmse_estimate_with(&grid, &film, &counters, host.join()),
+                cache_relmse: cache_relmse_estimate_with(&grid, &film, &counters, host.join()),
                 spp,
                 planned_spp: planned_spp(
                     &grid,
@@ -426,10 +446,10 @@ pub fn render<D: Device, H: Host>(
         }
     }
     device.read_film(&mut film)?;
-    let image = resolve(&grid, &film, &counters);
+    let image = resolve_with(&grid, &film, &counters, host.join());
     let totals = device.counters()?;
     let (rays, invalid) = (totals.rays, totals.invalid_samples);
-    let cache_error = cache_relmse_estimate(&grid, &film, &counters);
+    let cache_error = cache_relmse_estimate_with(&grid, &film, &counters, host.join());
     let stats = RenderStats {
         passes,
         tiles: grid.tile_count(),
@@ -441,7 +461,7 @@ pub fn render<D: Device, H: Host>(
             .all_tiles()
             .map(|t| t.max_diff)
             .fold(0.0f32, f32::max),
-        error_estimate: relmse_estimate(&grid, &film, &counters) + cache_error,
+        error_estimate: relmse_estimate_with(&grid, &film, &counters, host.join()) + cache_error,
         cache_error_estimate: cache_error,
         invalid_samples: invalid,
         stop,
@@ -531,37 +551,69 @@ fn image_pixels(grid: &TileGrid, tile: u32) -> u32 {
 
 /// The image-wide relMSE the odd/even halves predict.
 pub fn relmse_estimate(grid: &TileGrid, film: &[FilmPixel], counters: &[u32]) -> f64 {
-    image_mean(grid, film, counters, pixel_relmse_estimate)
+    relmse_estimate_with(grid, film, counters, &Serial)
+}
+
+/// [`relmse_estimate`] with the tiles summed in parallel through `join` (the same value).
+pub fn relmse_estimate_with(
+    grid: &TileGrid,
+    film: &[FilmPixel],
+    counters: &[u32],
+    join: &dyn Join,
+) -> f64 {
+    image_mean(grid, film, counters, join, &pixel_relmse_estimate)
 }
 
 /// The image-wide relMSE the irradiance cache's frozen noise adds
 /// ([`crate::convergence::error::pixel_cache_relmse`]; 0 in pt mode).
 pub fn cache_relmse_estimate(grid: &TileGrid, film: &[FilmPixel], counters: &[u32]) -> f64 {
-    image_mean(grid, film, counters, pixel_cache_relmse)
+    cache_relmse_estimate_with(grid, film, counters, &Serial)
+}
+
+/// [`cache_relmse_estimate`] with the tiles summed in parallel through `join` (the same value).
+pub fn cache_relmse_estimate_with(
+    grid: &TileGrid,
+    film: &[FilmPixel],
+    counters: &[u32],
+    join: &dyn Join,
+) -> f64 {
+    image_mean(grid, film, counters, join, &pixel_cache_relmse)
 }
 
 /// The mean of a per-pixel figure over the image's pixels where it is finite (`+inf` if none).
+/// Each tile's sum and count come first, then the tiles' in tile order, so the value does not
+/// depend on how `join` splits the tiles.
 fn image_mean(
     grid: &TileGrid,
     film: &[FilmPixel],
     counters: &[u32],
-    per_pixel: impl Fn(&FilmPixel, u32) -> f32,
+    join: &dyn Join,
+    per_pixel: &(dyn Fn(&FilmPixel, u32) -> f32 + Sync),
 ) -> f64 {
     let t2 = grid.size.pixels();
-    let mut sum = 0.0f64;
-    let mut count = 0usize;
-    for tile in 0..grid.tile_count() {
+    let edge = grid.size.edge();
+    let mut tiles = vec![(0.0f64, 0u32); grid.tile_count() as usize];
+    fill_with(join, &mut tiles, 64, &|tile| {
+        let tile = tile as u32;
         let n = counters[tile as usize];
-        for m in 0..t2 {
-            if grid.pixel_of(tile, m).is_some() {
-                let e = per_pixel(&film[(tile * t2 + m) as usize], n);
+        let slots = &film[(tile * t2) as usize..((tile + 1) * t2) as usize];
+        let (tx, ty) = (tile % grid.tiles_x, tile / grid.tiles_x);
+        let inside = (tx + 1) * edge <= grid.width && (ty + 1) * edge <= grid.height;
+        let (mut sum, mut count) = (0.0f64, 0u32);
+        for (m, px) in slots.iter().enumerate() {
+            if inside || grid.pixel_of(tile, m as u32).is_some() {
+                let e = per_pixel(px, n);
                 if e.is_finite() {
                     sum += e as f64;
                     count += 1;
                 }
             }
         }
-    }
+        (sum, count)
+    });
+    let (sum, count) = tiles.iter().fold((0.0f64, 0usize), |(s, c), &(ts, tc)| {
+        (s + ts, c + tc as usize)
+    });
     if count == 0 {
         f64::INFINITY
     } else {

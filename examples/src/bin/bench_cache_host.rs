@@ -1,5 +1,7 @@
 //! The cache phase's host-side steps, serial against threaded: record building, neighbour
-//! clamping, the two lookup structures, the edge map and one coverage pass, on the records of a
+//! clamping, the two lookup structures, the edge map, the quadtree placement, the direct-light
+//! probe rays, one coverage pass and the film's two error estimates and its resolve (what
+//! the balanced refinement's hold and the end of a render compute), on the records of a
 //! real scene (G-buffer, quadtree placement and one 128-ray gather per point on the CPU
 //! backend). These steps run on the host whichever device gathers, so on a GPU they are most of
 //! the cache phase that is not tracing (BENCHMARKS.md §6).
@@ -10,12 +12,16 @@
 //! Defaults: the built-in scene, 512×384, every core. Prints the best of 5 runs per step, in ms.
 
 use candela_core::accel::KdParams;
+use candela_core::convergence::FilmPixel;
 use candela_core::device::Device;
-use candela_core::driver::{frame_params, RenderMode, RenderSettings};
+use candela_core::driver::{
+    cache_relmse_estimate_with, direct_probe_rays_with, frame_params, relmse_estimate_with,
+    resolve_with, RenderMode, RenderSettings,
+};
 use candela_core::irradiance::{
-    build_record_in, clamp_neighbours_with, coverage_pass_with, place_points, CacheRecord,
-    GBufferTexel, GatherSample, HashGrid, IrradianceCache, Octree, RecordBasis, RoundMerge,
-    Stratification,
+    build_record_in, clamp_neighbours_with, coverage_pass_with, place_points, place_points_with,
+    CacheRecord, GBufferTexel, GatherSample, HashGrid, IrradianceCache, Octree, RecordBasis,
+    RoundMerge, Stratification,
 };
 use candela_core::parallel::{fill_with, Join, Serial};
 use candela_core::scene::PreparedScene;
@@ -131,6 +137,32 @@ fn run() -> Result<(), String> {
         std::hint::black_box(s.cache.placement.edge_map_with(&gbuf, width, height, j));
     });
     let edges = s.cache.placement.edge_map(&gbuf, width, height);
+    time("placement (given the edge map)", &mut |_| {
+        std::hint::black_box(place_points_with(&gbuf, &edges, &s.cache.placement, s.seed));
+    });
+    time("direct-light probe rays", &mut |j| {
+        std::hint::black_box(direct_probe_rays_with(&scene, s.seed, &first, j));
+    });
+    // A film of 2 samples a pixel with made-up sums: the estimates' cost does not depend on them.
+    let film: Vec<FilmPixel> = (0..grid.slot_count())
+        .map(|i| {
+            let v = (i % 97) as f32 * 0.01;
+            FilmPixel {
+                odd: [v, 0.5 * v, 0.2, 0.001],
+                even: [0.3, v, 0.1 + v, 0.002],
+            }
+        })
+        .collect();
+    let counters = vec![2u32; grid.tile_count() as usize];
+    time("film estimates (relMSE + cache)", &mut |j| {
+        std::hint::black_box(
+            relmse_estimate_with(&grid, &film, &counters, j)
+                + cache_relmse_estimate_with(&grid, &film, &counters, j),
+        );
+    });
+    time("film resolve (the image)", &mut |j| {
+        std::hint::black_box(resolve_with(&grid, &film, &counters, j));
+    });
     let mut extra = 0;
     time("coverage pass (given the edge map)", &mut |j| {
         extra = coverage_pass_with(&cache, &gbuf, &edges, &s.cache.placement, j).len();

@@ -30,7 +30,7 @@
 //! `--host-merge` merges the gather rounds and builds the records on the host from read-back
 //! samples (`WgpuDevice::set_host_merge`) instead of on the GPU.
 //! Defaults: `/work/shared/scenes`, cornell-teapot and conference, 512×384 (the references'
-//! size), 3 timed runs after one warm-up (the median run is printed); the host-side steps use
+//! size), 3 timed runs after a second of warm-up renders (the median run is printed); the host-side steps use
 //! every core. Prints a table last.
 
 use std::cell::RefCell;
@@ -471,8 +471,13 @@ fn run() -> Result<(), String> {
             },
             ..RenderSettings::default()
         };
-        // Warm-up (pipeline creation), then the timed runs; the median cache phase counts.
-        dev = run_once(dev, &scene, &settings)?.0;
+        // Warm-up renders for at least a second (pipeline creation, and the GPU's clock, which
+        // idles low until it has been busy a while), then the timed runs; the median counts.
+        let warm = Instant::now();
+        while {
+            dev = run_once(dev, &scene, &settings)?.0;
+            warm.elapsed().as_secs_f64() < 1.0
+        } {}
         let mut runs = Vec::new();
         for _ in 0..a.runs {
             let (d, run) = run_once(dev, &scene, &settings)?;
