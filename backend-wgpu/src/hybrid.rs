@@ -81,6 +81,9 @@ pub(crate) struct Hybrid {
     params: Option<wgpu::Buffer>,
     /// G-buffer batch output (binding 21), texels.
     gbuf: Option<Sized>,
+    /// Texels of the frame's last G-buffer when it was rendered in one batch (so `gbuf` holds
+    /// all of it, for the coverage test); `None` otherwise.
+    gbuf_whole: Option<u32>,
     /// Gather points or probe queries (binding 22).
     points: Option<Sized>,
     /// Gather samples or probe answers (binding 23), vec4s.
@@ -105,6 +108,7 @@ impl Hybrid {
     /// A new frame: no cache (as the CPU device), counters at zero.
     pub(crate) fn begin_frame(&mut self) {
         self.cache = None;
+        self.gbuf_whole = None;
         self.job = None;
         self.bound.clear();
         self.hits = 0;
@@ -475,8 +479,45 @@ impl WgpuDevice {
             self.gpu
                 .read_into(buf, 0, bytemuck::cast_slice_mut(texels))?;
         }
+        self.hybrid.gbuf_whole = (batch == out.len()).then_some(out.len() as u32);
         self.rays += out.len() as u64;
         Ok(())
+    }
+
+    /// `Device::uncovered_texels`: uploads `cache`, then `cache_covers` tests every texel of the
+    /// G-buffer still in its buffer and the mask comes back (one bit a texel). `false` (the
+    /// host tests instead) where the G-buffer took more than one batch or the mask would not
+    /// fit the frame's shadow-mask buffer, which holds it.
+    pub(crate) fn uncovered_texels_impl(
+        &mut self,
+        cache: &IrradianceCache,
+        out: &mut [u32],
+    ) -> Result<bool, WgpuError> {
+        let Some(n) = self.hybrid.gbuf_whole else {
+            return Ok(false);
+        };
+        let words = (n as usize).div_ceil(32);
+        if out.len() < words {
+            return Err(WgpuError::SizeMismatch("uncovered_texels mask"));
+        }
+        if words > self.frame_ref("uncovered_texels")?.capacity as usize {
+            return Ok(false);
+        }
+        self.upload_cache_impl(cache)?;
+        if n == 0 {
+            return Ok(true);
+        }
+        self.ensure_hybrid(&[Kernel::CacheCovers])?;
+        self.write_hybrid_params(&HybridParams {
+            base: 0,
+            count: n,
+            ..HybridParams::default()
+        })?;
+        self.submit("cache covers", &[Op::Run(Kernel::CacheCovers, n)])?;
+        let masks = self.frame_ref("uncovered_texels")?.masks.clone();
+        self.gpu
+            .read_into(&masks, 0, bytemuck::cast_slice_mut(&mut out[..words]))?;
+        Ok(true)
     }
 
     /// `Device::gather`: the gather rays in batches of the frame's lane capacity

@@ -1305,6 +1305,14 @@ impl Device for WgpuDevice {
         self.gather_end_impl(rp, host, out)
     }
 
+    fn uncovered_texels(
+        &mut self,
+        cache: &IrradianceCache,
+        out: &mut [u32],
+    ) -> Result<bool, WgpuError> {
+        self.uncovered_texels_impl(cache, out)
+    }
+
     /// Uploads the records and the hash grid; the GPU looks up through the grid whatever
     /// `cache.kind` is (identical answers by construction, see [`hybrid::CacheBuffers`]).
     fn upload_cache(&mut self, cache: &IrradianceCache) -> Result<(), WgpuError> {

@@ -150,6 +150,13 @@ impl Device for AnyDevice {
     fn upload_cache(&mut self, cache: &IrradianceCache) -> Result<(), String> {
         both!(self, d => d.upload_cache(cache))
     }
+    fn uncovered_texels(
+        &mut self,
+        cache: &IrradianceCache,
+        out: &mut [u32],
+    ) -> Result<bool, String> {
+        both!(self, d => d.uncovered_texels(cache, out))
+    }
     fn trace(&mut self, rays: &[Ray], hits: &mut [Hit], mode: TraversalMode) -> Result<(), String> {
         both!(self, d => d.trace(rays, hits, mode))
     }

@@ -238,6 +238,22 @@ pub trait Device {
     /// Hybrid mode: the cache the shading stage looks up from now on.
     fn upload_cache(&mut self, cache: &IrradianceCache) -> Result<(), Self::Error>;
 
+    /// Hybrid mode, coverage pass: uploads `cache` ([`Device::upload_cache`]) and marks the
+    /// texels of the last [`Device::gbuffer`] call that it leaves uncovered: bit `i % 32` of
+    /// `out[i / 32]` is set where texel `i` is valid and a lookup there misses, the verdict the
+    /// device's own shading gives ([`crate::irradiance::coverage_pass_from_mask`] turns the mask
+    /// into points). `out` holds at least `⌈W·H / 32⌉` words. Returns `false` where the device
+    /// has nothing faster than the host's test ([`crate::irradiance::coverage_pass_with`]),
+    /// leaving `out` and the uploaded cache alone; the default.
+    fn uncovered_texels(
+        &mut self,
+        cache: &IrradianceCache,
+        out: &mut [u32],
+    ) -> Result<bool, Self::Error> {
+        let _ = (cache, out);
+        Ok(false)
+    }
+
     /// Closest hits of arbitrary rays through the device's traversal and intersection (for
     /// `candela trace` and cross-backend tests).
     fn trace(
@@ -263,6 +279,8 @@ pub enum WatchedCall {
     Trace,
     /// [`Device::upload_cache`].
     UploadCache,
+    /// [`Device::uncovered_texels`] (items: the mask's words).
+    UncoveredTexels,
     /// [`Device::begin_pass`] (items: the pass's tiles).
     BeginPass,
     /// [`Device::generate_rays`].
@@ -418,6 +436,15 @@ impl<D: Device, W: CallWatcher> Device for Watched<D, W> {
     }
     fn upload_cache(&mut self, cache: &IrradianceCache) -> Result<(), Self::Error> {
         self.watch(WatchedCall::UploadCache, 0, |d| d.upload_cache(cache))
+    }
+    fn uncovered_texels(
+        &mut self,
+        cache: &IrradianceCache,
+        out: &mut [u32],
+    ) -> Result<bool, Self::Error> {
+        self.watch(WatchedCall::UncoveredTexels, out.len(), |d| {
+            d.uncovered_texels(cache, out)
+        })
     }
     fn trace(
         &mut self,

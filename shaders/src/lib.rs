@@ -247,6 +247,8 @@ pub enum Kernel {
     /// Hybrid mode: stages 4–6 fused with the cache lookups, appending the surviving lanes
     /// ([`Kernel::BounceTail`] with the hybrid shade stage).
     BounceTailHybrid,
+    /// Hybrid mode, coverage pass: one bit per G-buffer texel, set where the cache misses.
+    CacheCovers,
 }
 
 impl Kernel {
@@ -274,7 +276,7 @@ impl Kernel {
 
     /// The hybrid mode's kernels (stage file `hybrid`), built only once a render needs them.
     /// [`Kernel::ShadeHybrid`] binds 10 storage buffers, more than WebGPU's default limit of 8.
-    pub const HYBRID: [Kernel; 10] = [
+    pub const HYBRID: [Kernel; 11] = [
         Kernel::GBuffer,
         Kernel::GatherGenerate,
         Kernel::GatherFirstHit,
@@ -285,6 +287,7 @@ impl Kernel {
         Kernel::ShadeHybrid,
         Kernel::BounceFinishHybrid,
         Kernel::CacheProbe,
+        Kernel::CacheCovers,
     ];
 
     /// Kernels of the fused bounce loop, compiled only where the device allows `bounce_tail`'s
@@ -342,6 +345,7 @@ impl Kernel {
             Kernel::BounceFinishHybrid => "bounce_finish_hybrid",
             Kernel::CacheProbe => "cache_probe",
             Kernel::BounceTailHybrid => "bounce_tail_hybrid",
+            Kernel::CacheCovers => "cache_covers",
         }
     }
 
@@ -372,7 +376,8 @@ impl Kernel {
             | Kernel::ShadeHybrid
             | Kernel::BounceFinishHybrid
             | Kernel::CacheProbe
-            | Kernel::BounceTailHybrid => HYBRID,
+            | Kernel::BounceTailHybrid
+            | Kernel::CacheCovers => HYBRID,
         }
     }
 
@@ -410,6 +415,7 @@ impl Kernel {
             Kernel::BounceFinishHybrid => &[0, 2, 3, 4, 5, 6, 9, 10, 11, 24, 25, 26],
             Kernel::CacheProbe => &[20, 22, 23, 24, 25, 26],
             Kernel::BounceTailHybrid => &[0, 2, 3, 4, 5, 6, 9, 10, 11, 12, 16, 17, 24, 25, 26],
+            Kernel::CacheCovers => &[13, 20, 21, 24, 25, 26],
         }
     }
 }

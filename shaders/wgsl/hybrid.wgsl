@@ -646,3 +646,37 @@ fn cache_probe(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workg
     gather_out[2u * i] = vec4<f32>(c.e, c.weight_sum);
     gather_out[2u * i + 1u] = vec4<f32>(select(0.0, 1.0, c.hit), c.sd, 0.0, 0.0);
 }
+
+// ---- coverage pass ----
+
+// A workgroup's words of the coverage mask, assembled before they are stored.
+var<workgroup> uncovered_words: array<atomic<u32>, WG / 32u>;
+
+// The coverage pass's test at every texel of the G-buffer batch in gbuf_out (the whole frame):
+// bit i % 32 of masks[i / 32] is set where texel i is valid and the cache lookup there misses
+// (IrradianceCache::covers on the host, the verdict shading gives). Every word of the batch is
+// written, so the mask needs no clearing.
+@compute @workgroup_size(WG)
+fn cache_covers(
+    @builtin(global_invocation_id) gid: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+) {
+    let i = lane_index(gid, nwg, WG);
+    if lid < WG / 32u {
+        atomicStore(&uncovered_words[lid], 0u);
+    }
+    workgroupBarrier();
+    if i < hybrid.count {
+        let t = gbuf_out[i];
+        if t.position.w > 0.5 && !cache_lookup(t.position.xyz, t.normal.xyz).hit {
+            atomicOr(&uncovered_words[lid / 32u], 1u << (lid % 32u));
+        }
+    }
+    workgroupBarrier();
+    // i − lid is a multiple of WG, and so of 32: this thread stores word (i − lid)/32 + lid.
+    let first = i - lid + 32u * lid;
+    if lid < WG / 32u && first < hybrid.count {
+        masks[first / 32u] = atomicLoad(&uncovered_words[lid]);
+    }
+}

@@ -7,6 +7,7 @@
 //! | gather | one `GatherSample` per ray; batched = unbatched on the GPU | see [`gather_matches_the_cpu_gather`] |
 //! | merged gather | rounds merged and records built on the GPU vs on the host, from the same samples | see [`merged_gather_on_the_gpu_matches_host_merging`] |
 //! | lookups | `probe_cache` vs `IrradianceCache::lookup` (all three lookup kinds) | see [`gpu_cache_lookups_match_the_cpu_lookups`] |
+//! | coverage test | `uncovered_texels` (`cache_covers`) vs `IrradianceCache::covers` per texel | see [`gpu_coverage_mask_matches_the_host_coverage_test`] |
 //! | shade | `shade_hybrid` vs `integrator::shade(.., Some(cache))` per lane, hit/miss counts | see [`hybrid_shade_stage_matches_the_cpu_stage`] |
 //! | render | the driver's hybrid render, GPU vs CPU, same seed | see [`hybrid_render_matches_cpu_render_of_the_same_seed`] |
 //! | empty cache | no record, every lookup misses and falls back to pt | see [`hybrid_render_with_an_empty_cache_falls_back_to_path_tracing`] |
@@ -442,6 +443,62 @@ fn hybrid_fused_and_tail_kernels_match_the_separate_stages() {
     }
     gpu.set_tail_lanes(candela_wgpu::DEFAULT_TAIL_LANES);
     gpu.set_bounce_chunk(4);
+}
+
+/// The coverage pass's test on the GPU (`uncovered_texels`, kernel `cache_covers`): at every
+/// texel of the GPU's own G-buffer its bit says what `IrradianceCache::covers` says on the host,
+/// except where `Σw` lies within 1e-4 of `w_min` (≤ 0.1 % of texels); the cache it uploads is
+/// the one shading then reads; and without a G-buffer in the frame it declines (`false`).
+#[test]
+fn gpu_coverage_mask_matches_the_host_coverage_test() {
+    let Some(mut gpu) = device() else { return };
+    let scene = builtin();
+    let s = settings(5);
+    let mut cache = cpu_cache(&scene, &s);
+    // Fewer records than the phase builds, so that some texels are left uncovered.
+    cache.records.truncate(cache.records.len() * 2 / 3);
+    cache = IrradianceCache::new(cache.records, cache.params);
+    gpu.load_scene(&scene).unwrap();
+    begin_frame(&mut gpu, &scene, &s);
+    let mut mask = vec![0u32; ((W * H) as usize).div_ceil(32)];
+    assert!(
+        !gpu.uncovered_texels(&cache, &mut mask).unwrap(),
+        "no G-buffer yet"
+    );
+    let mut gbuf = vec![GBufferTexel::MISS; (W * H) as usize];
+    gpu.gbuffer(&mut gbuf).unwrap();
+    assert!(gpu.uncovered_texels(&cache, &mut mask).unwrap());
+    let (mut uncovered, mut valid, mut differ) = (0, 0, 0);
+    for (i, t) in gbuf.iter().enumerate() {
+        let gpu_says = mask[i / 32] & (1 << (i % 32)) != 0;
+        let host_says = t.valid() && !cache.covers(t.p(), t.n());
+        valid += t.valid() as usize;
+        uncovered += host_says as usize;
+        if gpu_says != host_says {
+            let sw = cache.coverage(t.p(), t.n());
+            assert!(
+                (sw - cache.params.w_min).abs() <= 1e-4,
+                "texel {i}: host Σw {sw}, gpu says uncovered {gpu_says}"
+            );
+            differ += 1;
+        }
+    }
+    eprintln!("coverage mask: {valid} valid texels, {uncovered} uncovered, {differ} differ");
+    assert!(
+        uncovered > 20 && uncovered * 2 < valid,
+        "{uncovered} of {valid}"
+    );
+    assert!(differ * 1000 <= gbuf.len(), "{differ} verdicts differ");
+    // The uploaded cache is the one looked up.
+    let t = gbuf
+        .iter()
+        .find(|t| t.valid() && cache.covers(t.p(), t.n()))
+        .unwrap();
+    let a = gpu.probe_cache(&[(t.p(), t.n())]).unwrap();
+    assert!(a[0].hit);
+    // A new frame has no G-buffer: the host tests.
+    begin_frame(&mut gpu, &scene, &s);
+    assert!(!gpu.uncovered_texels(&cache, &mut mask).unwrap());
 }
 
 /// Queries at every valid G-buffer texel, at points a few footprints off them with tilted

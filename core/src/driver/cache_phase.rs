@@ -15,9 +15,9 @@ use crate::device::{Device, TraversalMode};
 use crate::geometry::{Hit, Ray};
 use crate::integrator::cache_stages::direct_probe;
 use crate::irradiance::{
-    clamp_neighbours_with, coverage_pass_with, place_points_with, CachePoint, CacheRecord,
-    FirstRound, GBufferTexel, GatherRounds, InterpParams, IrradianceCache, LookupKind,
-    PlacementParams, RecordParams, RefineParams, Stratification,
+    clamp_neighbours_with, coverage_pass_from_mask, coverage_pass_with, place_points_with,
+    CachePoint, CacheRecord, FirstRound, GBufferTexel, GatherRounds, InterpParams, IrradianceCache,
+    LookupKind, PlacementParams, RecordParams, RefineParams, Stratification,
 };
 use crate::parallel::{concat_jobs, Join};
 use crate::scene::lights::luminance;
@@ -141,7 +141,7 @@ impl CacheReport {
 pub(super) const GATHER_BATCH_SAMPLES: usize = 1 << 22;
 
 /// Light samples per point of the direct-light probe that weighs a record's noise.
-const DIRECT_PROBE_SAMPLES: u32 = 8;
+pub const DIRECT_PROBE_SAMPLES: u32 = 8;
 
 /// The direct-light probe rays of `points`: [`DIRECT_PROBE_SAMPLES`] light samples each
 /// ([`direct_probe`]), and beside each ray its point's index and the luminance it brings where
@@ -441,9 +441,17 @@ fn build_cache_phase<D: Device, H: Host + ?Sized>(
     let mut cache = IrradianceCache::for_kind(records, s.interp, s.lookup, host.join());
     report.records_s += host.now() - t0;
     report.points = points.len();
+    let mut mask = Vec::new();
     for _ in 0..s.coverage_passes.min(2) {
         let t0 = host.now();
-        let extra = coverage_pass_with(&cache, &gbuf, &edges, &s.placement, host.join());
+        // The device's own verdicts where it has them (a GPU tests every texel at once), else
+        // the host's test.
+        mask.resize(gbuf.len().div_ceil(32), 0u32);
+        let extra = if device.uncovered_texels(&cache, &mut mask)? {
+            coverage_pass_from_mask(&mask, &gbuf, &edges, &s.placement, host.join())
+        } else {
+            coverage_pass_with(&cache, &gbuf, &edges, &s.placement, host.join())
+        };
         report.coverage_s += host.now() - t0;
         if extra.is_empty() {
             break;

@@ -240,6 +240,44 @@ pub fn coverage_pass_with(
     p: &PlacementParams,
     join: &dyn Join,
 ) -> Vec<CachePoint> {
+    let width = edges.width;
+    coverage_points(gbuf, edges, p, join, &|x, y, hint| {
+        let t = &gbuf[(y * width + x) as usize];
+        t.valid() && !cache.covers_hinted(t.p(), t.n(), hint)
+    })
+}
+
+/// [`coverage_pass_with`] from a mask of the uncovered texels that a device computed
+/// ([`crate::device::Device::uncovered_texels`]: bit `i % 32` of `mask[i / 32]` for texel `i`),
+/// instead of testing each texel against the cache on the host. The same points as
+/// [`coverage_pass_with`] wherever the device's verdicts are the host's.
+pub fn coverage_pass_from_mask(
+    mask: &[u32],
+    gbuf: &[GBufferTexel],
+    edges: &EdgeMap,
+    p: &PlacementParams,
+    join: &dyn Join,
+) -> Vec<CachePoint> {
+    let width = edges.width;
+    assert!(
+        mask.len() * 32 >= gbuf.len(),
+        "coverage mask shorter than the G-buffer"
+    );
+    coverage_points(gbuf, edges, p, join, &|x, y, _| {
+        let i = (y * width + x) as usize;
+        mask[i / 32] & (1 << (i % 32)) != 0
+    })
+}
+
+/// The coverage pass's points, `uncovered(x, y, hint)` telling whether pixel `(x, y)` needs a
+/// record (`hint` as in [`IrradianceCache::covers_hinted`], carried along a row of blocks).
+fn coverage_points(
+    gbuf: &[GBufferTexel],
+    edges: &EdgeMap,
+    p: &PlacementParams,
+    join: &dyn Join,
+    uncovered: &(dyn Fn(u32, u32, &mut u32) -> bool + Sync),
+) -> Vec<CachePoint> {
     let (width, height) = (edges.width, edges.height);
     let b = p.coverage_block_px.max(1);
     let block_rows = height.div_ceil(b) as usize;
@@ -259,18 +297,15 @@ pub fn coverage_pass_with(
                 }
             };
             let order = &orders[k].1;
-            let mut uncovered = |flagged: bool| {
+            let mut first_uncovered = |flagged: bool| {
                 order
                     .iter()
                     .map(|&(dx, dy)| (bx + dx, by + dy))
                     .find(|&(x, y)| {
-                        let t = &gbuf[(y * width + x) as usize];
-                        (edges.at(x, y) != EDGE_NONE) == flagged
-                            && t.valid()
-                            && !cache.covers_hinted(t.p(), t.n(), &mut hint)
+                        (edges.at(x, y) != EDGE_NONE) == flagged && uncovered(x, y, &mut hint)
                     })
             };
-            if let Some((x, y)) = uncovered(false).or_else(|| uncovered(true)) {
+            if let Some((x, y)) = first_uncovered(false).or_else(|| first_uncovered(true)) {
                 out.push(CachePoint::from_texel(
                     &gbuf[(y * width + x) as usize],
                     x,
@@ -563,6 +598,50 @@ mod tests {
             }
         }
         assert!(total > 1000, "{total}");
+    }
+
+    /// A mask of the host's own verdicts gives the host pass's points; a texel flipped in the
+    /// mask moves its block's point there.
+    #[test]
+    fn irradiance_coverage_pass_from_a_mask_matches_the_host_test() {
+        let scene = AnalyticScene::cornell();
+        let (w, h) = (101u32, 77u32);
+        let g = scene.gbuffer(w, h);
+        let pts = place_points(&g, w, h, &PlacementParams::default(), 1);
+        let cache = cornell_cache(&scene, &pts, true);
+        let pp = PlacementParams::default();
+        let edges = pp.edge_map(&g, w, h);
+        let mut mask = alloc::vec![0u32; g.len().div_ceil(32)];
+        for (i, t) in g.iter().enumerate() {
+            if t.valid() && !cache.covers(t.p(), t.n()) {
+                mask[i / 32] |= 1 << (i % 32);
+            }
+        }
+        let want = coverage_pass_with(&cache, &g, &edges, &pp, &Serial);
+        assert!(!want.is_empty());
+        assert_eq!(
+            coverage_pass_from_mask(&mask, &g, &edges, &pp, &Serial),
+            want
+        );
+        // Mark a covered texel uncovered: its block, which had no point, gets one there.
+        let b = pp.coverage_block_px;
+        let (x, y) = (0..w * h)
+            .map(|i| (i % w, i / w))
+            .find(|&(x, y)| {
+                let i = (y * w + x) as usize;
+                let (bx, by) = (x / b * b, y / b * b);
+                g[i].valid()
+                    && edges.at(x, y) == EDGE_NONE
+                    && !want
+                        .iter()
+                        .any(|q| q.pixel[0] / b * b == bx && q.pixel[1] / b * b == by)
+            })
+            .expect("a covered block");
+        let i = (y * w + x) as usize;
+        mask[i / 32] |= 1 << (i % 32);
+        let got = coverage_pass_from_mask(&mask, &g, &edges, &pp, &Serial);
+        assert_eq!(got.len(), want.len() + 1);
+        assert!(got.iter().any(|q| (q.pixel[0], q.pixel[1]) == (x, y)));
     }
 
     #[test]

@@ -50,7 +50,9 @@ mod refine;
 mod stratify;
 
 pub use analytic::AnalyticScene;
-pub use cache::{coverage_pass, coverage_pass_with, IrradianceCache, LookupKind};
+pub use cache::{
+    coverage_pass, coverage_pass_from_mask, coverage_pass_with, IrradianceCache, LookupKind,
+};
 pub use clamp::{clamp_neighbours, clamp_neighbours_with};
 pub use gather_rounds::{FirstRound, GatherRounds};
 pub use gbuffer::{
