@@ -12,7 +12,7 @@
 //! | 4 | core | irradiance, radius, rotational and translational gradients | [`build_record`] |
 //! | 5 | core | neighbour clamping (Křivánek et al. 2006) | [`clamp_neighbours`] |
 //! | 6 | core | lookup structures over the records | [`IrradianceCache::new`] ([`Octree`], [`HashGrid`]) |
-//! | 7 | core | coverage pass (after Frolov et al. 2013): new points where `Σw < w_min`; back to step 3, at most twice | [`coverage_pass`] |
+//! | 7 | core (+ device) | coverage pass (after Frolov et al. 2013): new points where `Σw < w_min` (a GPU tests the texels, [`crate::device::Device::uncovered_texels`]); back to step 3, at most twice | [`coverage_pass`], [`coverage_pass_from_mask`] |
 //! | 8 | device | upload `records`, `grid` (or `octree`); shading calls the lookup | [`CacheLookup`] |
 //!
 //! All records the GPU reads are `#[repr(C)]` bytemuck `Pod` structs made of 16-byte `[f32; 4]`
