@@ -6,12 +6,13 @@
 //! place there) — no test needs to change.
 
 use candela_core::device::{Device, TraversalMode};
-use candela_core::driver::{self, Image, RenderSettings, RenderStats, SilentHost};
+use candela_core::driver::{self, Host, Image, RenderSettings, RenderStats, SilentHost};
 use candela_core::geometry::{Hit, Ray};
 use candela_core::integrator::FrameParams;
+use candela_core::parallel::Join;
 use candela_core::scene::PreparedScene;
 use candela_core::tiles::TileGrid;
-use candela_cpu::CpuDevice;
+use candela_cpu::{CpuDevice, ThreadJoin};
 
 /// What a hard case needs from a backend: closest hits of a ray batch, and a full render.
 pub trait TestBackend {
@@ -163,4 +164,17 @@ where
     let camera = scene.camera.frame(grid.width, grid.height);
     dev.begin_frame(&frame, &camera, grid.slot_count()).unwrap();
     (frame, grid)
+}
+
+/// A host that lends [`ThreadJoin`]'s threads to the driver's and the cache phase's host-side
+/// steps, and has no clock (its `now` is always 0).
+pub struct ThreadedHost(pub ThreadJoin);
+
+impl Host for ThreadedHost {
+    fn now(&self) -> f64 {
+        0.0
+    }
+    fn join(&self) -> &dyn Join {
+        &self.0
+    }
 }

@@ -8,8 +8,7 @@ use candela_core::convergence::FilmPixel;
 use candela_core::device::Device;
 use candela_core::driver::{
     cache_relmse_estimate, cache_relmse_estimate_with, direct_probe_rays_with, relmse_estimate,
-    relmse_estimate_with, render, resolve, resolve_with, Host, RenderMode, RenderSettings,
-    SilentHost,
+    relmse_estimate_with, render, resolve, resolve_with, RenderMode, RenderSettings, SilentHost,
 };
 use candela_core::irradiance::{place_points, GBufferTexel};
 use candela_core::parallel::{Join, Serial};
@@ -17,19 +16,7 @@ use candela_core::sampling::rng::{pcg_hash, to_unit_float};
 use candela_core::scene::PreparedScene;
 use candela_core::tiles::{TileGrid, TileSize};
 use candela_cpu::{CpuDevice, ThreadJoin};
-use candela_tests::harness::begin_frame;
-
-/// A host that lends `ThreadJoin`'s threads and has no clock.
-struct Threaded(ThreadJoin);
-
-impl Host for Threaded {
-    fn now(&self) -> f64 {
-        0.0
-    }
-    fn join(&self) -> &dyn Join {
-        &self.0
-    }
-}
+use candela_tests::harness::{begin_frame, ThreadedHost};
 
 /// A 37×23 film in 8×8 tiles (edge tiles cut on both axes), sums from a hash, counters 0..6.
 fn film() -> (TileGrid, Vec<FilmPixel>, Vec<u32>) {
@@ -156,7 +143,7 @@ fn hybrid_render_does_not_depend_on_host_threads() {
         dev
     };
     let (img, stats) = render(&mut device(), &scene, &s, &mut SilentHost).unwrap();
-    let mut threaded = Threaded(ThreadJoin::new(4));
+    let mut threaded = ThreadedHost(ThreadJoin::new(4));
     let (img4, stats4) = render(&mut device(), &scene, &s, &mut threaded).unwrap();
     assert_eq!(img, img4);
     assert!(stats.error_estimate.is_finite() && stats.error_estimate > 0.0);

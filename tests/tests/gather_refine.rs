@@ -206,18 +206,8 @@ fn gather_paths_ignore_the_frames_shadow_ray_count() {
 #[test]
 fn cache_phase_host_threads_change_nothing() {
     use candela_core::driver::{build_cache_timed, Host, SilentHost};
-    use candela_core::parallel::Join;
     use candela_cpu::ThreadJoin;
-
-    struct Threaded(ThreadJoin);
-    impl Host for Threaded {
-        fn now(&self) -> f64 {
-            0.0
-        }
-        fn join(&self) -> &dyn Join {
-            &self.0
-        }
-    }
+    use candela_tests::harness::ThreadedHost;
     let scene = scene();
     let s = settings(RefineParams::default());
     let build = |host: &dyn Host| {
@@ -226,7 +216,7 @@ fn cache_phase_host_threads_change_nothing() {
         build_cache_timed(&mut dev, &scene, W, H, s.seed, &s.cache, host).unwrap()
     };
     let (serial, serial_report) = build(&SilentHost);
-    let (threaded, threaded_report) = build(&Threaded(ThreadJoin::new(4)));
+    let (threaded, threaded_report) = build(&ThreadedHost(ThreadJoin::new(4)));
     assert!(serial_report.coverage_points > 0, "{serial_report:?}");
     assert_eq!(serial_report, threaded_report);
     assert_eq!(serial.records, threaded.records);

@@ -1,6 +1,6 @@
 //! Where the hybrid mode's cache phase spends its time on the wgpu backend: wall time of every
 //! `Device` call the phase makes (G-buffer, each gather round, the records, the direct-light
-//! probes, the upload), the phase's own step times (`CacheReport`), and, in a separate profiled run, GPU time
+//! probes, the coverage tests, the upload), the phase's own step times (`CacheReport`), and, in a separate profiled run, GPU time
 //! per kernel (timestamp queries). The gap between a gather call's wall time and its kernels' GPU
 //! time is host work, submissions and read-backs.
 //!
@@ -148,6 +148,8 @@ struct CallTimes {
     records: CallTime,
     trace: CallTime,
     upload: CallTime,
+    /// The coverage passes' tests on the device (`rays`: the mask's words).
+    coverage: CallTime,
     /// The driver's per-pass calls, by kind, in first-call order.
     pass_calls: Vec<(WatchedCall, CallTime)>,
     started: Option<Instant>,
@@ -164,6 +166,7 @@ impl CallTimes {
             WatchedCall::GatherRecords => &mut self.records,
             WatchedCall::Trace => &mut self.trace,
             WatchedCall::UploadCache => &mut self.upload,
+            WatchedCall::UncoveredTexels => &mut self.coverage,
             pass_call => {
                 let at = match self.pass_calls.iter().position(|(c, _)| *c == pass_call) {
                     Some(at) => at,
@@ -248,6 +251,7 @@ struct Run {
     records: CallTime,
     trace: CallTime,
     upload: CallTime,
+    coverage: CallTime,
     pass_calls: Vec<(WatchedCall, CallTime)>,
     log: Vec<(WatchedCall, usize, f64)>,
 }
@@ -278,6 +282,7 @@ fn run_once(
         records: t.records,
         trace: t.trace,
         upload: t.upload,
+        coverage: t.coverage,
         pass_calls: t.pass_calls,
         log: t.log,
     };
@@ -522,6 +527,7 @@ fn run() -> Result<(), String> {
         table.push(line("records", &r.records));
         table.push(line("probes", &r.trace));
         table.push(line("upload", &r.upload));
+        table.push(line("covers", &r.coverage));
         table.push(format!(
             "  render {:.1} ms, passes (ms since start / spp / rays per pixel): {}",
             r.render_s * 1e3,
