@@ -241,7 +241,7 @@ pub fn coverage_pass_with(
     join: &dyn Join,
 ) -> Vec<CachePoint> {
     let width = edges.width;
-    coverage_points(gbuf, edges, p, join, &|x, y, hint| {
+    coverage_points(gbuf, edges, p, join, &|_, _, _, _| true, &|x, y, hint| {
         let t = &gbuf[(y * width + x) as usize];
         t.valid() && !cache.covers_hinted(t.p(), t.n(), hint)
     })
@@ -263,19 +263,41 @@ pub fn coverage_pass_from_mask(
         mask.len() * 32 >= gbuf.len(),
         "coverage mask shorter than the G-buffer"
     );
-    coverage_points(gbuf, edges, p, join, &|x, y, _| {
+    let block_has_any = |bx: u32, by: u32, bw: u32, bh: u32| {
+        (by..by + bh).any(|y| any_bit(mask, (y * width + bx) as usize, bw as usize))
+    };
+    coverage_points(gbuf, edges, p, join, &block_has_any, &|x, y, _| {
         let i = (y * width + x) as usize;
         mask[i / 32] & (1 << (i % 32)) != 0
     })
 }
 
+/// Whether any of bits `start .. start + len` of `mask` is set (bit `i % 32` of word `i / 32`).
+fn any_bit(mask: &[u32], start: usize, len: usize) -> bool {
+    let end = start + len;
+    let mut i = start;
+    while i < end {
+        let (word, bit) = (i / 32, i % 32);
+        let take = (32 - bit).min(end - i);
+        let bits = (mask[word] >> bit) & (u32::MAX >> (32 - take));
+        if bits != 0 {
+            return true;
+        }
+        i += take;
+    }
+    false
+}
+
 /// The coverage pass's points, `uncovered(x, y, hint)` telling whether pixel `(x, y)` needs a
 /// record (`hint` as in [`IrradianceCache::covers_hinted`], carried along a row of blocks).
+/// A block for which `may_be_uncovered(x, y, width, height)` says `false` is skipped (it must
+/// say `true` wherever `uncovered` would find a pixel).
 fn coverage_points(
     gbuf: &[GBufferTexel],
     edges: &EdgeMap,
     p: &PlacementParams,
     join: &dyn Join,
+    may_be_uncovered: &(dyn Fn(u32, u32, u32, u32) -> bool + Sync),
     uncovered: &(dyn Fn(u32, u32, &mut u32) -> bool + Sync),
 ) -> Vec<CachePoint> {
     let (width, height) = (edges.width, edges.height);
@@ -289,6 +311,9 @@ fn coverage_points(
         let mut hint = u32::MAX;
         for bx in (0..width).step_by(b as usize) {
             let dims = ((bx + b).min(width) - bx, (by + b).min(height) - by);
+            if !may_be_uncovered(bx, by, dims.0, dims.1) {
+                continue;
+            }
             let k = match orders.iter().position(|o| o.0 == dims) {
                 Some(k) => k,
                 None => {
@@ -598,6 +623,25 @@ mod tests {
             }
         }
         assert!(total > 1000, "{total}");
+    }
+
+    #[test]
+    fn any_bit_reads_ranges_across_words() {
+        let mask = [0u32, 1 << 31, 0, 1, 0];
+        assert!(!any_bit(&mask, 0, 32));
+        assert!(!any_bit(&mask, 0, 63));
+        assert!(any_bit(&mask, 0, 64));
+        assert!(any_bit(&mask, 63, 1));
+        assert!(!any_bit(&mask, 64, 32));
+        assert!(any_bit(&mask, 90, 7));
+        assert!(!any_bit(&mask, 97, 60));
+        assert!(!any_bit(&mask, 10, 0));
+        for start in 0..150 {
+            for len in 0..10 {
+                let want = (start..start + len).any(|i| mask[i / 32] & (1 << (i % 32)) != 0);
+                assert_eq!(any_bit(&mask, start, len), want, "{start} {len}");
+            }
+        }
     }
 
     /// A mask of the host's own verdicts gives the host pass's points; a texel flipped in the

@@ -1,7 +1,8 @@
 //! The cache phase's host-side steps, serial against threaded: record building, neighbour
 //! clamping, the two lookup structures, the edge map, the quadtree placement, the direct-light
-//! probe rays, one coverage pass and the film's two error estimates and its resolve (what
-//! the balanced refinement's hold and the end of a render compute), on the records of a
+//! probe rays, one coverage pass (and its walk alone, from a device's mask), and the film's two
+//! error estimates and its resolve (what the balanced refinement's hold and the end of a render
+//! compute), on the records of a
 //! real scene (G-buffer, quadtree placement and one 128-ray gather per point on the CPU
 //! backend). These steps run on the host whichever device gathers, so on a GPU they are most of
 //! the cache phase that is not tracing (BENCHMARKS.md §6).
@@ -19,9 +20,9 @@ use candela_core::driver::{
     resolve_with, RenderMode, RenderSettings,
 };
 use candela_core::irradiance::{
-    build_record_in, clamp_neighbours_with, coverage_pass_with, place_points, place_points_with,
-    CacheRecord, GBufferTexel, GatherSample, HashGrid, IrradianceCache, Octree, RecordBasis,
-    RoundMerge, Stratification,
+    build_record_in, clamp_neighbours_with, coverage_pass_from_mask, coverage_pass_with,
+    place_points, place_points_with, CacheRecord, GBufferTexel, GatherSample, HashGrid,
+    IrradianceCache, Octree, RecordBasis, RoundMerge, Stratification,
 };
 use candela_core::parallel::{fill_with, Join, Serial};
 use candela_core::scene::PreparedScene;
@@ -166,6 +167,22 @@ fn run() -> Result<(), String> {
     let mut extra = 0;
     time("coverage pass (given the edge map)", &mut |j| {
         extra = coverage_pass_with(&cache, &gbuf, &edges, &s.cache.placement, j).len();
+    });
+    // The walk alone, from a mask of the same verdicts (what a GPU's coverage test returns).
+    let mut mask = vec![0u32; gbuf.len().div_ceil(32)];
+    for (i, t) in gbuf.iter().enumerate() {
+        if t.valid() && !cache.covers(t.p(), t.n()) {
+            mask[i / 32] |= 1 << (i % 32);
+        }
+    }
+    time("coverage walk (given a GPU's mask)", &mut |j| {
+        std::hint::black_box(coverage_pass_from_mask(
+            &mask,
+            &gbuf,
+            &edges,
+            &s.cache.placement,
+            j,
+        ));
     });
     for (label, [a, b]) in &rows {
         println!("  {label:<36} {a:>8.2} {b:>8.2}  ({:.1}x)", a / b.max(1e-9));
