@@ -241,7 +241,7 @@ pub trait Device {
     /// Hybrid mode, coverage pass: uploads `cache` ([`Device::upload_cache`]) and marks the
     /// texels of the last [`Device::gbuffer`] call that it leaves uncovered: bit `i % 32` of
     /// `out[i / 32]` is set where texel `i` is valid and a lookup there misses, the verdict the
-    /// device's own shading gives ([`crate::irradiance::coverage_pass_from_mask`] turns the mask
+    /// device's own shading gives, and clear elsewhere (every word of the mask is written) ([`crate::irradiance::coverage_pass_from_mask`] turns the mask
     /// into points). `out` holds at least `⌈W·H / 32⌉` words. Returns `false` where the device
     /// has nothing faster than the host's test ([`crate::irradiance::coverage_pass_with`]),
     /// leaving `out` and the uploaded cache alone; the default.
