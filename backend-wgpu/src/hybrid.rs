@@ -500,9 +500,11 @@ impl WgpuDevice {
         if out.len() < words {
             return Err(WgpuError::SizeMismatch("uncovered_texels mask"));
         }
-        if words > self.frame_ref("uncovered_texels")?.capacity as usize {
+        let frame = self.frame_ref("uncovered_texels")?;
+        if words > frame.capacity as usize {
             return Ok(false);
         }
+        let masks = frame.masks.clone();
         self.upload_cache_impl(cache)?;
         if n == 0 {
             return Ok(true);
@@ -514,7 +516,6 @@ impl WgpuDevice {
             ..HybridParams::default()
         })?;
         self.submit("cache covers", &[Op::Run(Kernel::CacheCovers, n)])?;
-        let masks = self.frame_ref("uncovered_texels")?.masks.clone();
         self.gpu
             .read_into(&masks, 0, bytemuck::cast_slice_mut(&mut out[..words]))?;
         Ok(true)

@@ -18,6 +18,12 @@ use candela_core::tiles::{TileGrid, TileSize};
 use candela_cpu::{CpuDevice, ThreadJoin};
 use candela_tests::harness::{begin_frame, ThreadedHost};
 
+/// The built-in scene, prepared.
+fn builtin() -> PreparedScene {
+    let loaded = candela_io::builtin_scene();
+    PreparedScene::new(&loaded.scene, &Default::default()).expect("built-in scene")
+}
+
 /// A 37×23 film in 8×8 tiles (edge tiles cut on both axes), sums from a hash, counters 0..6.
 fn film() -> (TileGrid, Vec<FilmPixel>, Vec<u32>) {
     let grid = TileGrid::new(37, 23, TileSize::Eight);
@@ -95,8 +101,7 @@ fn film_estimates_and_resolve_do_not_depend_on_threads() {
 
 #[test]
 fn direct_probe_rays_do_not_depend_on_threads() {
-    let loaded = candela_io::builtin_scene();
-    let scene = PreparedScene::new(&loaded.scene, &Default::default()).expect("built-in scene");
+    let scene = builtin();
     let s = RenderSettings {
         width: 160,
         height: 120,
@@ -127,8 +132,7 @@ fn direct_probe_rays_do_not_depend_on_threads() {
 /// resolve) with a threaded host gives the serial host's image and estimates.
 #[test]
 fn hybrid_render_does_not_depend_on_host_threads() {
-    let loaded = candela_io::builtin_scene();
-    let scene = PreparedScene::new(&loaded.scene, &Default::default()).expect("built-in scene");
+    let scene = builtin();
     let s = RenderSettings {
         width: 48,
         height: 40,

@@ -28,9 +28,9 @@ use candela_core::device::{Device, DeviceCounters};
 use candela_core::driver::{self, build_cache, RenderMode, RenderSettings, SilentHost};
 use candela_core::integrator::{self, CacheUse};
 use candela_core::irradiance::{
-    place_points, CachePoint, CacheRecord, FirstRound, GBufferTexel, GatherRounds, GatherSample,
-    HashGrid, InterpParams, IrradianceCache, LookupKind, PlacementParams, RadiusEstimate,
-    RecordParams, Stratification,
+    mask_bit, place_points, CachePoint, CacheRecord, FirstRound, GBufferTexel, GatherRounds,
+    GatherSample, HashGrid, InterpParams, IrradianceCache, LookupKind, PlacementParams,
+    RadiusEstimate, RecordParams, Stratification,
 };
 use candela_core::scene::PreparedScene;
 use candela_core::Vec3;
@@ -468,10 +468,10 @@ fn gpu_coverage_mask_matches_the_host_coverage_test() {
     let mut gbuf = vec![GBufferTexel::MISS; (W * H) as usize];
     gpu.gbuffer(&mut gbuf).unwrap();
     assert!(gpu.uncovered_texels(&cache, &mut mask).unwrap());
+    let host = cache.uncovered_mask(&gbuf);
     let (mut uncovered, mut valid, mut differ) = (0, 0, 0);
     for (i, t) in gbuf.iter().enumerate() {
-        let gpu_says = mask[i / 32] & (1 << (i % 32)) != 0;
-        let host_says = t.valid() && !cache.covers(t.p(), t.n());
+        let (gpu_says, host_says) = (mask_bit(&mask, i), mask_bit(&host, i));
         valid += t.valid() as usize;
         uncovered += host_says as usize;
         if gpu_says != host_says {

@@ -441,12 +441,11 @@ fn build_cache_phase<D: Device, H: Host + ?Sized>(
     let mut cache = IrradianceCache::for_kind(records, s.interp, s.lookup, host.join());
     report.records_s += host.now() - t0;
     report.points = points.len();
-    let mut mask = Vec::new();
+    let mut mask = vec![0u32; gbuf.len().div_ceil(32)];
     for _ in 0..s.coverage_passes.min(2) {
         let t0 = host.now();
         // The device's own verdicts where it has them (a GPU tests every texel at once), else
         // the host's test.
-        mask.resize(gbuf.len().div_ceil(32), 0u32);
         let extra = if device.uncovered_texels(&cache, &mut mask)? {
             coverage_pass_from_mask(&mask, &gbuf, &edges, &s.placement, host.join())
         } else {

@@ -157,6 +157,20 @@ impl IrradianceCache {
             .coverage(&self.records, x, n, &self.params)
     }
 
+    /// The host's verdicts at every texel of `gbuf` as a mask in the layout of
+    /// [`crate::device::Device::uncovered_texels`]: [`mask_bit`] `i` set where texel `i` is
+    /// valid and not covered ([`IrradianceCache::covers`]). For tests and benchmarks: the cache
+    /// phase's host pass walks the blocks instead ([`coverage_pass_with`]).
+    pub fn uncovered_mask(&self, gbuf: &[GBufferTexel]) -> Vec<u32> {
+        let mut mask = alloc::vec![0u32; gbuf.len().div_ceil(32)];
+        for (i, t) in gbuf.iter().enumerate() {
+            if t.valid() && !self.covers(t.p(), t.n()) {
+                mask[i / 32] |= 1 << (i % 32);
+            }
+        }
+        mask
+    }
+
     /// Whether `(x, n)` is covered, `Σw ≥ w_min`: exactly `self.coverage(x, n) >= w_min` (and,
     /// for `w_min > 0`, exactly `self.lookup(x, n).is_some()`), but computed from the weights
     /// alone, over the same candidates, stopping as soon as the answer is certain
@@ -267,9 +281,15 @@ pub fn coverage_pass_from_mask(
         (by..by + bh).any(|y| any_bit(mask, (y * width + bx) as usize, bw as usize))
     };
     coverage_points(gbuf, edges, p, join, &block_has_any, &|x, y, _| {
-        let i = (y * width + x) as usize;
-        mask[i / 32] & (1 << (i % 32)) != 0
+        mask_bit(mask, (y * width + x) as usize)
     })
+}
+
+/// Bit `i` of a texel mask (bit `i % 32` of word `i / 32`: the layout of
+/// [`crate::device::Device::uncovered_texels`] and [`IrradianceCache::uncovered_mask`]).
+#[inline]
+pub fn mask_bit(mask: &[u32], i: usize) -> bool {
+    mask[i / 32] & (1 << (i % 32)) != 0
 }
 
 /// Whether any of bits `start .. start + len` of `mask` is set (bit `i % 32` of word `i / 32`).
@@ -638,7 +658,7 @@ mod tests {
         assert!(!any_bit(&mask, 10, 0));
         for start in 0..150 {
             for len in 0..10 {
-                let want = (start..start + len).any(|i| mask[i / 32] & (1 << (i % 32)) != 0);
+                let want = (start..start + len).any(|i| mask_bit(&mask, i));
                 assert_eq!(any_bit(&mask, start, len), want, "{start} {len}");
             }
         }
@@ -655,12 +675,7 @@ mod tests {
         let cache = cornell_cache(&scene, &pts, true);
         let pp = PlacementParams::default();
         let edges = pp.edge_map(&g, w, h);
-        let mut mask = alloc::vec![0u32; g.len().div_ceil(32)];
-        for (i, t) in g.iter().enumerate() {
-            if t.valid() && !cache.covers(t.p(), t.n()) {
-                mask[i / 32] |= 1 << (i % 32);
-            }
-        }
+        let mut mask = cache.uncovered_mask(&g);
         let want = coverage_pass_with(&cache, &g, &edges, &pp, &Serial);
         assert!(!want.is_empty());
         assert_eq!(

@@ -51,7 +51,8 @@ mod stratify;
 
 pub use analytic::AnalyticScene;
 pub use cache::{
-    coverage_pass, coverage_pass_from_mask, coverage_pass_with, IrradianceCache, LookupKind,
+    coverage_pass, coverage_pass_from_mask, coverage_pass_with, mask_bit, IrradianceCache,
+    LookupKind,
 };
 pub use clamp::{clamp_neighbours, clamp_neighbours_with};
 pub use gather_rounds::{FirstRound, GatherRounds};

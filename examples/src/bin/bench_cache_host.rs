@@ -169,12 +169,7 @@ fn run() -> Result<(), String> {
         extra = coverage_pass_with(&cache, &gbuf, &edges, &s.cache.placement, j).len();
     });
     // The walk alone, from a mask of the same verdicts (what a GPU's coverage test returns).
-    let mut mask = vec![0u32; gbuf.len().div_ceil(32)];
-    for (i, t) in gbuf.iter().enumerate() {
-        if t.valid() && !cache.covers(t.p(), t.n()) {
-            mask[i / 32] |= 1 << (i % 32);
-        }
-    }
+    let mask = cache.uncovered_mask(&gbuf);
     time("coverage walk (given a GPU's mask)", &mut |j| {
         std::hint::black_box(coverage_pass_from_mask(
             &mask,

@@ -479,10 +479,12 @@ fn run() -> Result<(), String> {
         // Warm-up renders for at least a second (pipeline creation, and the GPU's clock, which
         // idles low until it has been busy a while), then the timed runs; the median counts.
         let warm = Instant::now();
-        while {
+        loop {
             dev = run_once(dev, &scene, &settings)?.0;
-            warm.elapsed().as_secs_f64() < 1.0
-        } {}
+            if warm.elapsed().as_secs_f64() >= 1.0 {
+                break;
+            }
+        }
         let mut runs = Vec::new();
         for _ in 0..a.runs {
             let (d, run) = run_once(dev, &scene, &settings)?;
