@@ -29,7 +29,7 @@ use candela_core::device::{Device, DeviceCounters, DeviceInfo, TraversalMode};
 use candela_core::geometry::{Hit, Ray};
 use candela_core::integrator::FrameParams;
 use candela_core::irradiance::{
-    CachePoint, GBufferTexel, GatherSample, IrradianceCache, Stratification,
+    CachePoint, GBufferGrid, GBufferTexel, GatherSample, IrradianceCache, Stratification,
 };
 use candela_core::scene::{CameraFrame, PreparedScene};
 
@@ -291,14 +291,15 @@ impl Device for CpuDevice {
         Ok(self.counters)
     }
 
-    fn gbuffer(&mut self, out: &mut [GBufferTexel]) -> Result<(), CpuError> {
+    fn gbuffer_scaled(&mut self, scale: u32, out: &mut [GBufferTexel]) -> Result<(), CpuError> {
         let (scene, frame) = self.ready("gbuffer")?;
         let camera = self.camera.ok_or(CpuError::NotReady("gbuffer"))?;
-        if out.len() != (frame.width * frame.height) as usize {
+        let grid = GBufferGrid::new(frame.width, frame.height, scale);
+        if out.len() != grid.texels() {
             return Err(CpuError::SizeMismatch("gbuffer output"));
         }
         self.counters.rays += out.len() as u64;
-        stages::gbuffer(self.threads, &scene, &frame, &camera, out);
+        stages::gbuffer(self.threads, &scene, &grid, &camera, out);
         Ok(())
     }
 

@@ -6,7 +6,7 @@ use candela_core::device::TraversalMode;
 use candela_core::geometry::{Hit, Ray};
 use candela_core::integrator::{self, CacheUse, FrameParams, MODE_PT};
 use candela_core::irradiance::{
-    CachePoint, GBufferTexel, GatherSample, IrradianceCache, Stratification,
+    CachePoint, GBufferGrid, GBufferTexel, GatherSample, IrradianceCache, Stratification,
 };
 use candela_core::scene::{CameraFrame, PreparedScene};
 use candela_core::Vec3;
@@ -315,19 +315,19 @@ pub fn trace(
     }
 }
 
-/// Hybrid mode: the G-buffer, one pixel-centre ray per pixel.
+/// Hybrid mode: the G-buffer of `grid`, one ray through each texel's block centre.
 pub fn gbuffer(
     threads: usize,
     scene: &PreparedScene,
-    frame: &FrameParams,
+    grid: &GBufferGrid,
     cam: &CameraFrame,
     out: &mut [GBufferTexel],
 ) {
-    let w = frame.width as usize;
+    let w = grid.width() as usize;
     for_chunks(threads, out, |off, chunk| {
         for (i, t) in chunk.iter_mut().enumerate() {
             let p = off + i;
-            *t = integrator::gbuffer_texel(scene, cam, (p % w) as u32, (p / w) as u32);
+            *t = integrator::gbuffer_texel(scene, cam, grid, (p % w) as u32, (p / w) as u32);
         }
         0
     });

@@ -3,7 +3,7 @@
 //!
 //! | `Device` method | GPU work | CPU twin |
 //! |---|---|---|
-//! | `gbuffer` | `gbuffer` kernel, one texel per pixel, read back in batches | `integrator::gbuffer_texel` |
+//! | `gbuffer_scaled` | `gbuffer` kernel, one texel per block of pixels, read back in batches | `integrator::gbuffer_texel` |
 //! | `gather` | `gather_generate` (bit-identical random keys and strata), then the pt stages bounce by bounce (merged traversal, then stages 4–6 and the compaction fused in `bounce_tail` where the device allows, as in pt mode), `gather_first_hit` after the first traversal, `save_flush` + `gather_finish`; batches of the frame's lane capacity | `integrator::generate_gather` + the CPU backend's gather loop |
 //! | `gather_begin`, `gather_rounds`, `gather_end` | the gather batches of `gather`, each ending with `gather_merge` (samples summed ray by ray into the batch's sums, which stay on the GPU); `gather_round_stats` (first-round error and indirect luminance, read back) and `gather_records` (the records, read back); [`WgpuDevice::set_host_merge`] sends the samples to the host instead | `irradiance::GatherRounds` (the trait's default methods) |
 //! | `upload_cache` | records, hash grid and [`CacheInfo`] to the GPU ([`CacheBuffers`]) | `IrradianceCache` |
@@ -18,9 +18,9 @@ use std::collections::HashSet;
 use candela_core::device::{host_gather_begin, host_gather_rounds, Device};
 use candela_core::integrator::MODE_HYBRID;
 use candela_core::irradiance::{
-    CachePoint, CacheRecord, FirstRound, GBufferTexel, GatherRounds, GatherSample, HashGrid,
-    IrradianceCache, RadiusEstimate, RecordBasis, RecordParams, Stratification, MAX_RECORDS_CAP,
-    REF_LEVEL_SHIFT,
+    CachePoint, CacheRecord, FirstRound, GBufferGrid, GBufferTexel, GatherRounds, GatherSample,
+    HashGrid, IrradianceCache, RadiusEstimate, RecordBasis, RecordParams, Stratification,
+    MAX_RECORDS_CAP, REF_LEVEL_SHIFT,
 };
 use candela_core::Vec3;
 use candela_shaders::records::{
@@ -437,10 +437,15 @@ impl WgpuDevice {
 
     /// `Device::gbuffer`: one `gbuffer` dispatch and read-back per batch of at most
     /// [`GBUFFER_BATCH`] texels (fewer where the adapter's binding limit is smaller).
-    pub(crate) fn gbuffer_impl(&mut self, out: &mut [GBufferTexel]) -> Result<(), WgpuError> {
+    pub(crate) fn gbuffer_impl(
+        &mut self,
+        scale: u32,
+        out: &mut [GBufferTexel],
+    ) -> Result<(), WgpuError> {
         let params = self.params.ok_or(WgpuError::NotReady("gbuffer"))?;
         self.frame_ref("gbuffer")?;
-        if out.len() != params.width as usize * params.height as usize {
+        let grid = GBufferGrid::new(params.width, params.height, scale);
+        if out.len() != grid.texels() {
             return Err(WgpuError::SizeMismatch("gbuffer output"));
         }
         if out.is_empty() {
@@ -472,6 +477,8 @@ impl WgpuDevice {
             self.write_hybrid_params(&HybridParams {
                 base: (b * batch) as u32,
                 count: n,
+                gbuf_scale: grid.scale,
+                gbuf_width: grid.width(),
                 ..HybridParams::default()
             })?;
             self.submit("gbuffer", &[Op::Run(Kernel::GBuffer, n)])?;

@@ -1263,8 +1263,8 @@ impl Device for WgpuDevice {
         })
     }
 
-    fn gbuffer(&mut self, out: &mut [GBufferTexel]) -> Result<(), WgpuError> {
-        self.gbuffer_impl(out)
+    fn gbuffer_scaled(&mut self, scale: u32, out: &mut [GBufferTexel]) -> Result<(), WgpuError> {
+        self.gbuffer_impl(scale, out)
     }
 
     fn gather(

@@ -83,6 +83,11 @@ pub struct CacheArgs {
     /// cache leaves pixels uncovered; a lookup that still misses falls back to path tracing).
     #[arg(long = "coverage-passes", default_value = "2", value_parser = clap::value_parser!(u32).range(0..=2), allow_negative_numbers = true)]
     pub coverage_passes: u32,
+    /// Hybrid mode: frame pixels a texel, along each axis, of the G-buffer the cache is placed
+    /// on (its "rate"): 1 = every pixel, N = one texel per N×N block, `auto` = 1 up to 512×384
+    /// pixels and the largest N that keeps at least 512×384 texels above (2 at 1024×768).
+    #[arg(long = "cache-scale", value_parser = parse_cache_scale, default_value = "auto")]
+    pub cache_scale: u32,
     /// Hybrid mode: when the extra gather rounds are decided: `balanced` weighs the cache's
     /// frozen noise against the film's, and their cost in rays, once every tile has two samples
     /// (rounds for the samples the render plans; a short render gathers once); `upfront`
@@ -136,6 +141,7 @@ impl CacheArgs {
                 max_rounds: self.gather_rounds,
             },
             coverage_passes: self.coverage_passes,
+            gbuffer_scale: self.cache_scale,
             lookup,
             refine_schedule: match self.gather_refine {
                 GatherRefine::Balanced => RefineSchedule::Balanced,
@@ -395,6 +401,20 @@ fn parse_strata(s: &str) -> Result<(u32, u32), String> {
         ));
     }
     Ok((m, n))
+}
+
+/// `--cache-scale`: `auto` (0) or a whole number of pixels from 1 to 16.
+fn parse_cache_scale(s: &str) -> Result<u32, String> {
+    let t = s.trim();
+    if t.eq_ignore_ascii_case("auto") {
+        return Ok(0);
+    }
+    match t.parse::<u32>() {
+        Ok(v @ 1..=16) => Ok(v),
+        _ => Err(format!(
+            "'{s}' is not a cache scale: give auto or a whole number of pixels from 1 to 16"
+        )),
+    }
 }
 
 /// Most CPU threads accepted (each stage spawns this many).

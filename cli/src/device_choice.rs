@@ -110,8 +110,8 @@ impl Device for AnyDevice {
     fn counters(&mut self) -> Result<DeviceCounters, String> {
         both!(self, d => d.counters())
     }
-    fn gbuffer(&mut self, out: &mut [GBufferTexel]) -> Result<(), String> {
-        both!(self, d => d.gbuffer(out))
+    fn gbuffer_scaled(&mut self, scale: u32, out: &mut [GBufferTexel]) -> Result<(), String> {
+        both!(self, d => d.gbuffer_scaled(scale, out))
     }
     fn gather(
         &mut self,

@@ -180,9 +180,16 @@ pub trait Device {
     /// Totals since `begin_frame`.
     fn counters(&mut self) -> Result<DeviceCounters, Self::Error>;
 
-    /// Hybrid mode, G-buffer pass: `out[y·W + x]` is the first hit through the centre of pixel
-    /// `(x, y)` ([`crate::integrator::gbuffer_texel`]). Needs `begin_frame` first.
-    fn gbuffer(&mut self, out: &mut [GBufferTexel]) -> Result<(), Self::Error>;
+    /// Hybrid mode, G-buffer pass at `1/scale` of the frame's resolution ([`crate::irradiance::GBufferGrid`]
+    /// with the frame's size and `scale`): `out[y·w + x]` is the first hit through the centre
+    /// of the frame's `scale`×`scale` block `(x, y)` ([`crate::integrator::gbuffer_texel`]),
+    /// `w` the grid's width; `out` holds the grid's texels. Needs `begin_frame` first.
+    fn gbuffer_scaled(&mut self, scale: u32, out: &mut [GBufferTexel]) -> Result<(), Self::Error>;
+    /// [`Device::gbuffer_scaled`] at full resolution: `out[y·W + x]` is the first hit through
+    /// the centre of pixel `(x, y)`.
+    fn gbuffer(&mut self, out: &mut [GBufferTexel]) -> Result<(), Self::Error> {
+        self.gbuffer_scaled(1, out)
+    }
     /// Hybrid mode, gather: traces `strat.rays()` gather paths per point
     /// ([`crate::integrator::generate_gather`]) through the path-tracing stages (pt mode) and
     /// writes one sample per ray, point-major: radiance and first-hit distance.
@@ -387,8 +394,10 @@ impl<D: Device, W: CallWatcher> Device for Watched<D, W> {
     fn counters(&mut self) -> Result<DeviceCounters, Self::Error> {
         self.watch(WatchedCall::Counters, 0, |d| d.counters())
     }
-    fn gbuffer(&mut self, out: &mut [GBufferTexel]) -> Result<(), Self::Error> {
-        self.watch(WatchedCall::GBuffer, out.len(), |d| d.gbuffer(out))
+    fn gbuffer_scaled(&mut self, scale: u32, out: &mut [GBufferTexel]) -> Result<(), Self::Error> {
+        self.watch(WatchedCall::GBuffer, out.len(), |d| {
+            d.gbuffer_scaled(scale, out)
+        })
     }
     fn gather(
         &mut self,

@@ -149,10 +149,10 @@ pub struct HybridParams {
     pub r_max: f32,
     /// `sin(RecordParams::min_elevation_deg)`, as `RecordBasis` computes it.
     pub sin_elevation: f32,
-    /// Padding to 16 bytes.
-    pub _pad0: u32,
-    /// Padding to 16 bytes.
-    pub _pad1: u32,
+    /// G-buffer: frame pixels a texel along each axis (`GBufferGrid::scale`; 0 reads as 1).
+    pub gbuf_scale: u32,
+    /// G-buffer: texels a row (`GBufferGrid::width`).
+    pub gbuf_width: u32,
     /// Padding to 16 bytes.
     pub _pad2: u32,
 }

@@ -113,8 +113,8 @@ fn wgsl_records_match_rust() {
                 r_min,
                 r_max,
                 sin_elevation,
-                _pad0,
-                _pad1,
+                gbuf_scale,
+                gbuf_width,
                 _pad2
             ]
         );

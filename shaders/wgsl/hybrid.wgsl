@@ -15,8 +15,8 @@ const GATHER_STREAM_MIX: u32 = 0x9E3779B9u;
 // ---- G-buffer ----
 
 // integrator::texel_from_hit: the texel of a camera ray's closest hit, if that is a Lambertian
-// surface (a place for a cache record).
-fn texel_from_hit(ray: Ray, hit: Hit) -> GBufferTexel {
+// surface (a place for a cache record), in a G-buffer of `scale` frame pixels a texel.
+fn texel_from_hit(ray: Ray, hit: Hit, scale: u32) -> GBufferTexel {
     let miss = GBufferTexel(vec4<f32>(0.0), vec4<f32>(0.0));
     if hit.triangle == NO_HIT {
         return miss;
@@ -30,16 +30,24 @@ fn texel_from_hit(ray: Ray, hit: Hit) -> GBufferTexel {
     // Depth along the view axis: the camera looks down -w.
     let depth = fmax(dot3(d * hit.t, -camera.w0.xyz), 0.0);
     let fov_y = 2.0 * atan2(camera.eye0.w, 1.0);
-    // irradiance::footprint.
-    let fp = 2.0 * depth * tan(0.5 * fov_y) / f32(camera.size.y);
+    // irradiance::footprint, times the texel's size in pixels.
+    let fp = 2.0 * depth * tan(0.5 * fov_y) / f32(camera.size.y) * f32(scale);
     // Off the surface past the point's error, toward the side n faces: the gather's origin.
     let side = select(sp.ng, -sp.ng, dot3(sp.ng, n) < 0.0);
     let p = offset_ray_origin_bounded(sp.p, sp.p_err, side);
     return GBufferTexel(vec4<f32>(p, 1.0), vec4<f32>(n, fp));
 }
 
-// One texel per pixel of the batch: the pinhole ray through the pixel centre at shutter open
-// (integrator::gbuffer_ray), traced to its closest hit.
+// GBufferGrid::sample_point along one axis: the centre of block i of `scale` pixels, clipped
+// at `extent`.
+fn gbuf_block_centre(i: u32, scale: u32, extent: u32) -> f32 {
+    let lo = i * scale;
+    let hi = min(lo + scale, extent);
+    return 0.5 * f32(lo + hi);
+}
+
+// One texel per block of the batch: the pinhole ray through the block's centre at shutter open
+// (integrator::gbuffer_texel), traced to its closest hit.
 @compute @workgroup_size(WG)
 fn gbuffer(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let i = lane_index(gid, nwg, WG);
@@ -47,11 +55,14 @@ fn gbuffer(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroup
         return;
     }
     let p = hybrid.base + i;
-    let x = p % frame.width;
-    let y = p / frame.width;
-    let cs = camera_generate(camera, f32(x) + 0.5, f32(y) + 0.5, vec2<f32>(0.5, 0.5), 0.0);
+    let scale = max(hybrid.gbuf_scale, 1u);
+    let x = p % hybrid.gbuf_width;
+    let y = p / hybrid.gbuf_width;
+    let px = gbuf_block_centre(x, scale, frame.width);
+    let py = gbuf_block_centre(y, scale, frame.height);
+    let cs = camera_generate(camera, px, py, vec2<f32>(0.5, 0.5), 0.0);
     let ray = Ray(cs.origin, 0.0, cs.dir, f_inf());
-    gbuf_out[i] = texel_from_hit(ray, kd_trace(ray, false));
+    gbuf_out[i] = texel_from_hit(ray, kd_trace(ray, false), scale);
 }
 
 // ---- gather ----

@@ -213,7 +213,7 @@ struct HybridParams {
     r_min: f32,
     r_max: f32,
     sin_elevation: f32,
-    _pad0: u32,
-    _pad1: u32,
+    gbuf_scale: u32,
+    gbuf_width: u32,
     _pad2: u32,
 }

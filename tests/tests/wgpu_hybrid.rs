@@ -28,9 +28,9 @@ use candela_core::device::{Device, DeviceCounters};
 use candela_core::driver::{self, build_cache, RenderMode, RenderSettings, SilentHost};
 use candela_core::integrator::{self, CacheUse};
 use candela_core::irradiance::{
-    mask_bit, place_points, CachePoint, CacheRecord, FirstRound, GBufferTexel, GatherRounds,
-    GatherSample, HashGrid, InterpParams, IrradianceCache, LookupKind, PlacementParams,
-    RadiusEstimate, RecordParams, Stratification,
+    mask_bit, place_points, CachePoint, CacheRecord, FirstRound, GBufferGrid, GBufferTexel,
+    GatherRounds, GatherSample, HashGrid, InterpParams, IrradianceCache, LookupKind,
+    PlacementParams, RadiusEstimate, RecordParams, Stratification,
 };
 use candela_core::scene::PreparedScene;
 use candela_core::Vec3;
@@ -72,13 +72,21 @@ fn cpu_cache(scene: &PreparedScene, s: &RenderSettings) -> IrradianceCache {
     cache
 }
 
-/// G-buffer: every pixel's validity (a Lambertian first hit) must agree except where the
-/// pixel-centre ray grazes an edge between surfaces of different materials (≤ 0.2 % of
-/// pixels); where both are valid, positions agree to 1e-5 of the scene's extent, unit normals
+/// G-buffer, at full resolution and at scale 5: every texel's validity (a Lambertian first hit)
+/// must agree except where the texel's ray grazes an edge between surfaces of different
+/// materials (≤ 0.2 % of texels); where both are valid, positions agree to 1e-5 of the scene's extent, unit normals
 /// to 1e-5, footprints to 1e-5 relative (they go through `tan(atan2(·))` on the GPU) — except
 /// the same edge pixels, which may hit the neighbouring triangle (counted in the same 0.2 %).
 #[test]
 fn gbuffer_matches_the_cpu_gbuffer() {
+    // Every pixel, then blocks of 5×5 pixels (96×72 does not divide by 5: the last column and
+    // row are clipped blocks).
+    for scale in [1, 5] {
+        gbuffer_matches_the_cpu_gbuffer_at(scale);
+    }
+}
+
+fn gbuffer_matches_the_cpu_gbuffer_at(scale: u32) {
     let Some(mut gpu) = device() else { return };
     let scene = builtin();
     let s = settings(1);
@@ -87,11 +95,11 @@ fn gbuffer_matches_the_cpu_gbuffer() {
     gpu.load_scene(&scene).unwrap();
     begin_frame(&mut cpu, &scene, &s);
     begin_frame(&mut gpu, &scene, &s);
-    let n = (W * H) as usize;
+    let n = GBufferGrid::new(W, H, scale).texels();
     let mut cg = vec![GBufferTexel::MISS; n];
     let mut gg = vec![GBufferTexel::MISS; n];
-    cpu.gbuffer(&mut cg).unwrap();
-    gpu.gbuffer(&mut gg).unwrap();
+    cpu.gbuffer_scaled(scale, &mut cg).unwrap();
+    gpu.gbuffer_scaled(scale, &mut gg).unwrap();
     let extent = (scene.tree.bounds.max - scene.tree.bounds.min).max_element();
     let (mut differ, mut exact, mut valid) = (0, 0, 0);
     for (i, (c, g)) in cg.iter().zip(&gg).enumerate() {
@@ -107,7 +115,9 @@ fn gbuffer_matches_the_cpu_gbuffer() {
             differ += 1;
         }
     }
-    eprintln!("gbuffer: {valid} valid of {n}, {exact} bit-identical, {differ} differ");
+    eprintln!(
+        "gbuffer at scale {scale}: {valid} valid of {n}, {exact} bit-identical, {differ} differ"
+    );
     assert!(valid > n / 2, "the built-in scene is mostly Lambertian");
     assert!(differ * 500 <= n, "{differ} of {n} texels differ");
     // A G-buffer ray per pixel, as the CPU counts them.

@@ -16,8 +16,8 @@ use crate::geometry::{Hit, Ray};
 use crate::integrator::cache_stages::direct_probe;
 use crate::irradiance::{
     clamp_neighbours_with, coverage_pass_from_mask, coverage_pass_with, place_points_with,
-    CachePoint, CacheRecord, FirstRound, GBufferTexel, GatherRounds, InterpParams, IrradianceCache,
-    LookupKind, PlacementParams, RecordParams, RefineParams, Stratification,
+    CachePoint, CacheRecord, FirstRound, GBufferGrid, GBufferTexel, GatherRounds, InterpParams,
+    IrradianceCache, LookupKind, PlacementParams, RecordParams, RefineParams, Stratification,
 };
 use crate::parallel::{concat_jobs, Join};
 use crate::scene::lights::luminance;
@@ -28,6 +28,10 @@ use crate::scene::PreparedScene;
 pub struct CacheSettings {
     /// Gather strata per point: `M·N = 32·k` rays (default 8 × 16 = 128).
     pub strata: (u32, u32),
+    /// Frame pixels a G-buffer texel along each axis for placement and the coverage passes
+    /// ([`GBufferGrid`]): 1 = every pixel, 0 = [`GBufferGrid::auto`] (the default: full
+    /// resolution up to 512×384, coarser above, so a 1024×768 frame places on 512×384 texels).
+    pub gbuffer_scale: u32,
     /// Quadtree placement.
     pub placement: PlacementParams,
     /// Record radius and gradient options.
@@ -52,6 +56,7 @@ impl Default for CacheSettings {
     fn default() -> Self {
         CacheSettings {
             strata: (8, 16),
+            gbuffer_scale: 0,
             placement: PlacementParams::default(),
             record: RecordParams::default(),
             interp: InterpParams::default(),
@@ -64,6 +69,14 @@ impl Default for CacheSettings {
 }
 
 impl CacheSettings {
+    /// The G-buffer grid of a `width`×`height` frame these settings place on.
+    pub fn gbuffer_grid(&self, width: u32, height: u32) -> GBufferGrid {
+        match self.gbuffer_scale {
+            0 => GBufferGrid::auto(width, height),
+            s => GBufferGrid::new(width, height, s),
+        }
+    }
+
     /// Whether extra gather rounds can happen at all (`refine` allows more than one).
     pub fn refines(&self) -> bool {
         self.refine.max_rounds > 1 && self.refine.tolerance > 0.0
@@ -411,13 +424,16 @@ fn build_cache_phase<D: Device, H: Host + ?Sized>(
 ) -> Result<(IrradianceCache, CacheReport), D::Error> {
     let mut report = CacheReport::default();
     let t0 = host.now();
-    let mut gbuf = vec![GBufferTexel::MISS; (width * height) as usize];
-    device.gbuffer(&mut gbuf)?;
+    let grid = s.gbuffer_grid(width, height);
+    let mut gbuf = vec![GBufferTexel::MISS; grid.texels()];
+    device.gbuffer_scaled(grid.scale, &mut gbuf)?;
     let t1 = host.now();
     report.gbuffer_s = t1 - t0;
     let strat = gather_stratification(s);
     // One edge map for the placement and the coverage passes.
-    let edges = s.placement.edge_map_with(&gbuf, width, height, host.join());
+    let edges = s
+        .placement
+        .edge_map_with(&gbuf, grid.width(), grid.height(), host.join());
     let points = place_points_with(&gbuf, &edges, &s.placement, seed);
     report.placement_s = host.now() - t1;
     let job = GatherJob {

@@ -5,7 +5,7 @@ use glam::Vec3;
 use super::path::{PathState, PATH_ALIVE, PATH_GATHER, PATH_GATHER_FIRST};
 use super::stages::shadow_target;
 use crate::geometry::{offset_ray_origin_bounded, Ray};
-use crate::irradiance::{footprint, CachePoint, GBufferTexel, Stratification};
+use crate::irradiance::{footprint, CachePoint, GBufferGrid, GBufferTexel, Stratification};
 use crate::sampling::PathRng;
 use crate::scene::{CameraFrame, MaterialKind, PreparedScene};
 
@@ -70,30 +70,41 @@ pub fn direct_probe(
     Some((ray, le * (cos_x * cos_y / (dist2 * ls.pdf_area))))
 }
 
-/// The pinhole ray through the centre of pixel `(x, y)` at shutter open (lens centre).
-pub fn gbuffer_ray(cam: &CameraFrame, x: u32, y: u32) -> Ray {
-    let (o, d, _) = cam.generate(x as f32 + 0.5, y as f32 + 0.5, [0.5, 0.5], 0.0);
+/// The pinhole ray through film point `(px, py)` (frame pixels) at shutter open (lens centre).
+pub fn gbuffer_ray(cam: &CameraFrame, px: f32, py: f32) -> Ray {
+    let (o, d, _) = cam.generate(px, py, [0.5, 0.5], 0.0);
     Ray::new(o, d, 0.0, f32::INFINITY)
 }
 
-/// G-buffer texel of pixel `(x, y)`: its first hit if that is a Lambertian surface (a place for
-/// a cache record), else a miss texel.
-pub fn gbuffer_texel(scene: &PreparedScene, cam: &CameraFrame, x: u32, y: u32) -> GBufferTexel {
-    let ray = gbuffer_ray(cam, x, y);
+/// G-buffer texel `(x, y)` of `grid` (at scale 1, pixel `(x, y)`): the first hit of the ray
+/// through its block's centre ([`GBufferGrid::sample_point`]) if that is a Lambertian surface
+/// (a place for a cache record), else a miss texel.
+pub fn gbuffer_texel(
+    scene: &PreparedScene,
+    cam: &CameraFrame,
+    grid: &GBufferGrid,
+    x: u32,
+    y: u32,
+) -> GBufferTexel {
+    let (px, py) = grid.sample_point(x, y);
+    let ray = gbuffer_ray(cam, px, py);
     let hit = scene.tree.intersect(&scene.tris, &ray);
-    texel_from_hit(scene, cam, &ray, &hit)
+    texel_from_hit(scene, cam, grid.scale, &ray, &hit)
 }
 
-/// The texel of a camera ray's closest hit (split out so GPU read-backs can reuse it).
+/// The texel of a camera ray's closest hit in a G-buffer of `scale` frame pixels a texel (split
+/// out so GPU read-backs can reuse it).
 ///
 /// Its position is the hit point moved off the surface past its rounding error, toward the
 /// side its normal faces ([`offset_ray_origin_bounded`] along the geometric normal, as the path
 /// tracer spawns rays): a cache point starts its gather and probe rays there. The move is a few
 /// unit roundoffs of the triangle's coordinates, nothing a record's position or the placement
 /// can see, and it scales with the triangle, so a scene 1e-6 across gathers what a unit one does.
+/// Its footprint is the texel's: `scale` pixel footprints.
 pub fn texel_from_hit(
     scene: &PreparedScene,
     cam: &CameraFrame,
+    scale: u32,
     ray: &Ray,
     hit: &crate::geometry::Hit,
 ) -> GBufferTexel {
@@ -112,7 +123,7 @@ pub fn texel_from_hit(
     let fov_y = 2.0 * crate::math::atan2(cam.eye0[3], 1.0);
     let side = if sp.ng.dot(n) < 0.0 { -sp.ng } else { sp.ng };
     let p = offset_ray_origin_bounded(sp.p, sp.p_err, side);
-    GBufferTexel::hit(p, n, footprint(depth, fov_y, cam.size[1]))
+    GBufferTexel::hit(p, n, footprint(depth, fov_y, cam.size[1]) * scale as f32)
 }
 
 /// The path of gather ray `ray_index` of cache point `point_index`: a cosine-weighted ray in

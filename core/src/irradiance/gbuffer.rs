@@ -67,6 +67,85 @@ pub fn footprint(depth: f32, fov_y: f32, height: u32) -> f32 {
     2.0 * depth * math::tan(0.5 * fov_y) / height as f32
 }
 
+/// Frame pixels at or below which the cache is placed at full resolution; [`GBufferGrid::auto`]
+/// gives larger frames a coarser G-buffer of about this many texels (512×384).
+pub const CACHE_GBUFFER_TEXELS: u32 = 512 * 384;
+
+/// The texel grid of a G-buffer rendered at `1/scale` of the frame's resolution along each axis
+/// (the cache's "rate", as V-Ray's irradiance map has one): texel `(x, y)` is the camera ray
+/// through the centre of the frame's `scale`×`scale` pixel block `(x, y)` (clipped at the frame's
+/// right and bottom edges), and its footprint is the block's size. Placement, its pixel-sized
+/// parameters and the coverage passes then work on the coarse grid as on a frame of that size,
+/// so the records are those of a frame `scale` times smaller: a record's validity radius is a
+/// world-space size (the harmonic mean distance, clamped in footprints), which the frame's
+/// pixel count does not change.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GBufferGrid {
+    /// The frame's width in pixels.
+    pub frame_width: u32,
+    /// The frame's height in pixels.
+    pub frame_height: u32,
+    /// Frame pixels per texel along each axis (at least 1).
+    pub scale: u32,
+}
+
+impl GBufferGrid {
+    /// The grid of a `width`×`height` frame at `scale` (0 and 1 both mean full resolution).
+    pub fn new(width: u32, height: u32, scale: u32) -> GBufferGrid {
+        GBufferGrid {
+            frame_width: width,
+            frame_height: height,
+            scale: scale.max(1),
+        }
+    }
+
+    /// The default grid of a `width`×`height` frame: full resolution up to
+    /// [`CACHE_GBUFFER_TEXELS`] pixels, else the largest integer scale that keeps at least
+    /// that many texels (2 at 1024×768, 3 at 1920×1080, 6 at 3840×2160).
+    pub fn auto(width: u32, height: u32) -> GBufferGrid {
+        let ratio = width as f64 * height as f64 / CACHE_GBUFFER_TEXELS as f64;
+        let mut s = (libm::sqrt(ratio) as u32).max(1);
+        // Exact integer check against rounding in the square root.
+        while s > 1
+            && (s as u64 * s as u64) * CACHE_GBUFFER_TEXELS as u64 > width as u64 * height as u64
+        {
+            s -= 1;
+        }
+        while ((s + 1) as u64 * (s + 1) as u64) * CACHE_GBUFFER_TEXELS as u64
+            <= width as u64 * height as u64
+        {
+            s += 1;
+        }
+        GBufferGrid::new(width, height, s)
+    }
+
+    /// Texels along x.
+    pub fn width(&self) -> u32 {
+        self.frame_width.div_ceil(self.scale)
+    }
+
+    /// Texels along y.
+    pub fn height(&self) -> u32 {
+        self.frame_height.div_ceil(self.scale)
+    }
+
+    /// Texels in all.
+    pub fn texels(&self) -> usize {
+        self.width() as usize * self.height() as usize
+    }
+
+    /// The frame-pixel coordinates (film space, pixel `(x, y)` spanning `[x, x+1)`) of texel
+    /// `(x, y)`'s camera ray: its block's centre. At scale 1, the pixel's centre.
+    pub fn sample_point(&self, x: u32, y: u32) -> (f32, f32) {
+        let centre = |i: u32, extent: u32| {
+            let lo = i * self.scale;
+            let hi = (lo + self.scale).min(extent);
+            0.5 * (lo + hi) as f32
+        };
+        (centre(x, self.frame_width), centre(y, self.frame_height))
+    }
+}
+
 /// [`EdgeMap`] flag: no discontinuity at this pixel.
 pub const EDGE_NONE: u8 = 0;
 /// The pixel is invalid (miss or non-diffuse).
@@ -370,6 +449,47 @@ pub fn raycast_gbuffer(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn gbuffer_grid_scales_sizes_and_block_centres() {
+        // The automatic scale: full resolution up to 512×384, then the largest integer scale
+        // that keeps at least 512×384 texels.
+        for (w, h, s) in [
+            (1, 1, 1),
+            (128, 96, 1),
+            (512, 384, 1),
+            (1023, 767, 1),
+            (1024, 768, 2),
+            (1535, 1152, 2),
+            (1536, 1152, 3),
+            (1920, 1080, 3),
+            (3840, 2160, 6),
+            (100_000, 1, 1),
+        ] {
+            let g = GBufferGrid::auto(w, h);
+            assert_eq!(g.scale, s, "{w}x{h}");
+            let (px, t) = (w as u64 * h as u64, CACHE_GBUFFER_TEXELS as u64);
+            let s = s as u64;
+            assert!(
+                (s == 1 || s * s * t <= px) && px < (s + 1) * (s + 1) * t,
+                "{w}x{h}"
+            );
+        }
+        // Scale 0 reads as 1; at 1 a texel is a pixel and its ray goes through the pixel centre,
+        // bit for bit `x + 0.5`.
+        let g = GBufferGrid::new(7, 5, 0);
+        assert_eq!((g.scale, g.width(), g.height(), g.texels()), (1, 7, 5, 35));
+        for x in 0..7 {
+            assert_eq!(g.sample_point(x, 4), (x as f32 + 0.5, 4.5));
+        }
+        // Scale 3 on 10×4: 4×2 texels; blocks of 3 pixels, the last ones clipped to the frame.
+        let g = GBufferGrid::new(10, 4, 3);
+        assert_eq!((g.width(), g.height()), (4, 2));
+        assert_eq!(g.sample_point(0, 0), (1.5, 1.5));
+        assert_eq!(g.sample_point(2, 0), (7.5, 1.5));
+        // Column 3 holds pixel 9 alone, row 1 pixel row 3 alone.
+        assert_eq!(g.sample_point(3, 1), (9.5, 3.5));
+    }
 
     #[test]
     fn irradiance_gbuffer_layout_and_edges() {

@@ -57,8 +57,9 @@ pub use cache::{
 pub use clamp::{clamp_neighbours, clamp_neighbours_with};
 pub use gather_rounds::{FirstRound, GatherRounds};
 pub use gbuffer::{
-    footprint, raycast, raycast_gbuffer, AnalyticCamera, AnalyticShape, EdgeMap, GBufferTexel,
-    EDGE_BORDER, EDGE_CREASE, EDGE_INVALID, EDGE_NONE, EDGE_SILHOUETTE,
+    footprint, raycast, raycast_gbuffer, AnalyticCamera, AnalyticShape, EdgeMap, GBufferGrid,
+    GBufferTexel, CACHE_GBUFFER_TEXELS, EDGE_BORDER, EDGE_CREASE, EDGE_INVALID, EDGE_NONE,
+    EDGE_SILHOUETTE,
 };
 pub use hash_grid::{HashGrid, HashGridHeader, HashGridParams, REF_LEVEL_SHIFT};
 pub use interpolate::{

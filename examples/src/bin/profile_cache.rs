@@ -7,7 +7,7 @@
 //! ```text
 //! profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N]
 //!               [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N]
-//!               [--coverage-passes N] [--bounce-chunk N] [--tail-lanes N] [--calls] [--spp N]
+//!               [--coverage-passes N] [--cache-scale N (0 = auto)] [--bounce-chunk N] [--tail-lanes N] [--calls] [--spp N]
 //!               [--pt] [--separate] [--lookups] [--host-trace FILE]
 //! ```
 //! `--spp N` renders N samples per pixel after the cache phase (default 1) and `--pt` renders in
@@ -67,6 +67,7 @@ struct Args {
     spp: u32,
     pt: bool,
     coverage_passes: u32,
+    cache_scale: u32,
     bounce_chunk: Option<u32>,
     tail_lanes: Option<u32>,
     list_calls: bool,
@@ -88,6 +89,7 @@ fn parse() -> Result<Args, String> {
         spp: 1,
         pt: false,
         coverage_passes: CacheSettings::default().coverage_passes,
+        cache_scale: CacheSettings::default().gbuffer_scale,
         bounce_chunk: None,
         tail_lanes: None,
         list_calls: false,
@@ -112,6 +114,7 @@ fn parse() -> Result<Args, String> {
             "--spp" => a.spp = num(val()?)?.clamp(1.0, 65536.0) as u32,
             "--pt" => a.pt = true,
             "--coverage-passes" => a.coverage_passes = num(val()?)?.clamp(0.0, 2.0) as u32,
+            "--cache-scale" => a.cache_scale = num(val()?)?.clamp(0.0, 16.0) as u32,
             "--bounce-chunk" => a.bounce_chunk = Some(num(val()?)?.max(0.0) as u32),
             "--tail-lanes" => a.tail_lanes = Some(num(val()?)?.clamp(0.0, u32::MAX as f64) as u32),
             "--calls" => a.list_calls = true,
@@ -119,7 +122,7 @@ fn parse() -> Result<Args, String> {
             "--lookups" => a.lookups = true,
             "--host-trace" => a.host_trace = Some(val()?.into()),
             "-h" | "--help" => {
-                println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N] [--coverage-passes N] [--bounce-chunk N] [--tail-lanes N] [--calls] [--spp N] [--pt] [--separate] [--lookups] [--host-trace FILE]");
+                println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N] [--coverage-passes N] [--cache-scale N (0 = auto)] [--bounce-chunk N] [--tail-lanes N] [--calls] [--spp N] [--pt] [--separate] [--lookups] [--host-trace FILE]");
                 std::process::exit(0);
             }
             _ => return Err(format!("unknown flag {flag}")),
@@ -472,6 +475,7 @@ fn run() -> Result<(), String> {
             cache: CacheSettings {
                 refine: a.refine,
                 coverage_passes: a.coverage_passes,
+                gbuffer_scale: a.cache_scale,
                 ..CacheSettings::default()
             },
             ..RenderSettings::default()
