@@ -39,7 +39,7 @@ pub mod profile;
 pub mod programs;
 pub mod scene;
 
-use candela_core::convergence::{FilmPixel, TileRecord};
+use candela_core::convergence::{FilmPixel, TileEstimateSums, TileRecord};
 use candela_core::device::{Device, DeviceCounters, DeviceInfo, TraversalMode};
 use candela_core::geometry::{Hit, Ray};
 use candela_core::integrator::{FrameParams, PathState};
@@ -604,6 +604,8 @@ impl WgpuDevice {
                         let groups = match k {
                             Kernel::CompactSums | Kernel::CompactFinish => (1, 1),
                             Kernel::Save => (items.max(1), 1),
+                            // One workgroup per tile, split in 2-D past 65535.
+                            Kernel::FilmResolve => gpu.groups(items, 1),
                             Kernel::CompactScan | Kernel::CompactScatter => {
                                 gpu.groups(items, SCAN_WG)
                             }
@@ -791,6 +793,63 @@ impl WgpuDevice {
         ])?;
         self.account_ctrl(&c);
         Ok(())
+    }
+
+    /// `Device::resolve_film`: `film_resolve` over every tile of the frame (the tiles' counts
+    /// uploaded to the shadow-mask buffer), then one read-back of the tiles' sums (from the
+    /// scan buffer) and, with `image`, of the image (from the results buffer, rgb + a pad word
+    /// per pixel). Declines (`false`) where the frame's lane buffers are too small for the
+    /// image or the sums.
+    fn resolve_film_impl(
+        &mut self,
+        counters: &[u32],
+        image: Option<&mut [[f32; 3]]>,
+        sums: &mut [TileEstimateSums],
+    ) -> Result<bool, WgpuError> {
+        let params = self.params.ok_or(WgpuError::NotReady("resolve_film"))?;
+        let f = self.frame_ref("resolve_film")?;
+        let tiles = params.tiles_x * params.height.div_ceil(params.tile_edge.max(1));
+        let pixels = params.width as u64 * params.height as u64;
+        if counters.len() != tiles as usize || sums.len() != tiles as usize {
+            return Err(WgpuError::SizeMismatch("resolve_film tiles"));
+        }
+        if image.as_ref().is_some_and(|img| img.len() as u64 != pixels) {
+            return Err(WgpuError::SizeMismatch("resolve_film image"));
+        }
+        let cap = f.capacity as u64;
+        if 4 * tiles as u64 > cap
+            || pixels > cap
+            || !self
+                .programs
+                .as_ref()
+                .is_some_and(|p| p.has(Kernel::FilmResolve))
+        {
+            return Ok(false);
+        }
+        if tiles == 0 {
+            return Ok(true);
+        }
+        let (masks, scan, results) = (f.masks.clone(), f.scan.clone(), f.results.clone());
+        self.gpu
+            .queue
+            .write_buffer(&masks, 0, bytemuck::cast_slice(counters));
+        self.submit("film resolve", &[Op::Run(Kernel::FilmResolve, tiles)])?;
+        match image {
+            Some(img) => {
+                let mut rgba = vec![[0.0f32; 4]; pixels as usize];
+                self.gpu.read_many_into(&mut [
+                    (&scan, 0, bytemuck::cast_slice_mut(sums)),
+                    (&results, 0, bytemuck::cast_slice_mut(&mut rgba)),
+                ])?;
+                for (o, p) in img.iter_mut().zip(&rgba) {
+                    *o = [p[0], p[1], p[2]];
+                }
+            }
+            None => self
+                .gpu
+                .read_into(&scan, 0, bytemuck::cast_slice_mut(sums))?,
+        }
+        Ok(true)
     }
 
     /// Traces the `n` rays already uploaded to the ray buffer with the merged kernel or the
@@ -1251,6 +1310,15 @@ impl Device for WgpuDevice {
         self.gpu
             .read_into(&f.film, 0, bytemuck::cast_slice_mut(out))?;
         Ok(())
+    }
+
+    fn resolve_film(
+        &mut self,
+        counters: &[u32],
+        image: Option<&mut [[f32; 3]]>,
+        sums: &mut [TileEstimateSums],
+    ) -> Result<bool, WgpuError> {
+        self.resolve_film_impl(counters, image, sums)
     }
 
     fn counters(&mut self) -> Result<DeviceCounters, WgpuError> {

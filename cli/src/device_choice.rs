@@ -1,7 +1,7 @@
 //! `--backend`: the device a command runs on, chosen at run time. An enum over the concrete
 //! backends (no `dyn`: the `Device` trait has associated types), delegating every stage.
 
-use candela_core::convergence::{FilmPixel, TileRecord};
+use candela_core::convergence::{FilmPixel, TileEstimateSums, TileRecord};
 use candela_core::device::{Device, DeviceCounters, DeviceInfo, TraversalMode};
 use candela_core::geometry::{Hit, Ray};
 use candela_core::integrator::FrameParams;
@@ -106,6 +106,14 @@ impl Device for AnyDevice {
     }
     fn read_film(&mut self, out: &mut [FilmPixel]) -> Result<(), String> {
         both!(self, d => d.read_film(out))
+    }
+    fn resolve_film(
+        &mut self,
+        counters: &[u32],
+        image: Option<&mut [[f32; 3]]>,
+        sums: &mut [TileEstimateSums],
+    ) -> Result<bool, String> {
+        both!(self, d => d.resolve_film(counters, image, sums))
     }
     fn counters(&mut self) -> Result<DeviceCounters, String> {
         both!(self, d => d.counters())

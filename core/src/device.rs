@@ -22,7 +22,7 @@
 
 use alloc::string::String;
 
-use crate::convergence::{FilmPixel, TileRecord};
+use crate::convergence::{FilmPixel, TileEstimateSums, TileRecord};
 use crate::geometry::{Hit, Ray};
 use crate::integrator::FrameParams;
 use crate::irradiance::{
@@ -242,6 +242,22 @@ pub trait Device {
         host.finish(rp, out);
         Ok(())
     }
+    /// The film resolved where it lies, after the passes so far: each tile's sums of the two
+    /// per-pixel error estimates into `sums` (one per tile, tile order; [`TileEstimateSums`]),
+    /// and with `image`, every pixel's mean, row-major (what [`crate::driver::resolve`] gives),
+    /// tile `t` having `counters[t]` samples per pixel. Returns `false` where the device has
+    /// nothing faster than reading the film back ([`Device::read_film`]) for the host to
+    /// reduce, leaving `sums` and `image` alone; the default.
+    fn resolve_film(
+        &mut self,
+        counters: &[u32],
+        image: Option<&mut [[f32; 3]]>,
+        sums: &mut [TileEstimateSums],
+    ) -> Result<bool, Self::Error> {
+        let _ = (counters, image, sums);
+        Ok(false)
+    }
+
     /// Hybrid mode: the cache the shading stage looks up from now on.
     fn upload_cache(&mut self, cache: &IrradianceCache) -> Result<(), Self::Error>;
 
@@ -249,7 +265,7 @@ pub trait Device {
     /// texels of the last [`Device::gbuffer`] call that it leaves uncovered: bit `i % 32` of
     /// `out[i / 32]` is set where texel `i` is valid and a lookup there misses, the verdict the
     /// device's own shading gives, and clear elsewhere (every word of the mask is written) ([`crate::irradiance::coverage_pass_from_mask`] turns the mask
-    /// into points). `out` holds at least `⌈W·H / 32⌉` words. Returns `false` where the device
+    /// into points). `out` holds at least one word for each 32 of those texels. Returns `false` where the device
     /// has nothing faster than the host's test ([`crate::irradiance::coverage_pass_with`]),
     /// leaving `out` and the uploaded cache alone; the default.
     fn uncovered_texels(
@@ -300,6 +316,8 @@ pub enum WatchedCall {
     ReadTiles,
     /// [`Device::read_film`] (items: the film slots).
     ReadFilm,
+    /// [`Device::resolve_film`] (items: the tiles).
+    ResolveFilm,
     /// [`Device::counters`].
     Counters,
 }
@@ -390,6 +408,16 @@ impl<D: Device, W: CallWatcher> Device for Watched<D, W> {
     }
     fn read_film(&mut self, out: &mut [FilmPixel]) -> Result<(), Self::Error> {
         self.watch(WatchedCall::ReadFilm, out.len(), |d| d.read_film(out))
+    }
+    fn resolve_film(
+        &mut self,
+        counters: &[u32],
+        image: Option<&mut [[f32; 3]]>,
+        sums: &mut [TileEstimateSums],
+    ) -> Result<bool, Self::Error> {
+        self.watch(WatchedCall::ResolveFilm, sums.len(), |d| {
+            d.resolve_film(counters, image, sums)
+        })
     }
     fn counters(&mut self) -> Result<DeviceCounters, Self::Error> {
         self.watch(WatchedCall::Counters, 0, |d| d.counters())

@@ -219,6 +219,8 @@ pub enum Kernel {
     SaveFlush,
     /// Stage 7: accumulate and reduce per tile.
     Save,
+    /// After the passes: the film's image and each tile's error-estimate sums.
+    FilmResolve,
     /// Stages 4–6 fused, appending the surviving lanes (compaction without the scan kernels).
     BounceTail,
     /// The bounce loop's tail: each remaining path traced to its end in one thread.
@@ -254,7 +256,7 @@ pub enum Kernel {
 impl Kernel {
     /// Every path-tracing kernel: what every scene compiles and binds. The hybrid mode's
     /// kernels are [`Kernel::HYBRID`].
-    pub const ALL: [Kernel; 17] = [
+    pub const ALL: [Kernel; 18] = [
         Kernel::Generate,
         Kernel::CompactScan,
         Kernel::CompactSums,
@@ -272,6 +274,7 @@ impl Kernel {
         Kernel::Materials,
         Kernel::SaveFlush,
         Kernel::Save,
+        Kernel::FilmResolve,
     ];
 
     /// The hybrid mode's kernels (stage file `hybrid`), built only once a render needs them.
@@ -332,6 +335,7 @@ impl Kernel {
             Kernel::Materials => "materials",
             Kernel::SaveFlush => "save_flush",
             Kernel::Save => "save",
+            Kernel::FilmResolve => "film_resolve",
             Kernel::BounceTail => "bounce_tail",
             Kernel::BounceFinish => "bounce_finish",
             Kernel::GBuffer => "gbuffer",
@@ -364,7 +368,7 @@ impl Kernel {
             Kernel::Shadow => SHADOW,
             Kernel::Shade => SHADE,
             Kernel::Materials => MATERIALS,
-            Kernel::SaveFlush | Kernel::Save => SAVE,
+            Kernel::SaveFlush | Kernel::Save | Kernel::FilmResolve => SAVE,
             Kernel::BounceTail | Kernel::BounceFinish => BOUNCE,
             Kernel::GBuffer
             | Kernel::GatherGenerate
@@ -402,6 +406,7 @@ impl Kernel {
             Kernel::Materials => &[0, 2, 3, 4, 5, 6, 10, 11, 12],
             Kernel::SaveFlush => &[3, 9, 11],
             Kernel::Save => &[0, 3, 7, 8, 9],
+            Kernel::FilmResolve => &[0, 8, 9, 13, 18],
             Kernel::BounceTail => &[0, 2, 3, 4, 5, 6, 9, 10, 11, 12, 16, 17],
             Kernel::BounceFinish => &[0, 2, 3, 4, 5, 6, 9, 10, 11],
             Kernel::GBuffer => &[0, 1, 2, 4, 5, 6, 20, 21],

@@ -273,3 +273,101 @@ fn a_reused_device_renders_each_frame_as_a_fresh_one() {
     assert_eq!(got_stats.rays, want_stats.rays);
     assert_eq!(got_stats.passes, want_stats.passes);
 }
+
+/// `resolve_film` against the host's reduction of the same film read back: after a hybrid
+/// render (cache noise in the film's w) of frames with partial tiles, the GPU's image equals
+/// `driver::resolve` to float rounding (1e-6 relative), each tile's pixel counts are exact and
+/// its two error sums agree to 1e-5 relative, with the tiles' sample counts as the render left
+/// them and again with counts of 0 (a black image, no finite relMSE estimate), 1 (none either)
+/// and odd counts mixed in. The render's own `error_estimate` (now reduced on the GPU) is the
+/// host's from the read-back film to 1e-5.
+#[test]
+fn gpu_film_resolve_matches_the_host_resolve() {
+    use candela_core::convergence::error::{pixel_cache_relmse, pixel_relmse_estimate};
+    use candela_core::convergence::{FilmPixel, TileEstimateSums};
+    use candela_core::driver::RenderMode;
+    use candela_core::tiles::TileGrid;
+    let Some(mut gpu) = device() else { return };
+    let scene = builtin();
+    gpu.load_scene(&scene).unwrap();
+    for (w, h, spp) in [(64u32, 48u32, 4u32), (37, 21, 3)] {
+        let s = RenderSettings {
+            width: w,
+            height: h,
+            mode: RenderMode::Hybrid,
+            shadow_rays: 4,
+            ..settings(spp, 9, TraversalMode::Merged)
+        };
+        let (img, stats) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
+        let grid = TileGrid::new(w, h, s.tile_size);
+        let tiles = grid.tile_count() as usize;
+        let mut film = vec![FilmPixel::default(); grid.slot_count()];
+        gpu.read_film(&mut film).unwrap();
+        // Every tile took the same count (the doubling passes may overshoot `spp`).
+        assert_eq!(stats.spp_mean, stats.spp_max as f64);
+        let rendered = vec![stats.spp_max; tiles];
+        let host_error = driver::relmse_estimate(&grid, &film, &rendered)
+            + driver::cache_relmse_estimate(&grid, &film, &rendered);
+        assert!(
+            (stats.error_estimate - host_error).abs() <= 1e-5 * host_error,
+            "{w}x{h}: error estimate {} against the host's {host_error}",
+            stats.error_estimate
+        );
+        let mixed: Vec<u32> = (0..tiles as u32)
+            .map(|t| [0, 1, spp, 2, 5][t as usize % 5])
+            .collect();
+        for (k, counters) in [rendered, mixed].into_iter().enumerate() {
+            let mut got = vec![[0.0f32; 3]; (w * h) as usize];
+            let mut sums = vec![TileEstimateSums::default(); tiles];
+            assert!(gpu
+                .resolve_film(&counters, Some(&mut got), &mut sums)
+                .unwrap());
+            // The render's image is this same reduction.
+            assert!(
+                k > 0 || got == img.pixels,
+                "{w}x{h}: the render's image differs"
+            );
+            let want = driver::resolve(&grid, &film, &counters);
+            for (i, (g, c)) in got.iter().zip(&want.pixels).enumerate() {
+                for k in 0..3 {
+                    assert!(
+                        (g[k] - c[k]).abs() <= 1e-6 * c[k].abs() + 1e-12,
+                        "{w}x{h} pixel {i}: {g:?} against {c:?}"
+                    );
+                }
+            }
+            for (t, got) in sums.iter().enumerate() {
+                let n = counters[t];
+                let mut want = TileEstimateSums::default();
+                let (mut fs, mut cs) = (0.0f64, 0.0f64);
+                for m in 0..grid.size.pixels() {
+                    if grid.pixel_of(t as u32, m).is_some() {
+                        let px = &film[t * grid.size.pixels() as usize + m as usize];
+                        let e = pixel_relmse_estimate(px, n);
+                        if e.is_finite() {
+                            fs += e as f64;
+                            want.relmse_pixels += 1;
+                        }
+                        cs += pixel_cache_relmse(px, n) as f64;
+                        want.cache_pixels += 1;
+                    }
+                }
+                assert_eq!(
+                    (got.relmse_pixels, got.cache_pixels),
+                    (want.relmse_pixels, want.cache_pixels),
+                    "{w}x{h} tile {t} (n = {n})"
+                );
+                assert!(
+                    (got.relmse_sum as f64 - fs).abs() <= 1e-5 * fs + 1e-12,
+                    "{w}x{h} tile {t}: relMSE sum {} against {fs}",
+                    got.relmse_sum
+                );
+                assert!(
+                    (got.cache_sum as f64 - cs).abs() <= 1e-5 * cs + 1e-12,
+                    "{w}x{h} tile {t}: cache sum {} against {cs}",
+                    got.cache_sum
+                );
+            }
+        }
+    }
+}

@@ -131,6 +131,22 @@ pub fn pixel_cache_relmse(p: &FilmPixel, n: u32) -> f32 {
     }
 }
 
+/// One tile's sums of the two per-pixel error estimates over its image pixels, as a device
+/// reduces them where the film lies ([`crate::device::Device::resolve_film`]; 16 bytes, the
+/// words `film_resolve` writes in WGSL). The driver adds the tiles' sums in tile order.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct TileEstimateSums {
+    /// Σ [`pixel_relmse_estimate`] over the tile's pixels where it is finite.
+    pub relmse_sum: f32,
+    /// The pixels in `relmse_sum`.
+    pub relmse_pixels: u32,
+    /// Σ [`pixel_cache_relmse`] over the tile's pixels (always finite).
+    pub cache_sum: f32,
+    /// The pixels in `cache_sum`: every image pixel of the tile.
+    pub cache_pixels: u32,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,6 +5,6 @@ pub mod error;
 pub mod schedule;
 pub mod tile;
 
-pub use error::{pixel_error, FilmPixel};
+pub use error::{pixel_error, FilmPixel, TileEstimateSums};
 pub use schedule::{Schedule, ScheduleSettings};
 pub use tile::TileRecord;

@@ -21,7 +21,7 @@ pub use cache_refine::{
 };
 
 use crate::convergence::error::{pixel_cache_relmse, pixel_relmse_estimate};
-use crate::convergence::{FilmPixel, Schedule, ScheduleSettings, TileRecord};
+use crate::convergence::{FilmPixel, Schedule, ScheduleSettings, TileEstimateSums, TileRecord};
 use crate::device::{Device, TraversalMode};
 use crate::integrator::{FrameParams, MODE_HYBRID, MODE_PT};
 use crate::parallel::{concat_jobs, fill_with, Join, Serial};
@@ -365,7 +365,8 @@ pub fn render<D: Device, H: Host>(
         schedule.hold_at(2);
     }
     let mut counters = vec![0u32; grid.tile_count() as usize];
-    let mut film = vec![FilmPixel::default(); grid.slot_count()];
+    // Allocated on first use: a device that resolves its own film needs none.
+    let mut film: Vec<FilmPixel> = Vec::new();
     let mut passes = 0;
     let mut stop = StopReason::Converged;
     let mut batch_out: Vec<TileRecord> = Vec::new();
@@ -416,11 +417,12 @@ pub fn render<D: Device, H: Host>(
             let r = refinable.take().expect("checked");
             let mut irradiance = built.take().expect("built beside it");
             schedule.release();
-            device.read_film(&mut film)?;
+            let (film_relmse, cache_relmse) =
+                film_estimates(device, &grid, &counters, &mut film, None, host.join())?;
             let spp = report.spp_mean;
             let inputs = RefineInputs {
-                film_relmse: relmse_estimate_with(&grid, &film, &counters, host.join()),
-                cache_relmse: cache_relmse_estimate_with(&grid, &film, &counters, host.join()),
+                film_relmse,
+                cache_relmse,
                 spp,
                 planned_spp: planned_spp(
                     &grid,
@@ -445,11 +447,21 @@ pub fn render<D: Device, H: Host>(
             host.on_cache_refine(&refined);
         }
     }
-    device.read_film(&mut film)?;
-    let image = resolve_with(&grid, &film, &counters, host.join());
+    let mut image = Image {
+        width: grid.width,
+        height: grid.height,
+        pixels: Vec::new(),
+    };
+    let (film_error, cache_error) = film_estimates(
+        device,
+        &grid,
+        &counters,
+        &mut film,
+        Some(&mut image),
+        host.join(),
+    )?;
     let totals = device.counters()?;
     let (rays, invalid) = (totals.rays, totals.invalid_samples);
-    let cache_error = cache_relmse_estimate_with(&grid, &film, &counters, host.join());
     let stats = RenderStats {
         passes,
         tiles: grid.tile_count(),
@@ -461,7 +473,7 @@ pub fn render<D: Device, H: Host>(
             .all_tiles()
             .map(|t| t.max_diff)
             .fold(0.0f32, f32::max),
-        error_estimate: relmse_estimate_with(&grid, &film, &counters, host.join()) + cache_error,
+        error_estimate: film_error + cache_error,
         cache_error_estimate: cache_error,
         invalid_samples: invalid,
         stop,
@@ -578,6 +590,52 @@ pub fn cache_relmse_estimate_with(
     join: &dyn Join,
 ) -> f64 {
     image_mean(grid, film, counters, join, &pixel_cache_relmse)
+}
+
+/// The film's relMSE estimate and the cache's ([`relmse_estimate`], [`cache_relmse_estimate`])
+/// after the passes so far, and with `image`, the image ([`resolve`]): reduced by the device
+/// where it can ([`Device::resolve_film`]), else from the film read back into `film` (one slot
+/// per film slot) on `join`'s threads.
+fn film_estimates<D: Device>(
+    device: &mut D,
+    grid: &TileGrid,
+    counters: &[u32],
+    film: &mut Vec<FilmPixel>,
+    image: Option<&mut Image>,
+    join: &dyn Join,
+) -> Result<(f64, f64), D::Error> {
+    let mut sums = vec![TileEstimateSums::default(); grid.tile_count() as usize];
+    let mut pixels = match &image {
+        Some(_) => vec![[0.0f32; 3]; (grid.width * grid.height) as usize],
+        None => Vec::new(),
+    };
+    let wanted = image.is_some().then_some(&mut pixels[..]);
+    if device.resolve_film(counters, wanted, &mut sums)? {
+        if let Some(img) = image {
+            img.pixels = pixels;
+        }
+        // The tiles' sums in tile order, as image_mean adds its own.
+        let mean = |s: f64, n: u64| if n == 0 { f64::INFINITY } else { s / n as f64 };
+        let (mut fs, mut fn_, mut cs, mut cn) = (0.0f64, 0u64, 0.0f64, 0u64);
+        for t in &sums {
+            fs += t.relmse_sum as f64;
+            fn_ += t.relmse_pixels as u64;
+            cs += t.cache_sum as f64;
+            cn += t.cache_pixels as u64;
+        }
+        return Ok((mean(fs, fn_), mean(cs, cn)));
+    }
+    if film.len() != grid.slot_count() {
+        *film = vec![FilmPixel::default(); grid.slot_count()];
+    }
+    device.read_film(film)?;
+    if let Some(img) = image {
+        *img = resolve_with(grid, film, counters, join);
+    }
+    Ok((
+        relmse_estimate_with(grid, film, counters, join),
+        cache_relmse_estimate_with(grid, film, counters, join),
+    ))
 }
 
 /// The mean of a per-pixel figure over the image's pixels where it is finite (`+inf` if none).
