@@ -3,13 +3,16 @@
 //! against the cache's frozen error and the cost of each in rays.
 //!
 //! - A short render gathers no extra round: its image is bit for bit the one of a cache phase
-//!   that refines nothing (the same first round, the same random streams).
+//!   that refines nothing (the same first round, the same random streams), and it traces no
+//!   direct-light probe (the cache phase that weighs its records upfront traces one per light
+//!   sample, at most `DIRECT_PROBE_SAMPLES` a record).
 //! - A long render gathers them: the cache's frozen noise falls by about the predicted ratio,
 //!   the difference between two seeds falls with it, and the error estimate still explains that
 //!   difference.
 //!
 //! On every backend (the CPU with both traversals, and the wgpu backend where a device exists).
 
+use candela_core::driver::cache_phase::DIRECT_PROBE_SAMPLES;
 use candela_core::driver::{CacheSettings, RefineSchedule, RenderMode, RenderSettings};
 use candela_core::irradiance::RefineParams;
 use candela_core::scene::{Material, PreparedScene};
@@ -73,8 +76,17 @@ fn a_short_render_gathers_no_extra_round() {
         assert!(sa.cache_refine_factor >= 1.0, "{}: a decision", be.name());
         assert_eq!(sa.cache_refined_points, 0, "{}", be.name());
         assert_eq!(sa.cache_refine_s, 0.0, "{}", be.name());
+        // The same rays in the passes; the cache's differ by the upfront phase's probes (which
+        // `trace` does not add to the device's ray count).
         assert_eq!(sa.rays, sb.rays, "{}: the same rays", be.name());
-        assert_eq!(sa.cache_gather_rays, sb.cache_gather_rays, "{}", be.name());
+        let probes = sb.cache_gather_rays - sa.cache_gather_rays;
+        assert!(probes > 0, "{}: the upfront phase probes", be.name());
+        assert!(
+            probes <= DIRECT_PROBE_SAMPLES as u64 * sb.cache_points as u64,
+            "{}: {probes} probe rays for {} records",
+            be.name(),
+            sb.cache_points
+        );
         assert!(a.pixels == b.pixels, "{}: the same image", be.name());
     });
 }

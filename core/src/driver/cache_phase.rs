@@ -95,7 +95,8 @@ pub struct CacheReport {
     /// Records added by the coverage passes.
     pub coverage_points: usize,
     /// Rays traced for the cache: every gather round, and the direct-light probes that weigh
-    /// the first round's noise.
+    /// the first round's noise where the phase refines itself ([`RefineSchedule::Upfront`]; a
+    /// balanced refinement traces them when it refines, [`Refinable::refine`]).
     pub gather_rays: u64,
     /// Points gathered in more than one round ([`RefineParams`]).
     pub refined_points: usize,
@@ -186,7 +187,7 @@ pub fn direct_probe_rays_with(
 
 /// Luminance of the direct irradiance at each of `points`, from [`DIRECT_PROBE_SAMPLES`] light
 /// samples each ([`direct_probe_rays_with`]) traced through the device; also the number of rays.
-fn direct_luminance<D: Device>(
+pub(super) fn direct_luminance<D: Device>(
     device: &mut D,
     scene: &PreparedScene,
     seed: u32,
@@ -234,20 +235,22 @@ pub(super) fn weighed_error_sums(se: &[f32], rounds: impl Fn(usize) -> u32) -> (
 }
 
 /// What a balanced refinement needs of each record, in record order: its point (first-round
-/// stream) and its weighed first-round error.
+/// stream) and its first round's statistics (the direct-light probes that weigh them wait
+/// until a refinement is decided: [`Refinable::refine`]).
 #[derive(Default)]
 struct Deferred {
     points: Vec<CachePoint>,
-    weighed: Vec<f32>,
+    first: Vec<FirstRound>,
 }
 
 /// Gathers `points` (their random streams numbered from `*next_stream`) and builds their
 /// records, through the device's merged gather ([`Device::gather_begin`], `gather_rounds`,
 /// `gather_end`): round 0 everywhere, then, in one call, the extra rounds
 /// [`RefineParams::allocate`] gives each batch from its points' weighed first-round errors
-/// ([`FirstRound::weighed_error`]). With `deferred` the first round is all: the points and their
-/// weighed errors are appended there for the driver's balanced refinement. Adds the rounds (and
-/// the direct-light probes) to `report.gather_s`, the record building to `report.records_s`.
+/// ([`FirstRound::weighed_error`], from the points' direct-light probes). With `deferred` the
+/// first round is all: the points and their first-round statistics are appended there for the
+/// driver's balanced refinement, and no probe is traced. Adds the rounds (and the probes) to
+/// `report.gather_s`, the record building to `report.records_s`.
 fn gather_records<D: Device, H: Host + ?Sized>(
     device: &mut D,
     host: &H,
@@ -280,7 +283,11 @@ fn gather_records<D: Device, H: Host + ?Sized>(
         device.gather_begin(&first, strat, &mut merged, &mut stats)?;
         report.gather_rays += (chunk.len() * rays) as u64;
         // Further rounds where the first one's own error estimate asks for them.
-        let need: Vec<u32> = if refine {
+        let need: Vec<u32> = if let (true, Some(d)) = (refine, deferred.as_deref_mut()) {
+            d.points.extend_from_slice(&first);
+            d.first.extend_from_slice(&stats);
+            vec![1; chunk.len()]
+        } else if refine {
             let (direct, probe_rays) =
                 direct_luminance(device, job.scene, job.seed, &first, host.join())?;
             report.gather_rays += probe_rays;
@@ -289,18 +296,12 @@ fn gather_records<D: Device, H: Host + ?Sized>(
                 .zip(&direct)
                 .map(|(f, &y)| f.weighed_error(y))
                 .collect();
-            if let Some(d) = deferred.as_deref_mut() {
-                d.points.extend_from_slice(&first);
-                d.weighed.extend_from_slice(&se);
-                vec![1; chunk.len()]
-            } else {
-                let need = s.refine.allocate(&se);
-                let (first, last, count) = weighed_error_sums(&se, |i| need[i]);
-                report.error_first_sq += first;
-                report.error_final_sq += last;
-                report.error_points += count;
-                need
-            }
+            let need = s.refine.allocate(&se);
+            let (first, last, count) = weighed_error_sums(&se, |i| need[i]);
+            report.error_first_sq += first;
+            report.error_final_sq += last;
+            report.error_points += count;
+            need
         } else {
             vec![1; chunk.len()]
         };
@@ -394,7 +395,8 @@ pub fn build_cache_staged<D: Device, H: Host + ?Sized>(
         rays_after.saturating_sub(rays0),
         rays_after,
         deferred.points,
-        deferred.weighed,
+        deferred.first,
+        seed,
         strat,
         s.record,
         s.refine,

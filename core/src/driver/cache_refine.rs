@@ -8,7 +8,9 @@
 //! noise that more samples cannot lower.
 //!
 //! With [`RefineSchedule::Balanced`] the cache phase gathers one round a record and keeps each
-//! record's weighed first-round error ([`crate::irradiance::FirstRound::weighed_error`]). Once
+//! record's first-round statistics; the direct-light probes that weigh them
+//! ([`crate::irradiance::FirstRound::weighed_error`]) are traced only once the render decides
+//! to refine, so a short render never pays for them. Once
 //! every tile has two samples the driver knows, from the film, its relMSE `F` after `n` samples
 //! per pixel and the cache's frozen relMSE `C` ([`super::relmse_estimate`],
 //! [`super::cache_relmse_estimate`]); what a sample per pixel (`R_s` rays) and a round of the
@@ -31,13 +33,14 @@
 use alloc::vec;
 use alloc::vec::Vec;
 
-use super::cache_phase::{weighed_error_sums, GATHER_BATCH_SAMPLES};
+use super::cache_phase::{direct_luminance, weighed_error_sums, GATHER_BATCH_SAMPLES};
 use super::Host;
 use crate::device::Device;
 use crate::irradiance::{
-    CachePoint, CacheRecord, GatherRounds, IrradianceCache, RecordParams, RefineParams,
+    CachePoint, CacheRecord, FirstRound, GatherRounds, IrradianceCache, RecordParams, RefineParams,
     Stratification,
 };
+use crate::scene::PreparedScene;
 
 /// When a hybrid render decides its extra gather rounds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -119,12 +122,12 @@ pub struct RefineReport {
 }
 
 /// What refining a cache built with one gather round a record needs: each record's point
-/// (first-round random stream) and weighed first-round error. Built, beside the cache, by
+/// (first-round random stream) and first-round statistics, which the points' direct-light
+/// probes weigh once a refinement is decided. Built, beside the cache, by
 /// [`super::build_cache_staged`] with [`RefineSchedule::Balanced`].
 #[derive(Clone, Debug)]
 pub struct Refinable {
-    /// Rays the cache phase traced: the G-buffer, one gather round a record, the direct-light
-    /// probes.
+    /// Rays the cache phase traced: the G-buffer and one gather round a record.
     pub cache_rays: u64,
     /// The device's ray counter when the cache phase ended: the passes' rays are counted from
     /// it.
@@ -132,56 +135,84 @@ pub struct Refinable {
     /// Record `i`'s point, with its first round's stream; round `r` draws stream
     /// `gather_stream() + r` (the cache phase reserves `max_rounds` streams a point).
     points: Vec<CachePoint>,
-    /// Record `i`'s weighed first-round error (non-finite where the gather could not tell).
-    weighed: Vec<f32>,
+    /// Record `i`'s first-round statistics.
+    first: Vec<FirstRound>,
+    /// The frame's seed (the probes' random numbers).
+    seed: u32,
     strat: Stratification,
     record: RecordParams,
     refine: RefineParams,
 }
 
 impl Refinable {
-    /// Assembles the refinement state; `points` and `weighed` are in the cache's record order.
+    /// Assembles the refinement state; `points` and `first` are in the cache's record order.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn new(
         cache_rays: u64,
         rays_after: u64,
         points: Vec<CachePoint>,
-        weighed: Vec<f32>,
+        first: Vec<FirstRound>,
+        seed: u32,
         strat: Stratification,
         record: RecordParams,
         refine: RefineParams,
     ) -> Refinable {
-        debug_assert_eq!(points.len(), weighed.len());
+        debug_assert_eq!(points.len(), first.len());
         Refinable {
             cache_rays,
             rays_after,
             points,
-            weighed,
+            first,
+            seed,
             strat,
             record,
             refine,
         }
     }
 
-    /// Rounds per record in all (the first included) for a mean factor `factor`: the
-    /// allocation of [`RefineParams::allocate`] at the tolerance that divides the records' RMS
-    /// weighed error by `√factor`, at most `max_rounds`. One round everywhere for a factor
-    /// below [`MIN_REFINE_FACTOR`] (the cache phase builds no `Refinable` with refinement off).
-    pub fn plan(&self, factor: f64) -> Vec<u32> {
-        let n = self.weighed.len();
-        let cap = self.refine.max_rounds.max(1);
-        if !(factor >= MIN_REFINE_FACTOR) || cap == 1 {
+    /// Each record's weighed first-round error ([`FirstRound::weighed_error`]) from its
+    /// point's direct-light probe, traced now; also the probe rays.
+    fn weighed<D: Device, H: Host + ?Sized>(
+        &self,
+        device: &mut D,
+        scene: &PreparedScene,
+        host: &H,
+    ) -> Result<(Vec<f32>, u64), D::Error> {
+        let (direct, rays) = direct_luminance(device, scene, self.seed, &self.points, host.join())?;
+        let se = self
+            .first
+            .iter()
+            .zip(&direct)
+            .map(|(f, &y)| f.weighed_error(y))
+            .collect();
+        Ok((se, rays))
+    }
+
+    /// Whether a mean factor `factor` refines at all ([`MIN_REFINE_FACTOR`], more than one
+    /// round allowed).
+    pub fn refines_at(&self, factor: f64) -> bool {
+        factor >= MIN_REFINE_FACTOR && self.refine.max_rounds > 1
+    }
+
+    /// Rounds per record in all (the first included) for a mean factor `factor`, given the
+    /// records' weighed errors: the allocation of [`RefineParams::allocate`] at the tolerance
+    /// that divides their RMS by `√factor`, at most `max_rounds`. One round everywhere where
+    /// `factor` does not refine ([`Refinable::refines_at`]).
+    pub fn plan(&self, weighed: &[f32], factor: f64) -> Vec<u32> {
+        let n = weighed.len();
+        if !self.refines_at(factor) {
             return vec![1; n];
         }
-        let (sum, _, count) = weighed_error_sums(&self.weighed, |_| 1);
+        let (sum, _, count) = weighed_error_sums(weighed, |_| 1);
         let rms = libm::sqrt(sum / count.max(1) as f64);
         if !(rms > 0.0) {
             return vec![1; n];
         }
         RefineParams {
             tolerance: (rms / libm::sqrt(factor)) as f32,
-            max_rounds: cap,
+            max_rounds: self.refine.max_rounds.max(1),
         }
-        .allocate(&self.weighed)
+        .allocate(weighed)
     }
 
     /// Records this refinement covers (the cache's records, in order).
@@ -194,27 +225,37 @@ impl Refinable {
         self.points.is_empty()
     }
 
-    /// Gathers the extra rounds of [`Refinable::plan`]`(factor)`, merges each of `cache`'s
-    /// records with them and uploads `cache` again; `cache` is the one built beside `self`.
+    /// Where `factor` refines ([`Refinable::refines_at`]): traces the records' direct-light
+    /// probes to weigh their first-round errors, gathers the extra rounds of
+    /// [`Refinable::plan`], merges each of `cache`'s records with them and uploads `cache`
+    /// again; `cache` is the one built beside `self` for `scene`. Elsewhere it traces nothing.
     /// The report's `at_spp`, `planned_spp` and `cache_relmse` are left for the caller.
     pub fn refine<D: Device, H: Host + ?Sized>(
         &self,
         device: &mut D,
+        scene: &PreparedScene,
         cache: &mut IrradianceCache,
         factor: f64,
         host: &H,
     ) -> Result<RefineReport, D::Error> {
         assert_eq!(cache.records.len(), self.len(), "the cache built beside it");
         let t0 = host.now();
-        let need = self.plan(factor);
         let mut report = RefineReport {
             factor,
+            error_ratio: 1.0,
             ..RefineReport::default()
         };
-        let (before, after, _) = weighed_error_sums(&self.weighed, |i| need[i]);
+        if !self.refines_at(factor) {
+            return Ok(report);
+        }
+        let (weighed, probe_rays) = self.weighed(device, scene, host)?;
+        report.gather_rays += probe_rays;
+        let need = self.plan(&weighed, factor);
+        let (before, after, _) = weighed_error_sums(&weighed, |i| need[i]);
         report.error_ratio = if before > 0.0 { after / before } else { 1.0 };
         let todo: Vec<usize> = (0..need.len()).filter(|&i| need[i] > 1).collect();
         if todo.is_empty() {
+            report.seconds = host.now() - t0;
             return Ok(report);
         }
         let rays = self.strat.rays() as usize;

@@ -439,7 +439,7 @@ pub fn render<D: Device, H: Host>(
                 settings.time_limit.map(|t| t - elapsed),
                 cache.gather_s,
             );
-            refined = r.refine(device, &mut irradiance, factor, host)?;
+            refined = r.refine(device, scene, &mut irradiance, factor, host)?;
             refined.at_spp = spp;
             refined.planned_spp = inputs.planned_spp;
             refined.cache_relmse = inputs.cache_relmse;
