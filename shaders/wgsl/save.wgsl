@@ -20,21 +20,33 @@ fn save_flush(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
     }
 }
 
+// FilmPixel::half_means: the odd and the even samples' means after n samples.
+struct HalfMeans {
+    odd: vec3<f32>,
+    even: vec3<f32>,
+}
+
+fn half_means(px: FilmPixel, n: u32) -> HalfMeans {
+    let n_even = (n + 1u) / 2u;
+    let n_odd = n / 2u;
+    var h = HalfMeans(vec3<f32>(0.0), vec3<f32>(0.0));
+    if n_odd > 0u {
+        h.odd = px.odd.xyz / f32(n_odd);
+    }
+    if n_even > 0u {
+        h.even = px.even.xyz / f32(n_even);
+    }
+    return h;
+}
+
 // convergence::error::pixel_error.
 fn pixel_error(px: FilmPixel, n: u32) -> f32 {
     if n < 2u {
         return f_inf();
     }
-    let n_even = (n + 1u) / 2u;
-    let n_odd = n / 2u;
-    var mo = vec3<f32>(0.0);
-    var me = vec3<f32>(0.0);
-    if n_odd > 0u {
-        mo = px.odd.xyz / f32(n_odd);
-    }
-    if n_even > 0u {
-        me = px.even.xyz / f32(n_even);
-    }
+    let h = half_means(px, n);
+    let mo = h.odd;
+    let me = h.even;
     let d = abs(mo - me);
     let m = (mo + me) * 0.5;
     let rel = d / sqrt(m * m + vec3<f32>(0.01));
@@ -134,18 +146,9 @@ fn pixel_relmse_estimate(px: FilmPixel, n: u32) -> f32 {
     if n < 2u {
         return f_inf();
     }
-    let n_even = (n + 1u) / 2u;
-    let n_odd = n / 2u;
-    var mo = vec3<f32>(0.0);
-    var me = vec3<f32>(0.0);
-    if n_odd > 0u {
-        mo = px.odd.xyz / f32(n_odd);
-    }
-    if n_even > 0u {
-        me = px.even.xyz / f32(n_even);
-    }
+    let h = half_means(px, n);
     let m = film_mean(px, n);
-    let d = mo - me;
+    let d = h.odd - h.even;
     let v = d * d * 0.25;
     return (v.x / (m.x * m.x + 0.01) + v.y / (m.y * m.y + 0.01) + v.z / (m.z * m.z + 0.01)) / 3.0;
 }
