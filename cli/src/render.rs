@@ -142,6 +142,7 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
                 Value::Num(stats.cache_error_estimate),
             ),
             ("max_tile_error", Value::Num(stats.max_tile_error as f64)),
+            ("cache_scale", Value::Num(stats.cache_scale as f64)),
             ("cache_points", Value::Num(stats.cache_points as f64)),
             (
                 "cache_gather_rays",

@@ -155,6 +155,7 @@ fn a_render_with_a_scaled_cache_converges_to_the_reference() {
         "scale 2: relMSE {e:.3e} at 128x96, {} cache points, {} hits, {} misses",
         stats.cache_points, stats.cache_hits, stats.cache_misses
     );
+    assert_eq!(stats.cache_scale, 2, "the scale the stats report");
     assert!(stats.cache_points > 50);
     assert!(
         stats.cache_hits > 10 * stats.cache_misses,

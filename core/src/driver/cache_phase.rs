@@ -92,6 +92,9 @@ impl CacheSettings {
 pub struct CacheReport {
     /// Records in the cache.
     pub points: usize,
+    /// Frame pixels a G-buffer texel along each axis, as placed ([`GBufferGrid::scale`]: the
+    /// settings' scale, or the one `auto` chose; 0 where no phase ran).
+    pub gbuffer_scale: u32,
     /// Records added by the coverage passes.
     pub coverage_points: usize,
     /// Rays traced for the cache: every gather round, and the direct-light probes that weigh
@@ -427,6 +430,7 @@ fn build_cache_phase<D: Device, H: Host + ?Sized>(
     let mut report = CacheReport::default();
     let t0 = host.now();
     let grid = s.gbuffer_grid(width, height);
+    report.gbuffer_scale = grid.scale;
     let mut gbuf = vec![GBufferTexel::MISS; grid.texels()];
     device.gbuffer_scaled(grid.scale, &mut gbuf)?;
     let t1 = host.now();

@@ -237,6 +237,9 @@ pub struct RenderStats {
     /// The balanced refinement's mean rounds a record ([`balanced_rounds_factor`]; 1 where none
     /// ran, 0 without a balanced decision).
     pub cache_refine_factor: f64,
+    /// Frame pixels a texel of the cache's G-buffer along each axis (`--cache-scale`, auto's
+    /// choice resolved; 0 in pt mode).
+    pub cache_scale: u32,
     /// Records in the irradiance cache.
     pub cache_points: usize,
     /// Gather rays traced for the cache (every round of every record, the balanced
@@ -486,6 +489,7 @@ pub fn render<D: Device, H: Host>(
         cache_upload_s: cache.upload_s,
         cache_refine_s: refined.seconds,
         cache_refine_factor: refined.factor,
+        cache_scale: cache.gbuffer_scale,
         cache_points: cache.points,
         cache_gather_rays: cache.gather_rays + refined.gather_rays,
         cache_refined_points: cache.refined_points + refined.points,
