@@ -217,8 +217,9 @@ pub struct RenderArgs {
     /// Backend.
     #[arg(long, value_enum, default_value = "cpu")]
     pub backend: Backend,
-    /// Integrator.
-    #[arg(long, value_enum, default_value = "pt")]
+    /// Integrator: `hybrid` (irradiance cache for secondary diffuse light, the rest path
+    /// traced; reaches a given error 3–20× sooner, BENCHMARKS §6) or `pt` (unbiased).
+    #[arg(long, value_enum, default_value = "hybrid")]
     pub mode: Mode,
     /// Error threshold of the adaptive sampler (a tile stops when its largest per-pixel error
     /// estimate falls below it).
@@ -455,8 +456,9 @@ pub struct BenchArgs {
     /// Backend.
     #[arg(long, value_enum, default_value = "cpu")]
     pub backend: Backend,
-    /// Integrator.
-    #[arg(long, value_enum, default_value = "pt")]
+    /// Integrator: `hybrid` (irradiance cache for secondary diffuse light, the rest path
+    /// traced; reaches a given error 3–20× sooner, BENCHMARKS §6) or `pt` (unbiased).
+    #[arg(long, value_enum, default_value = "hybrid")]
     pub mode: Mode,
     /// Adaptive error thresholds to render at [default: 0.4,0.2,0.1,0.05,0.025,0.0125, or none
     /// when --spp is given].
