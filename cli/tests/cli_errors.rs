@@ -377,6 +377,8 @@ fn time_limit_still_writes_the_image() {
     assert!(dir.path("out.exr").is_file(), "no image written");
     let stats = std::fs::read_to_string(dir.path("stats.json")).unwrap();
     assert!(stats.contains("\"stop\": \"time limit\""), "{stats}");
+    // No --mode given: hybrid is the default.
+    assert!(stats.contains("\"mode\": \"hybrid\""), "{stats}");
     // Nothing else: no temporary file.
     let names: Vec<String> = dir.listing().into_iter().collect();
     assert_eq!(names, ["out.exr", "stats.json"]);
