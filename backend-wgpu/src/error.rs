@@ -76,7 +76,8 @@ impl std::fmt::Display for WgpuError {
                 f,
                 "wgpu: kernel {kernel} binds {needed} storage buffers, more than the device's \
                  max_storage_buffers_per_shader_stage ({allowed}); hybrid mode needs a device \
-                 created with at least {needed} (WgpuDevice::new asks for the adapter's limits)"
+                 created with at least {needed} (WgpuDevice::new asks for the adapter's limits); \
+                 on this adapter, render with --mode pt or --backend cpu"
             ),
             WgpuError::Unsupported(what) => {
                 write!(f, "wgpu device: {what} is not implemented on this backend yet (use --backend cpu)")
