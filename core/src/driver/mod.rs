@@ -28,7 +28,8 @@ use crate::parallel::{concat_jobs, fill_with, Join, Serial};
 use crate::scene::PreparedScene;
 use crate::tiles::{TileGrid, TileSize};
 
-/// The integrator.
+/// The integrator. The library's default is the unbiased reference, `Pt`; the `candela`
+/// command line defaults to `Hybrid`, which reaches a given error sooner (BENCHMARKS §6).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum RenderMode {
     /// Unidirectional path tracing with NEE and MIS (unbiased).
