@@ -225,9 +225,10 @@ pub struct RenderArgs {
     /// estimate falls below it).
     #[arg(long, default_value = "0.02", value_parser = parse_pos, allow_negative_numbers = true)]
     pub error: f32,
-    /// Samples per pixel before a tile may stop.
-    #[arg(long = "min-spp", default_value = "16", value_parser = parse_spp, allow_negative_numbers = true)]
-    pub min_spp: u32,
+    /// Samples per pixel before a tile may stop [default: 16, or --max-spp where that is
+    /// smaller].
+    #[arg(long = "min-spp", value_parser = parse_spp, allow_negative_numbers = true)]
+    pub min_spp: Option<u32>,
     /// Samples per pixel after which a tile stops.
     #[arg(long = "max-spp", default_value = "4096", value_parser = parse_spp, allow_negative_numbers = true)]
     pub max_spp: u32,
@@ -363,6 +364,22 @@ fn parse_dim(s: &str) -> Result<u32, String> {
     Ok(v)
 }
 
+/// `--min-spp` when given; 16, or `--max-spp` where that is smaller, when not.
+pub const DEFAULT_MIN_SPP: u32 = 16;
+
+/// The samples-per-pixel range of `--min-spp` (given or not) and `--max-spp`: a `--max-spp` below
+/// the default minimum lowers that minimum, and a `--min-spp` given above `--max-spp` is an
+/// error naming both.
+pub fn spp_range(min_spp: Option<u32>, max_spp: u32) -> Result<(u32, u32), String> {
+    match min_spp {
+        Some(min) if min > max_spp => Err(format!(
+            "--min-spp {min} is larger than --max-spp {max_spp}"
+        )),
+        Some(min) => Ok((min, max_spp)),
+        None => Ok((DEFAULT_MIN_SPP.min(max_spp), max_spp)),
+    }
+}
+
 fn parse_spp(s: &str) -> Result<u32, String> {
     let v: i64 = s
         .trim()
@@ -475,9 +492,10 @@ pub struct BenchArgs {
     /// Seeds per point.
     #[arg(long, default_value = "1", value_parser = clap::value_parser!(u32).range(1..=1000), allow_negative_numbers = true)]
     pub seeds: u32,
-    /// Samples per pixel before a tile may stop.
-    #[arg(long = "min-spp", default_value = "16", value_parser = parse_spp, allow_negative_numbers = true)]
-    pub min_spp: u32,
+    /// Samples per pixel before a tile may stop [default: 16, or --max-spp where that is
+    /// smaller].
+    #[arg(long = "min-spp", value_parser = parse_spp, allow_negative_numbers = true)]
+    pub min_spp: Option<u32>,
     /// Samples per pixel after which a tile stops.
     #[arg(long = "max-spp", default_value = "4096", value_parser = parse_spp, allow_negative_numbers = true)]
     pub max_spp: u32,
@@ -503,4 +521,22 @@ pub struct BenchArgs {
     /// and `relmse` columns; one curve per variant).
     #[arg(long)]
     pub compare: Option<PathBuf>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spp_range_lowers_the_default_minimum_and_refuses_a_given_one_above_the_cap() {
+        assert_eq!(spp_range(None, 4096), Ok((16, 4096)));
+        assert_eq!(spp_range(None, 2), Ok((2, 2)));
+        assert_eq!(spp_range(Some(1), 2), Ok((1, 2)));
+        assert_eq!(spp_range(Some(2), 2), Ok((2, 2)));
+        let e = spp_range(Some(64), 8).unwrap_err();
+        assert!(
+            e.contains("--min-spp 64") && e.contains("--max-spp 8"),
+            "{e}"
+        );
+    }
 }

@@ -19,7 +19,7 @@ use candela_core::metrics;
 use candela_core::parallel::Join;
 use candela_cpu::ThreadJoin;
 
-use crate::args::{BenchArgs, Mode};
+use crate::args::{self, BenchArgs, Mode};
 use crate::scene_setup;
 
 /// One measured point.
@@ -69,12 +69,7 @@ pub fn time_to(points: &[(f64, f64)], target: f64) -> Option<f64> {
 
 /// Runs `candela bench`.
 pub fn run(a: BenchArgs) -> Result<(), String> {
-    if a.min_spp > a.max_spp {
-        return Err(format!(
-            "--min-spp {} is larger than --max-spp {}",
-            a.min_spp, a.max_spp
-        ));
-    }
+    let (min_spp, max_spp) = args::spp_range(a.min_spp, a.max_spp)?;
     // The image error already names the file.
     let (rw, rh, reference) =
         candela_io::read_exr(&a.reference).map_err(|e| format!("--reference: {e}"))?;
@@ -110,8 +105,8 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
             shadow_rays: a.shadow_rays.unwrap_or(a.mode.default_shadow_rays()),
             cache,
             mode: a.mode.render_mode(),
-            min_spp: a.min_spp,
-            max_spp: a.max_spp,
+            min_spp,
+            max_spp,
             time_limit: a.time_limit.map(|t| t as f64),
             ..RenderSettings::default()
         };

@@ -6,7 +6,7 @@ use candela_core::device::{Device, TraversalMode};
 use candela_core::driver::{self, RenderSettings, StopReason};
 use candela_core::tiles::TileSize;
 
-use crate::args::{Mode, RenderArgs, Traversal};
+use crate::args::{self, Mode, RenderArgs, Traversal};
 use crate::progress::CliHost;
 use crate::scene_setup;
 use crate::stats::{to_json, Value};
@@ -28,12 +28,7 @@ pub fn check_output(path: &Path) -> Result<(), String> {
 
 /// Runs `candela render`.
 pub fn run(a: RenderArgs) -> Result<(), String> {
-    if a.min_spp > a.max_spp {
-        return Err(format!(
-            "--min-spp {} is larger than --max-spp {}",
-            a.min_spp, a.max_spp
-        ));
-    }
+    let (min_spp, max_spp) = args::spp_range(a.min_spp, a.max_spp)?;
     check_output(&a.output)?;
     let total = std::time::Instant::now();
     let setup = scene_setup::load(a.scene.as_deref(), &a.camera, a.threads)?;
@@ -57,8 +52,8 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
         cache,
         mode: a.mode.render_mode(),
         error: a.error,
-        min_spp: a.min_spp,
-        max_spp: a.max_spp,
+        min_spp,
+        max_spp,
         time_limit: a.time_limit.map(|t| t as f64),
         traversal: match a.traversal {
             Traversal::Merged => TraversalMode::Merged,
