@@ -115,19 +115,27 @@ impl Schedule {
     }
 
     /// Takes the next batch: at most `TMAX / rpp` tiles from the front of the list, each with
-    /// `samples = min(rpp, max_spp − counter)`. Empty when finished.
+    /// `samples = min(rpp, max_spp − counter)`, and a tile below `min_spp` no more than it
+    /// needs to reach it: no tile can stop before `min_spp`, and each is tested there, so a
+    /// tile that has converged by then takes nothing past it (the first pass's rule of
+    /// [`Schedule::new`], which a [`Schedule::hold_at`] would otherwise break: after the
+    /// release the doubled `rpp` would carry every tile past `min_spp` in one pass). Empty when
+    /// finished.
     pub fn next_batch(&mut self) -> Vec<TileRecord> {
         let rpp = self.rays_per_pixel;
         let sz = self
             .active
             .len()
             .min((self.settings.tmax / rpp).max(1) as usize);
-        let max_spp = self.settings.max_spp;
+        let (min_spp, max_spp) = (self.settings.min_spp, self.settings.max_spp);
         let hold = self.hold;
         self.active
             .drain(..sz)
             .map(|mut t| {
                 t.samples = rpp.min(max_spp - t.counter);
+                if t.counter < min_spp {
+                    t.samples = t.samples.min(min_spp - t.counter);
+                }
                 if let Some(h) = hold.filter(|&h| t.counter < h) {
                     t.samples = t.samples.min(h - t.counter);
                 }
@@ -289,6 +297,25 @@ mod tests {
         assert_eq!(s.rays_per_pixel(), 8);
         let b = pass(&mut s);
         assert!(b.iter().all(|t| t.counter == 10), "{b:?}");
+        // The release lets rpp grow past what a tile needs to reach min spp (16 here): the tiles
+        // still land on it, where they are tested, and noise-free ones stop there.
+        let mut s = Schedule::new(4, settings(1024));
+        s.hold_at(2);
+        let settle = |s: &mut Schedule| {
+            let mut b = s.next_batch();
+            for t in b.iter_mut() {
+                t.counter += t.samples;
+                t.max_diff = 0.0;
+            }
+            s.finish_batch(&b);
+            b
+        };
+        settle(&mut s);
+        s.release();
+        assert_eq!(s.rays_per_pixel(), 64);
+        let b = settle(&mut s);
+        assert!(b.iter().all(|t| t.counter == 16), "{b:?}");
+        assert!(s.is_finished());
         // A large image at one ray per pixel reaches the hold in two passes, never past it.
         let mut s = Schedule::new(8, settings(16));
         s.hold_at(2);
