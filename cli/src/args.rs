@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use candela_core::driver::{CacheSettings, RefineSchedule, RenderMode};
-use candela_core::irradiance::{LookupKind, RefineParams};
+use candela_core::irradiance::{LookupKind, PlacementParams, RefineParams};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 /// Candela: a hybrid irradiance-cache + adaptive path tracer.
@@ -83,6 +83,11 @@ pub struct CacheArgs {
     /// cache leaves pixels uncovered; a lookup that still misses falls back to path tracing).
     #[arg(long = "coverage-passes", default_value = "2", value_parser = clap::value_parser!(u32).range(0..=2), allow_negative_numbers = true)]
     pub coverage_passes: u32,
+    /// Hybrid mode: a coverage pass adds at most one record per N×N block of G-buffer texels
+    /// that the cache leaves uncovered, 1–16 (smaller: more records in each pass, so fewer
+    /// are left for the next).
+    #[arg(long = "coverage-block", default_value = "4", value_parser = clap::value_parser!(u32).range(1..=16), allow_negative_numbers = true)]
+    pub coverage_block: u32,
     /// Hybrid mode: frame pixels a texel, along each axis, of the G-buffer the cache is placed
     /// on (its "rate"): 1 = every pixel, N = one texel per N×N block, `auto` = 1 up to 512×384
     /// pixels and the largest N that keeps at least 512×384 texels above (2 at 1024×768).
@@ -135,6 +140,10 @@ impl CacheArgs {
             }
         };
         Ok(CacheSettings {
+            placement: PlacementParams {
+                coverage_block_px: self.coverage_block,
+                ..PlacementParams::default()
+            },
             strata: self.gather_strata,
             refine: RefineParams {
                 tolerance: self.gather_error,

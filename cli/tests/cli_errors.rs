@@ -339,6 +339,8 @@ fn absurd_bench_and_trace_flags_name_the_flag() {
         (&["--gather-strata", "16"][..], "--gather-strata"),
         (&["--coverage-passes", "3"][..], "--coverage-passes"),
         (&["--coverage-passes", "-1"][..], "--coverage-passes"),
+        (&["--coverage-block", "0"][..], "--coverage-block"),
+        (&["--coverage-block", "17"][..], "--coverage-block"),
     ] {
         let args: Vec<&str> = r.iter().chain(flags.iter()).copied().collect();
         fails(&dir, &args, &[needle]);
