@@ -3,43 +3,13 @@
 
 mod common;
 
-use common::{candela, Scratch};
+use common::{render_stats, stat, Scratch};
 
 /// `cache_points` of a 2-spp hybrid render of the built-in scene at 64×48 with `extra` flags.
-fn cache_points(dir: &Scratch, extra: &[&str]) -> u64 {
-    let mut args = vec![
-        "render",
-        "-o",
-        "out.exr",
-        "--width",
-        "64",
-        "--height",
-        "48",
-        "--backend",
-        "cpu",
-        "--mode",
-        "hybrid",
-        "--min-spp",
-        "2",
-        "--max-spp",
-        "2",
-        "--threads",
-        "2",
-        "--stats",
-        "stats.json",
-        "-q",
-    ];
-    args.extend(extra);
-    let out = candela(&dir.0, &args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{args:?}: {err}");
-    let stats = std::fs::read_to_string(dir.path("stats.json")).unwrap();
-    let line = stats
-        .lines()
-        .find(|l| l.contains("\"cache_points\""))
-        .unwrap_or_else(|| panic!("no cache_points in {stats}"));
-    let value = line.split(':').nth(1).unwrap().trim().trim_end_matches(',');
-    value.parse().unwrap()
+fn cache_points(dir: &Scratch, extra: &[&str]) -> f64 {
+    let mut flags = vec!["--mode", "hybrid", "--min-spp", "2", "--max-spp", "2"];
+    flags.extend(extra);
+    stat(&render_stats(dir, 64, 48, &flags), "cache_points")
 }
 
 #[test]

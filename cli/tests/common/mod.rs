@@ -58,3 +58,46 @@ pub fn candela(dir: &Path, args: &[&str]) -> Output {
         .output()
         .expect("cannot run the candela binary")
 }
+
+/// Renders the built-in scene in `dir` on the CPU backend (2 threads, quiet) at
+/// `width`×`height` with the `extra` flags, and returns its `--stats` JSON. Fails the test when
+/// the render fails or panics.
+pub fn render_stats(dir: &Scratch, width: u32, height: u32, extra: &[&str]) -> String {
+    let (w, h) = (width.to_string(), height.to_string());
+    let mut args = vec![
+        "render",
+        "-o",
+        "out.exr",
+        "--width",
+        &w,
+        "--height",
+        &h,
+        "--backend",
+        "cpu",
+        "--threads",
+        "2",
+        "--stats",
+        "stats.json",
+        "-q",
+    ];
+    args.extend(extra);
+    let out = candela(&dir.0, &args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{args:?}: {err}");
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    std::fs::read_to_string(dir.path("stats.json")).unwrap()
+}
+
+/// The number `key` holds in a stats JSON (`"key": value` on its own line, as `--stats`
+/// writes it).
+pub fn stat(stats: &str, key: &str) -> f64 {
+    let field = format!("\"{key}\":");
+    let line = stats
+        .lines()
+        .find(|l| l.trim_start().starts_with(&field))
+        .unwrap_or_else(|| panic!("no {key} in {stats}"));
+    let value = line.split_once(':').unwrap().1.trim().trim_end_matches(',');
+    value
+        .parse()
+        .unwrap_or_else(|_| panic!("{key}: '{value}' is not a number"))
+}

@@ -280,47 +280,39 @@ mod tests {
         let mut s = Schedule::new(4, settings(64));
         s.hold_at(2);
         assert_eq!(s.rays_per_pixel(), 2);
-        let pass = |s: &mut Schedule| {
+        // One pass whose tiles all measure `max_diff` (1: noisy, 0: converged).
+        let pass = |s: &mut Schedule, max_diff: f32| {
             let mut b = s.next_batch();
             for t in b.iter_mut() {
                 t.counter += t.samples;
-                t.max_diff = 1.0;
+                t.max_diff = max_diff;
             }
             s.finish_batch(&b);
             b
         };
-        let b = pass(&mut s);
+        let b = pass(&mut s, 1.0);
         assert!(b.iter().all(|t| t.counter == 2), "{b:?}");
         // Still held: the doubling rule stops at the hold.
         assert_eq!(s.rays_per_pixel(), 2);
         s.release();
         assert_eq!(s.rays_per_pixel(), 8);
-        let b = pass(&mut s);
+        let b = pass(&mut s, 1.0);
         assert!(b.iter().all(|t| t.counter == 10), "{b:?}");
         // The release lets rpp grow past what a tile needs to reach min spp (16 here): the tiles
         // still land on it, where they are tested, and noise-free ones stop there.
         let mut s = Schedule::new(4, settings(1024));
         s.hold_at(2);
-        let settle = |s: &mut Schedule| {
-            let mut b = s.next_batch();
-            for t in b.iter_mut() {
-                t.counter += t.samples;
-                t.max_diff = 0.0;
-            }
-            s.finish_batch(&b);
-            b
-        };
-        settle(&mut s);
+        pass(&mut s, 0.0);
         s.release();
         assert_eq!(s.rays_per_pixel(), 64);
-        let b = settle(&mut s);
+        let b = pass(&mut s, 0.0);
         assert!(b.iter().all(|t| t.counter == 16), "{b:?}");
         assert!(s.is_finished());
         // A large image at one ray per pixel reaches the hold in two passes, never past it.
         let mut s = Schedule::new(8, settings(16));
         s.hold_at(2);
         for _ in 0..2 {
-            pass(&mut s);
+            pass(&mut s, 1.0);
         }
         assert!(s.all_tiles().all(|t| t.counter == 2));
     }
