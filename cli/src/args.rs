@@ -373,8 +373,8 @@ fn parse_dim(s: &str) -> Result<u32, String> {
     Ok(v)
 }
 
-/// `--min-spp` when given; 16, or `--max-spp` where that is smaller, when not.
-pub const DEFAULT_MIN_SPP: u32 = 16;
+/// `--min-spp` when it is not given (lowered to `--max-spp` where that is smaller).
+const DEFAULT_MIN_SPP: u32 = 16;
 
 /// The samples-per-pixel range of `--min-spp` (given or not) and `--max-spp`: a `--max-spp` below
 /// the default minimum lowers that minimum, and a `--min-spp` given above `--max-spp` is an

@@ -133,11 +133,12 @@ impl Schedule {
             .drain(..sz)
             .map(|mut t| {
                 t.samples = rpp.min(max_spp - t.counter);
-                if t.counter < min_spp {
-                    t.samples = t.samples.min(min_spp - t.counter);
-                }
-                if let Some(h) = hold.filter(|&h| t.counter < h) {
-                    t.samples = t.samples.min(h - t.counter);
+                // Landing points a tile below them does not pass in one pass: `min_spp`, and
+                // the hold while there is one.
+                for stop in [Some(min_spp), hold].into_iter().flatten() {
+                    if t.counter < stop {
+                        t.samples = t.samples.min(stop - t.counter);
+                    }
                 }
                 // Keep the counter even after the pass (equal odd/even halves, so the tile can be
                 // tested): a tile left odd by a pass at rpp = 1 takes one sample less.
