@@ -81,12 +81,12 @@ pub struct CacheArgs {
     pub gather_rounds: u32,
     /// Hybrid mode: coverage passes after the first gather, 0–2 (each adds records where the
     /// cache leaves pixels uncovered; a lookup that still misses falls back to path tracing).
-    #[arg(long = "coverage-passes", default_value = "2", value_parser = clap::value_parser!(u32).range(0..=2), allow_negative_numbers = true)]
+    #[arg(long = "coverage-passes", default_value = "1", value_parser = clap::value_parser!(u32).range(0..=2), allow_negative_numbers = true)]
     pub coverage_passes: u32,
     /// Hybrid mode: a coverage pass adds at most one record per N×N block of G-buffer texels
     /// that the cache leaves uncovered, 1–16 (smaller: more records in each pass, so fewer
     /// are left for the next).
-    #[arg(long = "coverage-block", default_value = "4", value_parser = clap::value_parser!(u32).range(1..=16), allow_negative_numbers = true)]
+    #[arg(long = "coverage-block", default_value = "2", value_parser = clap::value_parser!(u32).range(1..=16), allow_negative_numbers = true)]
     pub coverage_block: u32,
     /// Hybrid mode: frame pixels a texel, along each axis, of the G-buffer the cache is placed
     /// on (its "rate"): 1 = every pixel, N = one texel per N×N block, `auto` = 1 up to 512×384

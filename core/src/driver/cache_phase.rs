@@ -43,7 +43,8 @@ pub struct CacheSettings {
     /// the CPU's passes ≈ 20 % less on cornell-teapot (BENCHMARKS §6, session 11), so the CLI
     /// picks it for the CPU backend.
     pub lookup: LookupKind,
-    /// Coverage passes after the first gather (0–2).
+    /// Coverage passes after the first gather (0–2; default 1, with
+    /// [`PlacementParams::coverage_block_px`]'s 2×2 blocks).
     pub coverage_passes: u32,
     /// More gather rounds where a record's own error estimate asks for them.
     pub refine: RefineParams,
@@ -61,7 +62,7 @@ impl Default for CacheSettings {
             record: RecordParams::default(),
             interp: InterpParams::default(),
             lookup: LookupKind::HashGrid,
-            coverage_passes: 2,
+            coverage_passes: 1,
             refine: RefineParams::default(),
             refine_schedule: RefineSchedule::default(),
         }

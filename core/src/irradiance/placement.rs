@@ -125,7 +125,9 @@ pub struct PlacementParams {
     pub extra_per_leaf: f32,
     /// How far (pixels) around such a node its extras may land. Default 4.
     pub extra_margin_px: u32,
-    /// Coverage pass: at most one new point per `coverage_block_px²` block. Default 4.
+    /// Coverage pass: at most one new point per `coverage_block_px²` block. Default 2: one pass
+    /// of 2×2 blocks leaves fewer lookups missing than two of 4×4 and saves the second pass's
+    /// gather (BENCHMARKS §6, sessions 20–21).
     pub coverage_block_px: u32,
 }
 
@@ -142,7 +144,7 @@ impl Default for PlacementParams {
             depth_tol: 2.0,
             extra_per_leaf: 0.5,
             extra_margin_px: 4,
-            coverage_block_px: 4,
+            coverage_block_px: 2,
         }
     }
 }
