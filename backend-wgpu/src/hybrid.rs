@@ -424,7 +424,11 @@ impl WgpuDevice {
         }
         // (With the bounce loop's tail kernel of the hybrid shade stage, and its fused bounce
         // where compiled.)
-        self.ensure_hybrid(&[Kernel::ShadeHybrid, Kernel::BounceFinishHybrid])?;
+        self.ensure_hybrid(&[
+            Kernel::ShadeHybrid,
+            Kernel::BounceFinishHybrid,
+            Kernel::BounceFinishHybridQuad,
+        ])?;
         if self
             .programs
             .as_ref()

@@ -148,6 +148,8 @@ pub struct WgpuDevice {
     fused_tail: bool,
     /// Live lanes at or below which the fused bounce loop hands its paths to `bounce_finish`.
     tail_lanes: u32,
+    /// The hybrid tail runs four threads a path (`bounce_finish_hybrid_quad`).
+    quad_tail: bool,
     /// How the kernels are compiled (runtime checks, mailbox).
     options: KernelOptions,
     profiler: Option<Profiler>,
@@ -233,6 +235,7 @@ impl WgpuDevice {
             bounce_chunk: 4,
             fused_tail: true,
             tail_lanes: DEFAULT_TAIL_LANES,
+            quad_tail: true,
             options: KernelOptions::default(),
             profiler: None,
             host_merge: false,
@@ -333,6 +336,14 @@ impl WgpuDevice {
     /// `u32::MAX` renders every pass that way). 0 turns it off; default [`DEFAULT_TAIL_LANES`].
     pub fn set_tail_lanes(&mut self, lanes: u32) {
         self.tail_lanes = lanes;
+    }
+
+    /// Whether the hybrid passes' tail kernel runs four threads a path
+    /// (`bounce_finish_hybrid_quad`, the default) or one (`bounce_finish_hybrid`). The four
+    /// split each vertex's light samples, so that a lone path's bounce waits on one shadow ray
+    /// instead of four; the image is the same bit for bit.
+    pub fn set_quad_tail(&mut self, on: bool) {
+        self.quad_tail = on;
     }
 
     /// Whether [`Device::run_bounces`] runs the fused `bounce_tail` kernel in pt mode (on, and
@@ -676,8 +687,13 @@ impl WgpuDevice {
     fn write_dispatch_args(&self, n: u32) -> Result<(), WgpuError> {
         let f = self.frame_ref("dispatch args")?;
         let mut words = [0u32; dispatch::WORDS];
-        for (at, wg) in [(dispatch::LANES, WG), (dispatch::SCAN, SCAN_WG)] {
-            let (x, y) = self.gpu.groups(n, wg);
+        let quad = n.saturating_mul(4);
+        for (at, items, wg) in [
+            (dispatch::LANES, n, WG),
+            (dispatch::SCAN, n, SCAN_WG),
+            (dispatch::LANES_QUAD, quad, WG),
+        ] {
+            let (x, y) = self.gpu.groups(items, wg);
             words[at..at + 3].copy_from_slice(&[x, y, 1]);
         }
         self.gpu
@@ -994,6 +1010,7 @@ impl WgpuDevice {
         // shade stage (whose kernel `shade_kernel` has made sure of).
         let finish = match shade {
             Kernel::Shade if fused.is_some() => Some(Kernel::BounceFinish),
+            Kernel::ShadeHybrid if self.quad_tail => Some(Kernel::BounceFinishHybridQuad),
             Kernel::ShadeHybrid => Some(Kernel::BounceFinishHybrid),
             _ => None,
         }
@@ -1057,11 +1074,15 @@ impl WgpuDevice {
         Op::Run(Kernel::CompactFinish, 1),
     ];
 
-    /// Submits [`WgpuDevice::BOUNCE_FINISH`] with tail kernel `k` (`bounce_finish` or
-    /// `bounce_finish_hybrid`).
+    /// Submits [`WgpuDevice::BOUNCE_FINISH`] with tail kernel `k` (`bounce_finish`,
+    /// `bounce_finish_hybrid` or, over four threads a lane, `bounce_finish_hybrid_quad`).
     fn submit_bounce_finish(&mut self, k: Kernel) -> Result<(), WgpuError> {
         let mut ops = WgpuDevice::BOUNCE_FINISH;
-        ops[0] = Op::RunIndirect(k, dispatch::LANES);
+        let args = match k {
+            Kernel::BounceFinishHybridQuad => dispatch::LANES_QUAD,
+            _ => dispatch::LANES,
+        };
+        ops[0] = Op::RunIndirect(k, args);
         self.submit("bounce finish", &ops)
     }
 

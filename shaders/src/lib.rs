@@ -244,6 +244,9 @@ pub enum Kernel {
     /// Hybrid mode: the bounce loop's tail with the cache lookups (each remaining path traced to
     /// its end in one thread).
     BounceFinishHybrid,
+    /// Hybrid mode: [`Kernel::BounceFinishHybrid`] with four threads a path, which split each
+    /// vertex's light samples (the same image, bit for bit).
+    BounceFinishHybridQuad,
     /// Hybrid mode: cache lookups at host-given points (tests, debugging).
     CacheProbe,
     /// Hybrid mode: stages 4–6 fused with the cache lookups, appending the surviving lanes
@@ -279,7 +282,7 @@ impl Kernel {
 
     /// The hybrid mode's kernels (stage file `hybrid`), built only once a render needs them.
     /// [`Kernel::ShadeHybrid`] binds 10 storage buffers, more than WebGPU's default limit of 8.
-    pub const HYBRID: [Kernel; 11] = [
+    pub const HYBRID: [Kernel; 12] = [
         Kernel::GBuffer,
         Kernel::GatherGenerate,
         Kernel::GatherFirstHit,
@@ -289,6 +292,7 @@ impl Kernel {
         Kernel::GatherRecords,
         Kernel::ShadeHybrid,
         Kernel::BounceFinishHybrid,
+        Kernel::BounceFinishHybridQuad,
         Kernel::CacheProbe,
         Kernel::CacheCovers,
     ];
@@ -347,6 +351,7 @@ impl Kernel {
             Kernel::GatherRecords => "gather_records",
             Kernel::ShadeHybrid => "shade_hybrid",
             Kernel::BounceFinishHybrid => "bounce_finish_hybrid",
+            Kernel::BounceFinishHybridQuad => "bounce_finish_hybrid_quad",
             Kernel::CacheProbe => "cache_probe",
             Kernel::BounceTailHybrid => "bounce_tail_hybrid",
             Kernel::CacheCovers => "cache_covers",
@@ -379,6 +384,7 @@ impl Kernel {
             | Kernel::GatherRecords
             | Kernel::ShadeHybrid
             | Kernel::BounceFinishHybrid
+            | Kernel::BounceFinishHybridQuad
             | Kernel::CacheProbe
             | Kernel::BounceTailHybrid
             | Kernel::CacheCovers => HYBRID,
@@ -417,7 +423,9 @@ impl Kernel {
             Kernel::GatherRoundStats => &[20, 27, 29],
             Kernel::GatherRecords => &[20, 22, 27, 28, 29],
             Kernel::ShadeHybrid => &[0, 2, 3, 4, 5, 6, 10, 11, 12, 13, 24, 25, 26],
-            Kernel::BounceFinishHybrid => &[0, 2, 3, 4, 5, 6, 9, 10, 11, 24, 25, 26],
+            Kernel::BounceFinishHybrid | Kernel::BounceFinishHybridQuad => {
+                &[0, 2, 3, 4, 5, 6, 9, 10, 11, 24, 25, 26]
+            }
             Kernel::CacheProbe => &[20, 22, 23, 24, 25, 26],
             Kernel::BounceTailHybrid => &[0, 2, 3, 4, 5, 6, 9, 10, 11, 12, 16, 17, 24, 25, 26],
             Kernel::CacheCovers => &[13, 20, 21, 24, 25, 26],

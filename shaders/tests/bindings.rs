@@ -48,8 +48,10 @@ fn kernel_binding_lists_are_exact() {
         // Beyond WebGPU's default of 8 only where the device is checked first.
         let limit = if Kernel::HYBRID_FUSED.contains(&k) {
             12
-        } else if matches!(k, Kernel::ShadeHybrid | Kernel::BounceFinishHybrid)
-            || Kernel::FUSED.contains(&k)
+        } else if matches!(
+            k,
+            Kernel::ShadeHybrid | Kernel::BounceFinishHybrid | Kernel::BounceFinishHybridQuad
+        ) || Kernel::FUSED.contains(&k)
         {
             10
         } else {

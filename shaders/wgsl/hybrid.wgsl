@@ -548,14 +548,18 @@ struct HybridLaneOut {
 // PATH_CACHED), the direct light, the continuation — the arithmetic of the shadow,
 // shade_hybrid and materials kernels.
 fn bounce_lane_hybrid(path_in: PathState, ray: Ray, hit: Hit) -> HybridLaneOut {
-    var path = path_in;
-    var out = HybridLaneOut(TailOut(false, path, ray, 0u), CACHE_NONE);
     if hit.triangle == NO_HIT {
-        return out;
+        return HybridLaneOut(TailOut(false, path_in, ray, 0u), CACHE_NONE);
     }
     let v = make_vertex(ray, hit);
-    let sm = shadow_mask(path, v);
-    out.lane.traced = sm.traced;
+    return bounce_lane_hybrid_lit(path_in, ray, hit, v, shadow_mask(path_in, v));
+}
+
+// bounce_lane_hybrid at a vertex `v` that `hit` made, with its light samples already traced
+// (`sm`): everything after stage 4.
+fn bounce_lane_hybrid_lit(path_in: PathState, ray: Ray, hit: Hit, v: Vertex, sm: ShadowMask) -> HybridLaneOut {
+    var path = path_in;
+    var out = HybridLaneOut(TailOut(false, path, ray, sm.traced), CACHE_NONE);
     var l = add_emission(path.radiance, path, ray, hit, v);
     let cached = cached_light(path, v);
     out.cache = cached.cache;
@@ -640,6 +644,106 @@ fn bounce_finish_hybrid(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(
     }
     end_tail_lane(path, continued, shadow);
     add_cache_counts(cache_hits, cache_misses);
+}
+
+// Threads a path has in bounce_finish_hybrid_quad.
+const QUAD: u32 = 4u;
+// Paths a workgroup of bounce_finish_hybrid_quad runs.
+const QUADS: u32 = WG / QUAD;
+
+// bounce_finish_hybrid_quad: the unoccluded light samples each quad's threads found this bounce.
+var<workgroup> quad_mask: array<atomic<u32>, QUADS>;
+// bounce_finish_hybrid_quad: whether any path of the workgroup is still alive.
+var<workgroup> quad_alive: atomic<u32>;
+var<workgroup> quad_alive_uniform: u32;
+
+// bounce_finish_hybrid with four threads a path (dispatched over DISPATCH_LANES_QUAD): the four
+// trace the path's closest hits and lookups alike, but split its light samples (thread k the
+// samples k, k + 4, …) and OR their occlusion bits, so that a lone path's bounce waits on one
+// shadow ray where it waited on four. Every thread of a quad computes the same path from the
+// same mask, so the image and the counts are bit for bit bounce_finish_hybrid's; thread 0 writes
+// them. The loop runs while any path of the workgroup is alive (its barriers need uniform
+// control flow). Afterwards the lane count must be set to 0.
+@compute @workgroup_size(WG)
+fn bounce_finish_hybrid_quad(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>,
+                             @builtin(local_invocation_index) lid: u32) {
+    let t = lane_index(gid, nwg, WG);
+    let i = t / QUAD;
+    let k = t % QUAD;
+    let q = lid / QUAD;
+    var path: PathState;
+    var ray: Ray;
+    var alive = false;
+    if i < lane_count() {
+        path = paths[i];
+        ray = rays[i];
+        alive = (path.flags & PATH_ALIVE) != 0u;
+    }
+    let started = alive;
+    var continued = 0u;
+    var shadow = 0u;
+    var cache_hits = 0u;
+    var cache_misses = 0u;
+    if lid < QUADS {
+        atomicStore(&quad_mask[lid], 0u);
+    }
+    // continue_path ends every path by max_depth; the bound only makes that visible.
+    for (var b = 0u; b <= frame.max_depth; b++) {
+        if lid == 0u {
+            atomicStore(&quad_alive, 0u);
+        }
+        workgroupBarrier();
+        if alive {
+            atomicOr(&quad_alive, 1u);
+        }
+        workgroupBarrier();
+        if lid == 0u {
+            quad_alive_uniform = atomicLoad(&quad_alive);
+        }
+        if workgroupUniformLoad(&quad_alive_uniform) == 0u {
+            break;
+        }
+        var hit: Hit;
+        var v: Vertex;
+        var part = ShadowMask(0u, 0u);
+        if alive {
+            hit = kd_trace(ray, false);
+            if hit.triangle != NO_HIT {
+                v = make_vertex(ray, hit);
+                part = shadow_mask_part(path, v, k, QUAD);
+                shadow += part.traced;
+                atomicOr(&quad_mask[q], part.mask);
+            }
+        }
+        workgroupBarrier();
+        if alive {
+            var out = HybridLaneOut(TailOut(false, path, ray, 0u), CACHE_NONE);
+            if hit.triangle != NO_HIT {
+                let sm = ShadowMask(atomicLoad(&quad_mask[q]), 0u);
+                out = bounce_lane_hybrid_lit(path, ray, hit, v, sm);
+            }
+            cache_hits += select(0u, 1u, out.cache == CACHE_HIT);
+            cache_misses += select(0u, 1u, out.cache == CACHE_MISS);
+            path = out.lane.path;
+            if out.lane.keep {
+                ray = out.lane.ray;
+                continued += 1u;
+            } else {
+                alive = false;
+            }
+        }
+        workgroupBarrier();
+        if lid < QUADS {
+            atomicStore(&quad_mask[lid], 0u);
+        }
+    }
+    if started && k == 0u {
+        end_tail_lane(path, continued, 0u);
+        add_cache_counts(cache_hits, cache_misses);
+    }
+    if shadow > 0u {
+        atomicAdd(&ctrl[CTRL_SHADOW], shadow);
+    }
 }
 
 // ---- probe (tests, debugging) ----

@@ -13,10 +13,17 @@ struct ShadowMask {
 // Stage 4 at vertex `v` of a live path that hit something: its light samples, traced for
 // occlusion (any hit).
 fn shadow_mask(path: PathState, v: Vertex) -> ShadowMask {
+    return shadow_mask_part(path, v, 0u, 1u);
+}
+
+// The light samples `first`, `first + stride`, … of `shadow_mask` alone (bits at their sample
+// numbers), so that `stride` threads can trace a vertex's samples side by side and OR their
+// masks.
+fn shadow_mask_part(path: PathState, v: Vertex, first: u32, stride: u32) -> ShadowMask {
     var out = ShadowMask(0u, 0u);
     if does_nee(path, v.material) {
         let n = min(path_shadow_rays(path), 32u);
-        for (var k = 0u; k < n; k++) {
+        for (var k = first; k < n; k += stride) {
             let s = nee_sample(path.rng_key, path.bounce, k, v);
             if s.ok {
                 out.traced += 1u;

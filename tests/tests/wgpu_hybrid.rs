@@ -411,11 +411,12 @@ fn merged_gather_on_the_gpu_matches_host_merging() {
 }
 
 /// The fused bounce kernels (`bounce_tail`, `bounce_tail_hybrid`) and the bounce loop's tail
-/// kernels (`bounce_finish` in the gather, `bounce_finish_hybrid` in the hybrid passes) change
-/// nothing: against the separate stage kernels bounce by bounce, the hybrid render's image,
-/// rays and cache hits and misses are bit-identical with the fused kernels, and with the tail
-/// kernels after some bounces, from the first bounce and by default (lookups that miss make paths that go on
-/// past the first vertex, so the tail has work).
+/// kernels (`bounce_finish` in the gather, `bounce_finish_hybrid` and its four-threads-a-path
+/// `bounce_finish_hybrid_quad` in the hybrid passes) change nothing: against the separate stage
+/// kernels bounce by bounce, the hybrid render's image, rays and cache hits and misses are
+/// bit-identical with the fused kernels, and with either tail kernel after some bounces, from
+/// the first bounce and by default (lookups that miss make paths that go on past the first
+/// vertex, so the tail has work).
 #[test]
 fn hybrid_fused_and_tail_kernels_match_the_separate_stages() {
     let Some(mut gpu) = device() else { return };
@@ -435,14 +436,15 @@ fn hybrid_fused_and_tail_kernels_match_the_separate_stages() {
     assert!(ws.cache_hits > 0 && ws.cache_misses > 0, "{ws:?}");
     gpu.set_fused_tail(true);
     for tail in [0, 1000, u32::MAX, candela_wgpu::DEFAULT_TAIL_LANES] {
-        for chunk in [1, 4] {
+        for (chunk, quad) in [(1, false), (1, true), (4, false), (4, true)] {
             gpu.set_tail_lanes(tail);
             gpu.set_bounce_chunk(chunk);
+            gpu.set_quad_tail(quad);
             let (img, st) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
             // The fused hybrid bounce runs wherever the device allows its storage buffers.
             let allowed = gpu.limits().max_storage_buffers_per_shader_stage;
             assert_eq!(gpu.uses_fused_hybrid(), allowed >= 12, "{allowed}");
-            let case = format!("fused, tail {tail}, chunk {chunk}");
+            let case = format!("fused, tail {tail}, chunk {chunk}, quad tail {quad}");
             assert!(img.pixels == want.pixels, "{case}: images differ");
             assert_eq!(
                 (st.rays, st.cache_hits, st.cache_misses, st.cache_points),
@@ -453,6 +455,7 @@ fn hybrid_fused_and_tail_kernels_match_the_separate_stages() {
     }
     gpu.set_tail_lanes(candela_wgpu::DEFAULT_TAIL_LANES);
     gpu.set_bounce_chunk(4);
+    gpu.set_quad_tail(true);
 }
 
 /// The coverage pass's test on the GPU (`uncovered_texels`, kernel `cache_covers`): at every

@@ -7,7 +7,7 @@
 //! ```text
 //! profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N]
 //!               [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N]
-//!               [--coverage-passes N] [--cache-scale N (0 = auto)] [--bounce-chunk N] [--tail-lanes N] [--calls] [--spp N]
+//!               [--coverage-passes N] [--cache-scale N (0 = auto)] [--bounce-chunk N] [--tail-lanes N] [--quad-tail 0|1] [--calls] [--spp N]
 //!               [--pt] [--separate] [--lookups] [--host-trace FILE]
 //! ```
 //! `--spp N` renders N samples per pixel after the cache phase (default 1) and `--pt` renders in
@@ -16,7 +16,8 @@
 //! `--max-depth` sets the paths' depth (default the renderer's), `--bounce-chunk` the bounces
 //! recorded per submission (`WgpuDevice::set_bounce_chunk`), `--tail-lanes` the lane count at
 //! which the bounce loop's last paths run to the end in one kernel (`WgpuDevice::set_tail_lanes`,
-//! 0 = off), `--separate` runs the bounce loops' separate stage kernels instead of the fused
+//! 0 = off), `--quad-tail 0` the hybrid tail kernel with one thread a path instead of four
+//! (`WgpuDevice::set_quad_tail`), `--separate` runs the bounce loops' separate stage kernels instead of the fused
 //! `bounce_tail` and `bounce_tail_hybrid` (`WgpuDevice::set_fused_tail`), `--calls` lists every
 //! device call
 //! of the median run (kind, items, milliseconds). `--lookups` measures what a cache lookup costs
@@ -70,6 +71,7 @@ struct Args {
     cache_scale: u32,
     bounce_chunk: Option<u32>,
     tail_lanes: Option<u32>,
+    quad_tail: Option<bool>,
     list_calls: bool,
     separate: bool,
     lookups: bool,
@@ -92,6 +94,7 @@ fn parse() -> Result<Args, String> {
         cache_scale: CacheSettings::default().gbuffer_scale,
         bounce_chunk: None,
         tail_lanes: None,
+        quad_tail: None,
         list_calls: false,
         separate: false,
         lookups: false,
@@ -117,12 +120,13 @@ fn parse() -> Result<Args, String> {
             "--cache-scale" => a.cache_scale = num(val()?)?.clamp(0.0, 16.0) as u32,
             "--bounce-chunk" => a.bounce_chunk = Some(num(val()?)?.max(0.0) as u32),
             "--tail-lanes" => a.tail_lanes = Some(num(val()?)?.clamp(0.0, u32::MAX as f64) as u32),
+            "--quad-tail" => a.quad_tail = Some(num(val()?)? != 0.0),
             "--calls" => a.list_calls = true,
             "--separate" => a.separate = true,
             "--lookups" => a.lookups = true,
             "--host-trace" => a.host_trace = Some(val()?.into()),
             "-h" | "--help" => {
-                println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N] [--coverage-passes N] [--cache-scale N (0 = auto)] [--bounce-chunk N] [--tail-lanes N] [--calls] [--spp N] [--pt] [--separate] [--lookups] [--host-trace FILE]");
+                println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N] [--coverage-passes N] [--cache-scale N (0 = auto)] [--bounce-chunk N] [--tail-lanes N] [--quad-tail 0|1] [--calls] [--spp N] [--pt] [--separate] [--lookups] [--host-trace FILE]");
                 std::process::exit(0);
             }
             _ => return Err(format!("unknown flag {flag}")),
@@ -444,6 +448,9 @@ fn run() -> Result<(), String> {
     dev.set_host_merge(a.host_merge);
     if let Some(k) = a.bounce_chunk {
         dev.set_bounce_chunk(k);
+    }
+    if let Some(q) = a.quad_tail {
+        dev.set_quad_tail(q);
     }
     if let Some(t) = a.tail_lanes {
         dev.set_tail_lanes(t);
