@@ -687,7 +687,7 @@ impl WgpuDevice {
     fn write_dispatch_args(&self, n: u32) -> Result<(), WgpuError> {
         let f = self.frame_ref("dispatch args")?;
         let mut words = [0u32; dispatch::WORDS];
-        let quad = n.saturating_mul(4);
+        let quad = n.saturating_mul(dispatch::QUAD);
         for (at, items, wg) in [
             (dispatch::LANES, n, WG),
             (dispatch::SCAN, n, SCAN_WG),

@@ -72,8 +72,10 @@ pub mod dispatch {
     pub const LANES: usize = 0;
     /// Compaction scan and scatter (`SCAN_WG`-wide workgroups).
     pub const SCAN: usize = 3;
-    /// Four threads a lane (`bounce_finish_hybrid_quad`, `WG`-wide workgroups).
+    /// [`QUAD`] threads a lane (`bounce_finish_hybrid_quad`, `WG`-wide workgroups).
     pub const LANES_QUAD: usize = 6;
+    /// Threads a path has in `bounce_finish_hybrid_quad` (`QUAD` in `common.wgsl`).
+    pub const QUAD: u32 = 4;
     /// Words in the buffer.
     pub const WORDS: usize = 9;
 }

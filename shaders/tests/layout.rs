@@ -233,6 +233,11 @@ fn wgsl_constants_match_rust() {
     assert_eq!(konst("CTRL_RAYS") as usize, ctrl::RAYS);
     assert_eq!(konst("CTRL_CACHE_HITS") as usize, ctrl::CACHE_HITS);
     assert_eq!(konst("CTRL_CACHE_MISSES") as usize, ctrl::CACHE_MISSES);
+    use candela_shaders::records::dispatch;
+    assert_eq!(konst("DISPATCH_LANES") as usize, dispatch::LANES);
+    assert_eq!(konst("DISPATCH_SCAN") as usize, dispatch::SCAN);
+    assert_eq!(konst("DISPATCH_LANES_QUAD") as usize, dispatch::LANES_QUAD);
+    assert_eq!(konst("QUAD"), dispatch::QUAD);
     assert_eq!(konst("MODE_PT"), candela_core::integrator::MODE_PT);
     assert_eq!(konst("MODE_HYBRID"), candela_core::integrator::MODE_HYBRID);
     let hex = |src: &str, name: &str| -> u32 {

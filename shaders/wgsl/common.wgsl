@@ -36,8 +36,10 @@ const MODE_HYBRID: u32 = 1u;
 // Word offsets of the indirect dispatch arguments (`records::dispatch`).
 const DISPATCH_LANES: u32 = 0u;
 const DISPATCH_SCAN: u32 = 3u;
-// Four threads a lane (bounce_finish_hybrid_quad), WG-wide workgroups.
+// QUAD threads a lane (bounce_finish_hybrid_quad), WG-wide workgroups.
 const DISPATCH_LANES_QUAD: u32 = 6u;
+// Threads a path has in bounce_finish_hybrid_quad (`records::dispatch::QUAD`).
+const QUAD: u32 = 4u;
 const DISPATCH_MAX_DIM: u32 = 65535u;
 
 // PathState::result: what an ended path leaves in `results` — its radiance, and in w its cache

@@ -115,5 +115,5 @@ fn compact_finish() {
     atomicAdd(&ctrl[CTRL_RAYS], next);
     write_dispatch(DISPATCH_LANES, next, WG);
     write_dispatch(DISPATCH_SCAN, next, SCAN_WG);
-    write_dispatch(DISPATCH_LANES_QUAD, next * 4u, WG);
+    write_dispatch(DISPATCH_LANES_QUAD, next * QUAD, WG);
 }

@@ -646,8 +646,6 @@ fn bounce_finish_hybrid(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(
     add_cache_counts(cache_hits, cache_misses);
 }
 
-// Threads a path has in bounce_finish_hybrid_quad.
-const QUAD: u32 = 4u;
 // Paths a workgroup of bounce_finish_hybrid_quad runs.
 const QUADS: u32 = WG / QUAD;
 
