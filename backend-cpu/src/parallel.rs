@@ -76,52 +76,70 @@ pub fn for_chunks2<A: Send, B: Send>(
     })
 }
 
-/// [`candela_core::parallel::Join`] through `std::thread::scope`, with at most `threads`
-/// threads busy at once: `a` gets a new thread while one is free, otherwise both run on the
-/// calling thread, one after the other. Hosts lend it to the kd-tree build
+/// [`candela_core::parallel::Join`] on a persistent pool of `threads` worker threads (rayon's
+/// work-stealing `join`). Hosts lend it to the kd-tree build
 /// ([`candela_core::accel::KdTree::build_with`]) and to the cache phase
 /// ([`candela_core::driver::Host::join`]).
-#[derive(Debug)]
+///
+/// The threads are started once, when the join is made, and parked between calls: a fork costs
+/// a queue push that an idle worker steals, not a thread start. The cache phase's host steps
+/// fork a few dozen times each on ≈ 0.1–3 ms of work, so spawning a thread per fork (as this
+/// type did before) cost more than the work it split.
 pub struct ThreadJoin {
     threads: usize,
-    busy: std::sync::atomic::AtomicUsize,
+    /// `None` for one thread (every join runs serially on the caller).
+    pool: Option<rayon::ThreadPool>,
+}
+
+impl std::fmt::Debug for ThreadJoin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ThreadJoin")
+            .field("threads", &self.threads)
+            .finish()
+    }
 }
 
 impl ThreadJoin {
-    /// A join over `threads` threads (0: the machine's available parallelism).
+    /// A join over `threads` threads (0: the machine's available parallelism). Falls back to
+    /// running serially if the operating system refuses the worker threads.
     pub fn new(threads: usize) -> ThreadJoin {
         let threads = if threads == 0 {
             default_threads()
         } else {
             threads
         };
+        let pool = (threads > 1)
+            .then(|| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .thread_name(|i| format!("candela-host-{i}"))
+                    .build()
+                    .ok()
+            })
+            .flatten();
         ThreadJoin {
-            threads,
-            busy: std::sync::atomic::AtomicUsize::new(1),
+            threads: if pool.is_some() { threads } else { 1 },
+            pool,
         }
     }
 }
 
 impl candela_core::parallel::Join for ThreadJoin {
     fn join(&self, a: &mut (dyn FnMut() + Send), b: &mut (dyn FnMut() + Send)) {
-        use std::sync::atomic::Ordering;
-        let claimed = self
-            .busy
-            .fetch_update(Ordering::AcqRel, Ordering::Acquire, |n| {
-                (n < self.threads).then_some(n + 1)
-            })
-            .is_ok();
-        if claimed {
-            std::thread::scope(|s| {
-                s.spawn(|| {
-                    a();
-                    self.busy.fetch_sub(1, Ordering::AcqRel);
-                });
+        match &self.pool {
+            // Already on one of the pool's workers (a nested fork): push `b` for a thief, run
+            // `a` here.
+            Some(pool) if pool.current_thread_index().is_some() => {
+                rayon::join(|| a(), || b());
+            }
+            // From outside: hand both to the pool and wait.
+            Some(pool) => {
+                pool.join(|| a(), || b());
+            }
+            None => {
+                a();
                 b();
-            });
-        } else {
-            a();
-            b();
+            }
         }
     }
     fn threads(&self) -> usize {
@@ -162,7 +180,19 @@ mod tests {
         let mut v = vec![0u64; 5000];
         fill_with(&join, &mut v, 7, &|i| (i as u64) * (i as u64));
         assert!(v.iter().enumerate().all(|(i, &x)| x == (i * i) as u64));
-        // Every claimed thread was given back.
-        assert_eq!(join.busy.load(std::sync::atomic::Ordering::Relaxed), 1);
+        // Nested forks (fill_with splits recursively) run on the pool's own workers.
+        let mut w = vec![0u64; 5000];
+        join.join(
+            &mut || fill_with(&join, &mut v, 7, &|i| i as u64),
+            &mut || fill_with(&join, &mut w, 7, &|i| 2 * i as u64),
+        );
+        assert!(v.iter().enumerate().all(|(i, &x)| x == i as u64));
+        assert!(w.iter().enumerate().all(|(i, &x)| x == 2 * i as u64));
+        // One thread: serial, on the caller.
+        let serial = ThreadJoin::new(1);
+        assert_eq!(serial.threads(), 1);
+        let (mut a, mut b) = (0, 0);
+        serial.join(&mut || a += 1, &mut || b += 2);
+        assert_eq!((a, b), (1, 2));
     }
 }

@@ -169,6 +169,11 @@ pub struct WgpuArgs {
     /// as a single megakernel) [default: 65536].
     #[arg(long = "tail-lanes", allow_negative_numbers = true)]
     pub tail_lanes: Option<u32>,
+    /// wgpu backend: bounces recorded per submission before the loop checks, without stalling,
+    /// whether its paths have ended or few enough are left for the tail kernel (0 = the
+    /// stage-by-stage loop that reads the lane count back every bounce) [default: 4].
+    #[arg(long = "bounce-chunk")]
+    pub bounce_chunk: Option<u32>,
 }
 
 /// Traversal kernels.

@@ -24,6 +24,9 @@ pub fn open(backend: Backend, threads: usize, wgpu: &WgpuArgs) -> Result<AnyDevi
             if let Some(lanes) = wgpu.tail_lanes {
                 d.set_tail_lanes(lanes);
             }
+            if let Some(bounces) = wgpu.bounce_chunk {
+                d.set_bounce_chunk(bounces);
+            }
             AnyDevice::Wgpu(d)
         }
     })
