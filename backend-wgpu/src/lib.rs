@@ -74,6 +74,11 @@ pub const LARGE_GPU_MAX_PATHS: u32 = 1 << 22;
 /// so that the tail kernel's lanes all run at once.
 pub const DEFAULT_TAIL_LANES: u32 = 1 << 16;
 
+/// Default of [`WgpuDevice::set_bounce_chunk`]: two bounces a submission, so that the last few
+/// paths reach the tail kernel after four bounces rather than eight (BENCHMARKS.md §6, session
+/// 23: pt, the gathers and the hybrid passes all gain from it on an H100).
+pub const DEFAULT_BOUNCE_CHUNK: u32 = 2;
+
 /// Workgroup width of the per-lane kernels (`WG` in `bindings.wgsl`).
 const WG: u32 = 64;
 /// Workgroup width of the compaction kernels (`SCAN_WG`).
@@ -232,7 +237,7 @@ impl WgpuDevice {
             pass_open: false,
             rays: 0,
             invalid: 0,
-            bounce_chunk: 4,
+            bounce_chunk: DEFAULT_BOUNCE_CHUNK,
             fused_tail: true,
             tail_lanes: DEFAULT_TAIL_LANES,
             quad_tail: true,
@@ -311,7 +316,7 @@ impl WgpuDevice {
     }
 
     /// Bounces [`Device::run_bounces`] records per submission with indirect dispatch (default
-    /// 4); 0 selects the stage-by-stage loop that reads the lane count back before every
+    /// [`DEFAULT_BOUNCE_CHUNK`]); 0 selects the stage-by-stage loop that reads the lane count back before every
     /// bounce ([`candela_core::device::step_bounces`], kept for comparison). Between
     /// submissions it checks, without stalling the GPU, whether the paths have all ended.
     pub fn set_bounce_chunk(&mut self, bounces: u32) {

@@ -171,7 +171,7 @@ pub struct WgpuArgs {
     pub tail_lanes: Option<u32>,
     /// wgpu backend: bounces recorded per submission before the loop checks, without stalling,
     /// whether its paths have ended or few enough are left for the tail kernel (0 = the
-    /// stage-by-stage loop that reads the lane count back every bounce) [default: 4].
+    /// stage-by-stage loop that reads the lane count back every bounce) [default: 2].
     #[arg(long = "bounce-chunk")]
     pub bounce_chunk: Option<u32>,
 }

@@ -436,7 +436,7 @@ fn hybrid_fused_and_tail_kernels_match_the_separate_stages() {
     assert!(ws.cache_hits > 0 && ws.cache_misses > 0, "{ws:?}");
     gpu.set_fused_tail(true);
     for tail in [0, 1000, u32::MAX, candela_wgpu::DEFAULT_TAIL_LANES] {
-        for (chunk, quad) in [(1, false), (1, true), (4, false), (4, true)] {
+        for (chunk, quad) in [(1, false), (1, true), (2, true), (4, false), (4, true)] {
             gpu.set_tail_lanes(tail);
             gpu.set_bounce_chunk(chunk);
             gpu.set_quad_tail(quad);
@@ -454,7 +454,7 @@ fn hybrid_fused_and_tail_kernels_match_the_separate_stages() {
         }
     }
     gpu.set_tail_lanes(candela_wgpu::DEFAULT_TAIL_LANES);
-    gpu.set_bounce_chunk(4);
+    gpu.set_bounce_chunk(candela_wgpu::DEFAULT_BOUNCE_CHUNK);
     gpu.set_quad_tail(true);
 }
 

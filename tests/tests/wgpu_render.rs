@@ -140,7 +140,7 @@ fn indirect_bounce_loop_matches_stepwise_loop_bit_for_bit() {
     ] {
         gpu.set_fused_tail(fused);
         gpu.set_tail_lanes(tail);
-        for chunk in [1, 3, 4] {
+        for chunk in [1, 2, 3, 4] {
             gpu.set_bounce_chunk(chunk);
             gpu.set_host_trace(true);
             let (img, stats) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();

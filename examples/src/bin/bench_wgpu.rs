@@ -174,7 +174,7 @@ fn throughput(
             for (vi, variant) in VARIANTS.iter().enumerate() {
                 match *variant {
                     "step" => dev.set_bounce_chunk(0),
-                    _ => dev.set_bounce_chunk(4),
+                    _ => dev.set_bounce_chunk(candela_wgpu::DEFAULT_BOUNCE_CHUNK),
                 }
                 dev.set_fused_tail(*variant != "separate");
                 dev.enable_runtime_checks();
@@ -225,7 +225,7 @@ fn throughput(
     dev.enable_runtime_checks();
     dev.disable_loop_bounding();
     dev.set_fused_tail(true);
-    dev.set_bounce_chunk(4);
+    dev.set_bounce_chunk(candela_wgpu::DEFAULT_BOUNCE_CHUNK);
     table.push(line);
     // Where the GPU time goes (timestamps around every compute pass).
     if dev.set_profiling(true).is_ok() {
