@@ -122,19 +122,16 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
     // allocations are a per-process cost, which would otherwise land on the first ladder step
     // alone, and a GPU idles at a low clock until it has been busy for a while (an H200 at
     // 345 MHz before, 1155 MHz after half a second of renders: BENCHMARKS §6, session 17).
+    // One host for every render: its worker threads start here, outside the timed renders.
+    let mut host = BenchHost::new(a.threads);
     if let Some(&(kind, _)) = ladder.first() {
         let mut warm = settings(kind, 1.0, 1);
         (warm.min_spp, warm.max_spp, warm.error) = (1, 1, 0.0);
         let t = std::time::Instant::now();
         let mut renders = 0;
         while renders == 0 || t.elapsed().as_secs_f64() < WARM_UP_S {
-            driver::render(
-                &mut device,
-                &setup.scene,
-                &warm,
-                &mut BenchHost::new(a.threads),
-            )
-            .map_err(|e| e.to_string())?;
+            driver::render(&mut device, &setup.scene, &warm, &mut host)
+                .map_err(|e| e.to_string())?;
             renders += 1;
         }
         eprintln!(
@@ -147,13 +144,8 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
         for seed in 0..a.seeds {
             let s = settings(kind, value, seed + 1);
             let t = std::time::Instant::now();
-            let (img, stats) = driver::render(
-                &mut device,
-                &setup.scene,
-                &s,
-                &mut BenchHost::new(a.threads),
-            )
-            .map_err(|e| e.to_string())?;
+            let (img, stats) = driver::render(&mut device, &setup.scene, &s, &mut host)
+                .map_err(|e| e.to_string())?;
             let time_s = t.elapsed().as_secs_f64();
             let err = metrics::compare(&img.pixels, &reference);
             // Hybrid mode: the cache's frozen share of the estimate, and the balanced
