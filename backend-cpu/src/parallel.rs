@@ -130,11 +130,11 @@ impl candela_core::parallel::Join for ThreadJoin {
             // Already on one of the pool's workers (a nested fork): push `b` for a thief, run
             // `a` here.
             Some(pool) if pool.current_thread_index().is_some() => {
-                rayon::join(|| a(), || b());
+                rayon::join(&mut *a, &mut *b);
             }
             // From outside: hand both to the pool and wait.
             Some(pool) => {
-                pool.join(|| a(), || b());
+                pool.join(&mut *a, &mut *b);
             }
             None => {
                 a();
