@@ -172,10 +172,8 @@ pub struct EdgeMap {
     pub height: u32,
     /// `EDGE_*` bits per pixel, row-major.
     pub flags: Vec<u8>,
-    /// Summed-area table of `flags != 0`, `(W+1)·(H+1)`.
-    sat_edge: Vec<u32>,
-    /// Summed-area table of valid pixels, `(W+1)·(H+1)`.
-    sat_valid: Vec<u32>,
+    /// Summed-area tables, `(W+1)·(H+1)`: of `flags != 0` (`[0]`) and of valid pixels (`[1]`).
+    sat: Vec<[u32; 2]>,
 }
 
 impl EdgeMap {
@@ -225,8 +223,7 @@ impl EdgeMap {
                 }
             }
         };
-        let classify = |i: usize| -> u8 {
-            let (x, y) = (i % w, i / w);
+        let classify = |i: usize, x: usize, y: usize| -> u8 {
             let a = &gbuf[i];
             let mut f = if a.valid() { EDGE_NONE } else { EDGE_INVALID };
             if a.valid() {
@@ -245,48 +242,42 @@ impl EdgeMap {
             }
             f
         };
-        // Bands of 16 rows per piece.
+        // Bands of at least 16 rows per piece; the pixel's (x, y) stepped along, not divided out.
         for_each_piece_mut(join, &mut flags, (16 * w).max(1), &|off, band| {
+            let (mut x, mut y) = (off % w, off / w);
             for (k, f) in band.iter_mut().enumerate() {
-                *f = classify(off + k);
-            }
-        });
-        let sat = |pred: &dyn Fn(usize) -> bool| -> Vec<u32> {
-            let mut s = vec![0u32; (w + 1) * (h + 1)];
-            for y in 0..h {
-                let mut row = 0u32;
-                for x in 0..w {
-                    row += pred(y * w + x) as u32;
-                    s[(y + 1) * (w + 1) + x + 1] = s[y * (w + 1) + x + 1] + row;
+                *f = classify(off + k, x, y);
+                x += 1;
+                if x == w {
+                    (x, y) = (0, y + 1);
                 }
             }
-            s
-        };
-        let sat_edge = sat(&|i| flags[i] != EDGE_NONE);
-        let sat_valid = sat(&|i| gbuf[i].valid());
+        });
+        let sat = summed_area_tables(w, h, join, |i| {
+            [(flags[i] != EDGE_NONE) as u32, gbuf[i].valid() as u32]
+        });
         EdgeMap {
             width,
             height,
             flags,
-            sat_edge,
-            sat_valid,
+            sat,
         }
     }
 
-    fn rect_sum(&self, s: &[u32], x0: u32, y0: u32, x1: u32, y1: u32) -> u32 {
-        let w1 = self.width as usize + 1;
+    fn rect_sum(&self, c: usize, x0: u32, y0: u32, x1: u32, y1: u32) -> u32 {
+        let (s, w1) = (&self.sat, self.width as usize + 1);
         let (x0, y0, x1, y1) = (x0 as usize, y0 as usize, x1 as usize, y1 as usize);
-        s[y1 * w1 + x1] + s[y0 * w1 + x0] - s[y0 * w1 + x1] - s[y1 * w1 + x0]
+        s[y1 * w1 + x1][c] + s[y0 * w1 + x0][c] - s[y0 * w1 + x1][c] - s[y1 * w1 + x0][c]
     }
 
     /// Flagged pixels in the half-open rectangle `[x0, x1) × [y0, y1)`.
     pub fn edges_in(&self, x0: u32, y0: u32, x1: u32, y1: u32) -> u32 {
-        self.rect_sum(&self.sat_edge, x0, y0, x1, y1)
+        self.rect_sum(0, x0, y0, x1, y1)
     }
 
     /// Valid pixels in the half-open rectangle `[x0, x1) × [y0, y1)`.
     pub fn valid_in(&self, x0: u32, y0: u32, x1: u32, y1: u32) -> u32 {
-        self.rect_sum(&self.sat_valid, x0, y0, x1, y1)
+        self.rect_sum(1, x0, y0, x1, y1)
     }
 
     /// The flags of pixel `(x, y)`.
@@ -294,6 +285,67 @@ impl EdgeMap {
     pub fn at(&self, x: u32, y: u32) -> u8 {
         self.flags[(y * self.width + x) as usize]
     }
+}
+
+/// Two summed-area tables of a `w × h` image at once, `(w+1)·(h+1)` entries with row 0 and
+/// column 0 zero: entry `(y, x)` sums `count(i)` over pixels `i` above and left of it. Built in
+/// bands of rows on `join`'s threads: each band's table from zero, then (serially, one row a
+/// band) the sum of the bands above it, added to each of its rows. Integer sums, so the tables
+/// are the same whatever the threads.
+fn summed_area_tables(
+    w: usize,
+    h: usize,
+    join: &dyn Join,
+    count: impl Fn(usize) -> [u32; 2] + Sync,
+) -> Vec<[u32; 2]> {
+    let w1 = w + 1;
+    let mut sat = vec![[0u32; 2]; w1 * (h + 1)];
+    if w == 0 || h == 0 {
+        return sat;
+    }
+    let band_rows = h.div_ceil(4 * join.threads().max(1)).max(8);
+    let mut bands: Vec<&mut [[u32; 2]]> = sat[w1..].chunks_mut(band_rows * w1).collect();
+    // Each band's own table (as if the rows above it were empty).
+    for_each_piece_mut(join, &mut bands, 1, &|first, part| {
+        for (k, band) in part.iter_mut().enumerate() {
+            let y0 = (first + k) * band_rows;
+            for r in 0..band.len() / w1 {
+                let mut run = [0u32; 2];
+                for x in 0..w {
+                    let c = count((y0 + r) * w + x);
+                    run = [run[0] + c[0], run[1] + c[1]];
+                    let above = if r > 0 {
+                        band[(r - 1) * w1 + x + 1]
+                    } else {
+                        [0; 2]
+                    };
+                    band[r * w1 + x + 1] = [above[0] + run[0], above[1] + run[1]];
+                }
+            }
+        }
+    });
+    // What the rows above each band add to every row of it: the running sum of the bands'
+    // last rows.
+    let mut carries: Vec<Vec<[u32; 2]>> = Vec::with_capacity(bands.len());
+    let mut carry = vec![[0u32; 2]; w1];
+    for band in &bands {
+        carries.push(carry.clone());
+        let last = &band[band.len() - w1..];
+        for (c, l) in carry.iter_mut().zip(last) {
+            *c = [c[0] + l[0], c[1] + l[1]];
+        }
+    }
+    for_each_piece_mut(join, &mut bands, 1, &|first, part| {
+        for (k, band) in part.iter_mut().enumerate() {
+            let carry = &carries[first + k];
+            for row in band.chunks_mut(w1) {
+                for (v, c) in row.iter_mut().zip(carry) {
+                    *v = [v[0] + c[0], v[1] + c[1]];
+                }
+            }
+        }
+    });
+    sat
 }
 
 /// A pinhole camera for [`raycast_gbuffer`].
@@ -489,6 +541,60 @@ mod tests {
         assert_eq!(g.sample_point(2, 0), (7.5, 1.5));
         // Column 3 holds pixel 9 alone, row 1 pixel row 3 alone.
         assert_eq!(g.sample_point(3, 1), (9.5, 3.5));
+    }
+
+    /// A join that claims many threads (so the tables are cut into many bands) and runs its
+    /// closures in reverse order.
+    struct ManyBands;
+
+    impl Join for ManyBands {
+        fn join(&self, a: &mut (dyn FnMut() + Send), b: &mut (dyn FnMut() + Send)) {
+            b();
+            a();
+        }
+        fn threads(&self) -> usize {
+            64
+        }
+    }
+
+    #[test]
+    fn summed_area_tables_match_direct_sums_in_any_banding() {
+        for (w, h) in [
+            (1usize, 1usize),
+            (7, 3),
+            (5, 8),
+            (13, 9),
+            (33, 100),
+            (64, 513),
+        ] {
+            let count = |i: usize| {
+                let v = (i as u32).wrapping_mul(2654435761) >> 7;
+                [v & 1, (v >> 3) % 3]
+            };
+            let naive = {
+                let mut t = vec![[0u32; 2]; (w + 1) * (h + 1)];
+                for y in 0..h {
+                    for x in 0..w {
+                        let c = count(y * w + x);
+                        for k in 0..2 {
+                            t[(y + 1) * (w + 1) + x + 1][k] =
+                                c[k] + t[y * (w + 1) + x + 1][k] + t[(y + 1) * (w + 1) + x][k]
+                                    - t[y * (w + 1) + x][k];
+                        }
+                    }
+                }
+                t
+            };
+            assert!(
+                summed_area_tables(w, h, &Serial, count) == naive,
+                "{w}x{h} serial"
+            );
+            assert!(
+                summed_area_tables(w, h, &ManyBands, count) == naive,
+                "{w}x{h} banded"
+            );
+        }
+        assert_eq!(summed_area_tables(0, 4, &ManyBands, |_| [1, 1]).len(), 5);
     }
 
     #[test]
