@@ -100,6 +100,23 @@ pub fn concat_jobs<T: Send>(
     parts.into_iter().flatten().collect()
 }
 
+/// A [`Join`] for tests: it claims `.0` threads (so the helpers cut that many pieces) and runs
+/// its closures one after the other, the second first, so that a result that depended on the
+/// pieces or their order would show.
+#[cfg(test)]
+pub(crate) struct ReversedJoin(pub usize);
+
+#[cfg(test)]
+impl Join for ReversedJoin {
+    fn join(&self, a: &mut (dyn FnMut() + Send), b: &mut (dyn FnMut() + Send)) {
+        b();
+        a();
+    }
+    fn threads(&self) -> usize {
+        self.0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -537,29 +537,15 @@ fn leaf_list_protocol() {
     assert_eq!(core::mem::size_of::<TraceState>(), 32);
 }
 
+use crate::parallel::ReversedJoin;
 use bytemuck::Zeroable;
-
-/// A `Join` that runs both closures in order (core has no threads): the spliced tree must equal
-/// the serial build node for node.
-struct SerialJoin;
-
-impl Join for SerialJoin {
-    fn join(&self, a: &mut (dyn FnMut() + Send), b: &mut (dyn FnMut() + Send)) {
-        // Reverse order, to show the subtrees do not depend on each other.
-        b();
-        a();
-    }
-    fn threads(&self) -> usize {
-        8
-    }
-}
 
 #[test]
 fn parallel_build_equals_serial_build() {
     let mut rng = Rng(21);
     let tris = random_soup(&mut rng, 40_000, 0.03);
     let a = KdTree::build(&tris, &KdParams::default());
-    let b = KdTree::build_with(&tris, &KdParams::default(), &SerialJoin);
+    let b = KdTree::build_with(&tris, &KdParams::default(), &ReversedJoin(8));
     assert_eq!(a.nodes, b.nodes);
     assert_eq!(a.leaf_tris, b.leaf_tris);
     assert_eq!(a.bounds, b.bounds);

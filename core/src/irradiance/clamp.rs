@@ -195,19 +195,7 @@ impl CellGrid {
 mod tests {
     use super::super::test_util::random_set;
     use super::*;
-
-    /// Claims 4 threads and runs the second closure first: pieces must not matter.
-    struct Backwards;
-
-    impl Join for Backwards {
-        fn join(&self, a: &mut (dyn FnMut() + Send), b: &mut (dyn FnMut() + Send)) {
-            b();
-            a();
-        }
-        fn threads(&self) -> usize {
-            4
-        }
-    }
+    use crate::parallel::ReversedJoin;
 
     /// The definition, pair by pair: `min(R_i, min_{j≠i} R_j + d_ij)`.
     fn brute_force(recs: &[CacheRecord]) -> Vec<f32> {
@@ -246,7 +234,7 @@ mod tests {
                 }
             }
             let want = brute_force(&recs);
-            for join in [&Serial as &dyn Join, &Backwards] {
+            for join in [&Serial as &dyn Join, &ReversedJoin(4)] {
                 let mut got = recs.clone();
                 clamp_neighbours_with(&mut got, join);
                 for (i, (g, w)) in got.iter().zip(&want).enumerate() {

@@ -501,6 +501,7 @@ pub fn raycast_gbuffer(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::parallel::ReversedJoin;
 
     #[test]
     fn gbuffer_grid_scales_sizes_and_block_centres() {
@@ -543,20 +544,6 @@ mod tests {
         assert_eq!(g.sample_point(3, 1), (9.5, 3.5));
     }
 
-    /// A join that claims many threads (so the tables are cut into many bands) and runs its
-    /// closures in reverse order.
-    struct ManyBands;
-
-    impl Join for ManyBands {
-        fn join(&self, a: &mut (dyn FnMut() + Send), b: &mut (dyn FnMut() + Send)) {
-            b();
-            a();
-        }
-        fn threads(&self) -> usize {
-            64
-        }
-    }
-
     #[test]
     fn summed_area_tables_match_direct_sums_in_any_banding() {
         for (w, h) in [
@@ -590,11 +577,14 @@ mod tests {
                 "{w}x{h} serial"
             );
             assert!(
-                summed_area_tables(w, h, &ManyBands, count) == naive,
+                summed_area_tables(w, h, &ReversedJoin(64), count) == naive,
                 "{w}x{h} banded"
             );
         }
-        assert_eq!(summed_area_tables(0, 4, &ManyBands, |_| [1, 1]).len(), 5);
+        assert_eq!(
+            summed_area_tables(0, 4, &ReversedJoin(64), |_| [1, 1]).len(),
+            5
+        );
     }
 
     #[test]
