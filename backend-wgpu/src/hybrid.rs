@@ -422,13 +422,10 @@ impl WgpuDevice {
         if !hybrid_frame || self.hybrid.cache.is_none() {
             return Ok(Kernel::Shade);
         }
-        // (With the bounce loop's tail kernel of the hybrid shade stage, and its fused bounce
-        // where compiled.)
-        self.ensure_hybrid(&[
-            Kernel::ShadeHybrid,
-            Kernel::BounceFinishHybrid,
-            Kernel::BounceFinishHybridQuad,
-        ])?;
+        // (With the bounce loop's tail kernel of the hybrid shade stage, the one
+        // `set_quad_tail` selects, and its fused bounce where compiled.)
+        let tail = self.hybrid_tail_kernel();
+        self.ensure_hybrid(&[Kernel::ShadeHybrid, tail])?;
         if self
             .programs
             .as_ref()

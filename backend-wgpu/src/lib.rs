@@ -316,9 +316,10 @@ impl WgpuDevice {
     }
 
     /// Bounces [`Device::run_bounces`] records per submission with indirect dispatch (default
-    /// [`DEFAULT_BOUNCE_CHUNK`]); 0 selects the stage-by-stage loop that reads the lane count back before every
-    /// bounce ([`candela_core::device::step_bounces`], kept for comparison). Between
-    /// submissions it checks, without stalling the GPU, whether the paths have all ended.
+    /// [`DEFAULT_BOUNCE_CHUNK`]); 0 selects the stage-by-stage loop that reads the lane count
+    /// back before every bounce ([`candela_core::device::step_bounces`], kept for comparison).
+    /// Between submissions it checks, without stalling the GPU, whether the paths have all
+    /// ended.
     pub fn set_bounce_chunk(&mut self, bounces: u32) {
         self.bounce_chunk = bounces;
     }
@@ -349,6 +350,15 @@ impl WgpuDevice {
     /// instead of four; the image is the same bit for bit.
     pub fn set_quad_tail(&mut self, on: bool) {
         self.quad_tail = on;
+    }
+
+    /// The hybrid passes' tail kernel [`WgpuDevice::set_quad_tail`] selects.
+    fn hybrid_tail_kernel(&self) -> Kernel {
+        if self.quad_tail {
+            Kernel::BounceFinishHybridQuad
+        } else {
+            Kernel::BounceFinishHybrid
+        }
     }
 
     /// Whether [`Device::run_bounces`] runs the fused `bounce_tail` kernel in pt mode (on, and
@@ -1015,8 +1025,7 @@ impl WgpuDevice {
         // shade stage (whose kernel `shade_kernel` has made sure of).
         let finish = match shade {
             Kernel::Shade if fused.is_some() => Some(Kernel::BounceFinish),
-            Kernel::ShadeHybrid if self.quad_tail => Some(Kernel::BounceFinishHybridQuad),
-            Kernel::ShadeHybrid => Some(Kernel::BounceFinishHybrid),
+            Kernel::ShadeHybrid => Some(self.hybrid_tail_kernel()),
             _ => None,
         }
         .filter(|&k| self.programs.as_ref().is_some_and(|p| p.has(k)));

@@ -118,12 +118,12 @@ pub fn run(a: BenchArgs) -> Result<(), String> {
         }
         s
     };
+    // One host for every render: its worker threads start here, outside the timed renders.
+    let mut host = BenchHost::new(a.threads);
     // Untimed 1-spp renders first, for at least WARM_UP_S: pipeline creation and first-use
     // allocations are a per-process cost, which would otherwise land on the first ladder step
     // alone, and a GPU idles at a low clock until it has been busy for a while (an H200 at
     // 345 MHz before, 1155 MHz after half a second of renders: BENCHMARKS §6, session 17).
-    // One host for every render: its worker threads start here, outside the timed renders.
-    let mut host = BenchHost::new(a.threads);
     if let Some(&(kind, _)) = ladder.first() {
         let mut warm = settings(kind, 1.0, 1);
         (warm.min_spp, warm.max_spp, warm.error) = (1, 1, 0.0);
