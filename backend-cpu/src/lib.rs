@@ -25,11 +25,14 @@ mod wavefront;
 use std::sync::Arc;
 
 use candela_core::convergence::{FilmPixel, TileRecord};
-use candela_core::device::{Device, DeviceCounters, DeviceInfo, TraversalMode};
+use candela_core::device::{
+    min_hits_of_distances, Device, DeviceCounters, DeviceInfo, TraversalMode,
+};
 use candela_core::geometry::{Hit, Ray};
 use candela_core::integrator::FrameParams;
 use candela_core::irradiance::{
-    CachePoint, GBufferGrid, GBufferTexel, GatherSample, IrradianceCache, Stratification,
+    CachePoint, GBufferGrid, GBufferTexel, GatherSample, IrradianceCache, RecordParams,
+    Stratification,
 };
 use candela_core::scene::{CameraFrame, PreparedScene};
 
@@ -314,6 +317,24 @@ impl Device for CpuDevice {
             return Err(CpuError::SizeMismatch("gather output"));
         }
         self.counters.rays += stages::gather(self.threads, &scene, &frame, points, strat, out);
+        Ok(())
+    }
+
+    fn gather_min_hits(
+        &mut self,
+        points: &[CachePoint],
+        strat: &Stratification,
+        rp: &RecordParams,
+        out: &mut [f32],
+    ) -> Result<(), CpuError> {
+        let (scene, frame) = self.ready("gather_min_hits")?;
+        if out.len() != points.len() {
+            return Err(CpuError::SizeMismatch("gather_min_hits output"));
+        }
+        let mut dist = vec![0.0f32; points.len() * strat.rays() as usize];
+        self.counters.rays +=
+            stages::gather_first_hits(self.threads, &scene, &frame, points, strat, &mut dist);
+        min_hits_of_distances(strat, rp, &dist, out);
         Ok(())
     }
 

@@ -333,6 +333,48 @@ pub fn gbuffer(
     });
 }
 
+/// Hybrid mode, first-hit probe: the first-hit distance of every (point, ray) gather ray, the
+/// rays [`gather`] starts with (same generation, same traversal), `+∞` for a miss, in `out`
+/// (point-major). Returns the rays traced.
+pub fn gather_first_hits(
+    threads: usize,
+    scene: &PreparedScene,
+    frame: &FrameParams,
+    points: &[CachePoint],
+    strat: &Stratification,
+    out: &mut [f32],
+) -> u64 {
+    const BATCH: usize = 1 << 18;
+    let per_point = strat.rays() as usize;
+    let mut wave = Wavefront::default();
+    for (b, batch) in out.chunks_mut(BATCH).enumerate() {
+        let base = b * BATCH;
+        wave.lanes.clear();
+        wave.lanes.extend((0..batch.len()).map(|i| {
+            let g = base + i;
+            let (pi, ri) = (g / per_point, g % per_point);
+            let (path, ray) = integrator::generate_gather(
+                frame.seed,
+                &points[pi],
+                pi as u32,
+                strat,
+                ri as u32,
+                i as u32,
+            );
+            Lane::new(path, ray)
+        }));
+        traverse_intersect(threads, scene, &mut wave);
+        for l in &wave.lanes {
+            batch[l.path.id as usize] = if l.hit.is_hit() {
+                l.hit.t
+            } else {
+                f32::INFINITY
+            };
+        }
+    }
+    out.len() as u64
+}
+
 /// Hybrid mode: gather paths for every (point, ray), traced with the pt stages in batches of
 /// at most `BATCH` paths. Returns the rays traced.
 pub fn gather(

@@ -655,6 +655,80 @@ impl WgpuDevice {
         Ok(())
     }
 
+    /// `Device::gather_min_hits`: the gather's first traversal alone, in the batches
+    /// `gather_batches` would trace (`gather_generate`, the merged traversal and
+    /// `gather_first_hit`, so the same rays and distances), each batch folded into every
+    /// point's smallest elevated first-round distance (`gather_min_hit`, in `gather_result`);
+    /// one read-back of a float a point at the end. A merged gather begun before keeps its
+    /// sums (its points are uploaded again by `gather_end`).
+    pub(crate) fn gather_min_hits_impl(
+        &mut self,
+        points: &[CachePoint],
+        strat: &Stratification,
+        rp: &RecordParams,
+        out: &mut [f32],
+    ) -> Result<(), WgpuError> {
+        if out.len() != points.len() {
+            return Err(WgpuError::SizeMismatch("gather_min_hits output"));
+        }
+        if points.is_empty() {
+            return Ok(());
+        }
+        let per = strat.rays() as usize;
+        let total = points.len() * per;
+        let capacity = self.frame_ref("gather_min_hits")?.capacity as usize;
+        let batch = capacity.max(1);
+        self.ensure_points(points.len() as u64)?;
+        self.ensure_buffer(Buf::Result, points.len() as u64)?;
+        self.ensure_samples(batch as u64)?;
+        self.write_hybrid_params(&HybridParams::default())?;
+        self.ensure_hybrid(&[
+            Kernel::GatherGenerate,
+            Kernel::GatherFirstHit,
+            Kernel::GatherMinHit,
+        ])?;
+        let pts = Self::sized(&self.hybrid.points, "gather points")?;
+        self.gpu
+            .queue
+            .write_buffer(pts, 0, bytemuck::cast_slice(points));
+        for base in (0..total).step_by(batch) {
+            self.account_pass()?;
+            let n = (total - base).min(batch) as u32;
+            let mut p = gather_params(strat, base as u32, n, 0, NO_OWNERS);
+            p.sin_elevation = RecordBasis::sin_elevation(rp);
+            self.write_hybrid_params(&p)?;
+            let mut words = [0u32; ctrl::WORDS];
+            words[ctrl::ALIVE] = n;
+            let f = self.frame_ref("gather_min_hits")?;
+            self.gpu
+                .queue
+                .write_buffer(&f.ctrl, 0, bytemuck::cast_slice(&words));
+            self.alive = n;
+            self.pass_open = true;
+            self.split_fresh = true;
+            // The points this batch's rays belong to.
+            let first = base / per;
+            let last = (base + n as usize - 1) / per;
+            let mut ops = vec![Op::Run(Kernel::GatherGenerate, n)];
+            ops.extend(self.merged_ops(n));
+            ops.extend([
+                Op::Run(Kernel::GatherFirstHit, n),
+                Op::Run(Kernel::GatherMinHit, (last - first + 1) as u32),
+            ]);
+            self.submit("gather probe", &ops)?;
+            self.rays += n as u64;
+        }
+        self.alive = 0;
+        self.split_fresh = true;
+        let mut v = vec![[0.0f32; 4]; points.len()];
+        let buf = Self::sized(&self.hybrid.result, "gather results")?.clone();
+        self.read_with_counters(&buf, 0, bytemuck::cast_slice_mut(&mut v))?;
+        for (o, r) in out.iter_mut().zip(&v) {
+            *o = r[0];
+        }
+        Ok(())
+    }
+
     /// `Device::gather_begin`: round 0 of `points`, merged into the batch's sums on the GPU
     /// (`gather_merge`); the points stay in `gather_points[..n]` for the records, and the first
     /// round's statistics (`gather_round_stats`), when `first` asks for them, are the only

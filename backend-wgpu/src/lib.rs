@@ -1399,6 +1399,22 @@ impl Device for WgpuDevice {
         self.gather_rounds_impl(points, owners, strat, host)
     }
 
+    /// A GPU gather's time is mostly its latency chain (the last paths' bounces), so one
+    /// gather of the placement's and the first coverage pass's points beats two.
+    fn prefers_one_gather(&self) -> bool {
+        true
+    }
+
+    fn gather_min_hits(
+        &mut self,
+        points: &[CachePoint],
+        strat: &Stratification,
+        rp: &RecordParams,
+        out: &mut [f32],
+    ) -> Result<(), WgpuError> {
+        self.gather_min_hits_impl(points, strat, rp, out)
+    }
+
     fn gather_end(
         &mut self,
         rp: &RecordParams,

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use candela_core::driver::{CacheSettings, RefineSchedule, RenderMode};
+use candela_core::driver::{CacheSettings, CoverageProbe, RefineSchedule, RenderMode};
 use candela_core::irradiance::{LookupKind, PlacementParams, RefineParams};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
@@ -83,6 +83,12 @@ pub struct CacheArgs {
     /// cache leaves pixels uncovered; a lookup that still misses falls back to path tracing).
     #[arg(long = "coverage-passes", default_value = "1", value_parser = clap::value_parser!(u32).range(0..=2), allow_negative_numbers = true)]
     pub coverage_passes: u32,
+    /// Hybrid mode: predict the first coverage pass from a first-hit probe of the placement's
+    /// gather rays and gather its records with the placement's, in one gather (`on`), or test
+    /// the gathered records and gather the pass's records after them (`off`); `auto` probes
+    /// where gathers are latency-bound (wgpu) and not on the CPU backend.
+    #[arg(long = "coverage-probe", value_enum, default_value = "auto")]
+    pub coverage_probe: ProbeChoice,
     /// Hybrid mode: a coverage pass adds at most one record per N×N block of G-buffer texels
     /// that the cache leaves uncovered, 1–16 (smaller: more records in each pass, so fewer
     /// are left for the next).
@@ -103,6 +109,17 @@ pub struct CacheArgs {
     /// the grid only) [default: octree on the CPU backend, grid on wgpu].
     #[arg(long = "lookup", value_enum)]
     pub lookup: Option<Lookup>,
+}
+
+/// Whether the cache phase predicts its first coverage pass (`--coverage-probe`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ProbeChoice {
+    /// Where the device's gathers are latency-bound (wgpu).
+    Auto,
+    /// Always.
+    On,
+    /// Never.
+    Off,
 }
 
 /// When the cache's extra gather rounds are decided (`--gather-refine`).
@@ -150,6 +167,11 @@ impl CacheArgs {
                 max_rounds: self.gather_rounds,
             },
             coverage_passes: self.coverage_passes,
+            coverage_probe: match self.coverage_probe {
+                ProbeChoice::Auto => CoverageProbe::Auto,
+                ProbeChoice::On => CoverageProbe::On,
+                ProbeChoice::Off => CoverageProbe::Off,
+            },
             gbuffer_scale: self.cache_scale,
             lookup,
             refine_schedule: match self.gather_refine {

@@ -141,6 +141,21 @@ impl Device for AnyDevice {
     ) -> Result<(), String> {
         both!(self, d => d.gather_begin(points, strat, host, first))
     }
+    fn prefers_one_gather(&self) -> bool {
+        match self {
+            AnyDevice::Cpu(d) => d.prefers_one_gather(),
+            AnyDevice::Wgpu(d) => d.prefers_one_gather(),
+        }
+    }
+    fn gather_min_hits(
+        &mut self,
+        points: &[CachePoint],
+        strat: &Stratification,
+        rp: &RecordParams,
+        out: &mut [f32],
+    ) -> Result<(), String> {
+        both!(self, d => d.gather_min_hits(points, strat, rp, out))
+    }
     fn gather_rounds(
         &mut self,
         points: &[CachePoint],

@@ -110,8 +110,13 @@ pub fn cache_line(r: &CacheReport, cache_s: f64) -> String {
             100.0 * last
         )
     });
+    let shrunk = if r.probe_shrunk > 0 {
+        format!(", {} radii below the probe's", r.probe_shrunk)
+    } else {
+        String::new()
+    };
     format!(
-        "cache: {} points ({} from coverage passes, {} gathered again), {:.1} rays per point{error}, {:.3} s: gbuffer {:.3} s, placement {:.3} s, gather {:.3} s, records {:.3} s, coverage {:.3} s, upload {:.3} s",
+        "cache: {} points ({} from coverage passes{shrunk}, {} gathered again), {:.1} rays per point{error}, {:.3} s: gbuffer {:.3} s, placement {:.3} s, gather {:.3} s, records {:.3} s, coverage {:.3} s, upload {:.3} s",
         r.points,
         r.coverage_points,
         r.refined_points,

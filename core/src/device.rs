@@ -26,8 +26,8 @@ use crate::convergence::{FilmPixel, TileEstimateSums, TileRecord};
 use crate::geometry::{Hit, Ray};
 use crate::integrator::FrameParams;
 use crate::irradiance::{
-    CachePoint, CacheRecord, FirstRound, GBufferTexel, GatherRounds, GatherSample, IrradianceCache,
-    RecordParams, Stratification,
+    first_round_distance, CachePoint, CacheRecord, FirstRound, GBufferTexel, GatherRounds,
+    GatherSample, IrradianceCache, RecordBasis, RecordParams, Stratification,
 };
 use crate::scene::{CameraFrame, PreparedScene};
 
@@ -126,6 +126,43 @@ pub fn host_gather_rounds<D: Device + ?Sized>(
     Ok(())
 }
 
+/// [`Device::gather_min_hits`]'s default: the whole first round through [`Device::gather`],
+/// of which only the first-hit distances are kept.
+pub fn host_gather_min_hits<D: Device + ?Sized>(
+    device: &mut D,
+    points: &[CachePoint],
+    strat: &Stratification,
+    rp: &RecordParams,
+    out: &mut [f32],
+) -> Result<(), D::Error> {
+    let per = strat.rays() as usize;
+    let mut samples = alloc::vec![GatherSample::default(); points.len() * per];
+    device.gather(points, strat, &mut samples)?;
+    let dist: alloc::vec::Vec<f32> = samples.iter().map(|s| s.r()).collect();
+    min_hits_of_distances(strat, rp, &dist, out);
+    Ok(())
+}
+
+/// Each point's [`RecordBasis::min_elevated_distance`] from the raw first-hit distances of its
+/// rays (`dist`, point-major, `+∞` for a miss), into `out`. What a device that traces only the
+/// first hits ([`Device::gather_min_hits`]) hands back.
+pub fn min_hits_of_distances(
+    strat: &Stratification,
+    rp: &RecordParams,
+    dist: &[f32],
+    out: &mut [f32],
+) {
+    let per = strat.rays() as usize;
+    let basis = RecordBasis::new(strat, rp);
+    let mut row = alloc::vec![0.0f32; per];
+    for (o, d) in out.iter_mut().zip(dist.chunks_exact(per)) {
+        for (r, &x) in row.iter_mut().zip(d) {
+            *r = first_round_distance(x);
+        }
+        *o = basis.min_elevated_distance(&row);
+    }
+}
+
 /// A rendering device: the seven stages plus uploads and read-backs.
 pub trait Device {
     /// The device's error (out of memory, device lost, limits exceeded).
@@ -216,6 +253,30 @@ pub trait Device {
     ) -> Result<(), Self::Error> {
         host_gather_begin(self, points, strat, host, first)
     }
+    /// Hybrid mode, first-hit probe of a gather: for each of `points`, the smallest first-hit
+    /// distance among its round-0 gather rays (those [`Device::gather`] traces for the same
+    /// points, in the same call order) whose ring counts for the radius
+    /// ([`RecordBasis::min_elevated_distance`], after [`first_round_distance`]), `+∞` where
+    /// none hits. The cache phase predicts the first records' radii from it, and so their
+    /// coverage, before it gathers ([`crate::irradiance::probe_radius`]). A device that can
+    /// trace only the first hits should: the default traces whole gather paths.
+    fn gather_min_hits(
+        &mut self,
+        points: &[CachePoint],
+        strat: &Stratification,
+        rp: &RecordParams,
+        out: &mut [f32],
+    ) -> Result<(), Self::Error> {
+        host_gather_min_hits(self, points, strat, rp, out)
+    }
+    /// Whether one gather of many points costs this device less than two gathers of their
+    /// halves plus a first-hit probe of the first half: a device whose gathers are bound by
+    /// their latency chain (the bounces of the last few paths, read-backs between steps) rather
+    /// than by the rays, as a GPU's are. The cache phase then predicts its first coverage pass
+    /// ([`crate::driver::CoverageProbe::Auto`]). Default `false`.
+    fn prefers_one_gather(&self) -> bool {
+        false
+    }
     /// Merged gather, step 2 (any number of times): more rounds, `points[i]` being a round of
     /// the batch's point `owners[i]` with that round's own random stream
     /// ([`CachePoint::with_gather_stream`]). A point's rounds must be consecutive in `owners`;
@@ -296,6 +357,8 @@ pub enum WatchedCall {
     /// [`Device::gather`], [`Device::gather_begin`] and [`Device::gather_rounds`] (items: the
     /// gather rays).
     Gather,
+    /// [`Device::gather_min_hits`] (items: the probe rays).
+    GatherProbe,
     /// [`Device::gather_end`] (items: the records).
     GatherRecords,
     /// [`Device::trace`].
@@ -447,6 +510,21 @@ impl<D: Device, W: CallWatcher> Device for Watched<D, W> {
         let items = points.len() * strat.rays() as usize;
         self.watch(WatchedCall::Gather, items, |d| {
             d.gather_begin(points, strat, host, first)
+        })
+    }
+    fn prefers_one_gather(&self) -> bool {
+        self.inner.prefers_one_gather()
+    }
+    fn gather_min_hits(
+        &mut self,
+        points: &[CachePoint],
+        strat: &Stratification,
+        rp: &RecordParams,
+        out: &mut [f32],
+    ) -> Result<(), Self::Error> {
+        let items = points.len() * strat.rays() as usize;
+        self.watch(WatchedCall::GatherProbe, items, |d| {
+            d.gather_min_hits(points, strat, rp, out)
         })
     }
     fn gather_rounds(

@@ -231,6 +231,8 @@ pub enum Kernel {
     GatherGenerate,
     /// Hybrid mode: the first-hit distance of each gather ray (after the first traversal).
     GatherFirstHit,
+    /// Hybrid mode, first-hit probe: each point's smallest elevated first-hit distance.
+    GatherMinHit,
     /// Hybrid mode: the batch's gather samples (after the last bounce).
     GatherFinish,
     /// Hybrid mode, merged gather: folds the batch's samples into the per-ray sums.
@@ -282,10 +284,11 @@ impl Kernel {
 
     /// The hybrid mode's kernels (stage file `hybrid`), built only once a render needs them.
     /// [`Kernel::ShadeHybrid`] binds 10 storage buffers, more than WebGPU's default limit of 8.
-    pub const HYBRID: [Kernel; 12] = [
+    pub const HYBRID: [Kernel; 13] = [
         Kernel::GBuffer,
         Kernel::GatherGenerate,
         Kernel::GatherFirstHit,
+        Kernel::GatherMinHit,
         Kernel::GatherFinish,
         Kernel::GatherMerge,
         Kernel::GatherRoundStats,
@@ -345,6 +348,7 @@ impl Kernel {
             Kernel::GBuffer => "gbuffer",
             Kernel::GatherGenerate => "gather_generate",
             Kernel::GatherFirstHit => "gather_first_hit",
+            Kernel::GatherMinHit => "gather_min_hit",
             Kernel::GatherFinish => "gather_finish",
             Kernel::GatherMerge => "gather_merge",
             Kernel::GatherRoundStats => "gather_round_stats",
@@ -378,6 +382,7 @@ impl Kernel {
             Kernel::GBuffer
             | Kernel::GatherGenerate
             | Kernel::GatherFirstHit
+            | Kernel::GatherMinHit
             | Kernel::GatherFinish
             | Kernel::GatherMerge
             | Kernel::GatherRoundStats
@@ -418,6 +423,7 @@ impl Kernel {
             Kernel::GBuffer => &[0, 1, 2, 4, 5, 6, 20, 21],
             Kernel::GatherGenerate => &[0, 10, 11, 20, 22],
             Kernel::GatherFirstHit => &[3, 11, 12, 23],
+            Kernel::GatherMinHit => &[20, 23, 29],
             Kernel::GatherFinish => &[9, 20, 23],
             Kernel::GatherMerge => &[20, 23, 27, 28],
             Kernel::GatherRoundStats => &[20, 27, 29],

@@ -130,6 +130,50 @@ fn gather_first_hit(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_
     gather_out[paths[i].id] = vec4<f32>(0.0, 0.0, 0.0, select(f_inf(), h.t, h.triangle != NO_HIT));
 }
 
+// record::first_round_distance: what one round of the merged gather leaves of a first-hit
+// distance (1/(1/d), as gather_merge sums it and merged_sample inverts it), floored as the
+// record floors it.
+fn first_round_distance(d: f32) -> f32 {
+    let inv = merge_inv_r(d);
+    let r = select(f_inf(), 1.0 / inv, inv > 0.0);
+    return fmax(r, 1e-12);
+}
+
+// Device::gather_min_hits, after gather_first_hit of a batch (rays base .. base + count of the
+// call, lane i = ray base + i): thread t takes the call's point base / rays_per_point + t and
+// keeps in gather_result[p].x the smallest first-round distance of its rays whose ring centre
+// lies at least min_elevation above the horizon (cos θ_c ≥ sin_elevation, as gather_records
+// takes r_min_hit), carried over from the batch before where the point began there.
+@compute @workgroup_size(WG)
+fn gather_min_hit(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let t = lane_index(gid, nwg, WG);
+    let per = hybrid.rays_per_point;
+    let b0 = hybrid.base;
+    let b1 = hybrid.base + hybrid.count;
+    let p = b0 / per + t;
+    let lo = p * per;
+    if lo >= b1 {
+        return;
+    }
+    var m = f_inf();
+    if lo < b0 {
+        m = gather_result[p].x;
+    }
+    let mf = f32(hybrid.strat_m);
+    for (var ri = 0u; ri < per; ri++) {
+        let g = lo + ri;
+        if g < b0 || g >= b1 {
+            continue;
+        }
+        let j = f32(strat_stratum(ri).x);
+        let cos_c = sqrt(1.0 - (j + 0.5) / mf);
+        if cos_c >= hybrid.sin_elevation {
+            m = fmin(m, first_round_distance(gather_out[g - b0].w));
+        }
+    }
+    gather_result[p] = vec4<f32>(m, 0.0, 0.0, 0.0);
+}
+
 // After the last bounce (every path has left its radiance in `results`): the batch's
 // GatherSamples, radiance and first-hit distance.
 @compute @workgroup_size(WG)

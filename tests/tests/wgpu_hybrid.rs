@@ -5,6 +5,7 @@
 //! |---|---|---|
 //! | G-buffer | validity, position, normal, footprint per pixel | see [`gbuffer_matches_the_cpu_gbuffer`] |
 //! | gather | one `GatherSample` per ray; batched = unbatched on the GPU | see [`gather_matches_the_cpu_gather`] |
+//! | first-hit probe | `gather_min_hits` vs the GPU's own records and the CPU's probe | see [`gather_min_hits_give_the_gathered_records_distances`] |
 //! | merged gather | rounds merged and records built on the GPU vs on the host, from the same samples | see [`merged_gather_on_the_gpu_matches_host_merging`] |
 //! | lookups | `probe_cache` vs `IrradianceCache::lookup` (all three lookup kinds) | see [`gpu_cache_lookups_match_the_cpu_lookups`] |
 //! | coverage test | `uncovered_texels` (`cache_covers`) vs `IrradianceCache::covers` per texel | see [`gpu_coverage_mask_matches_the_host_coverage_test`] |
@@ -250,6 +251,91 @@ fn gather_matches_the_cpu_gather() {
     assert!(
         (gr as f64 - cr as f64).abs() <= 0.01 * cr as f64,
         "rays: gpu {gr} cpu {cr}"
+    );
+}
+
+/// The first-hit probe on the GPU (`gather_min_hits`: the gather's first traversal, then
+/// `gather_min_hit`) gives each point the smallest elevated distance the GPU's own gathered
+/// record takes, bit for bit, and so, without the gradient limit, the record's radius; whatever
+/// the lane batch size (1792 lanes puts a batch boundary inside a point's 128 rays). Against the
+/// CPU's probe the distances agree to 1e-4 relative on all but 1 % of the points (a grazing ray
+/// may hit another triangle on the GPU, see the module's note).
+#[test]
+fn gather_min_hits_give_the_gathered_records_distances() {
+    let Some(gpu) = device() else { return };
+    let mut gpu_small = gpu.with_max_paths(256 * 7);
+    let Some(mut gpu) = device() else { return };
+    let scene = builtin();
+    let s = settings(4);
+    let mut cpu = CpuDevice::new(0);
+    cpu.load_scene(&scene).unwrap();
+    gpu.load_scene(&scene).unwrap();
+    gpu_small.load_scene(&scene).unwrap();
+    begin_frame(&mut cpu, &scene, &s);
+    begin_frame(&mut gpu, &scene, &s);
+    begin_frame(&mut gpu_small, &scene, &s);
+    let mut gbuf = vec![GBufferTexel::MISS; (W * H) as usize];
+    cpu.gbuffer(&mut gbuf).unwrap();
+    let points: Vec<CachePoint> = place_points(&gbuf, W, H, &PlacementParams::default(), s.seed)
+        .iter()
+        .step_by(2)
+        .enumerate()
+        .map(|(i, p)| p.with_gather_stream(8 * i as u32))
+        .collect();
+    assert!(points.len() > 100, "too few points: {}", points.len());
+    let strat = Stratification::new(8, 16).unwrap();
+    let rp = RecordParams {
+        gradient_limit: false,
+        ..RecordParams::default()
+    };
+    let probe = |dev: &mut dyn FnMut(&mut [f32])| {
+        let mut out = vec![f32::NAN; points.len()];
+        dev(&mut out);
+        out
+    };
+    let g = probe(&mut |o| gpu.gather_min_hits(&points, &strat, &rp, o).unwrap());
+    let g_small = probe(&mut |o| gpu_small.gather_min_hits(&points, &strat, &rp, o).unwrap());
+    let c = probe(&mut |o| cpu.gather_min_hits(&points, &strat, &rp, o).unwrap());
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(
+        bits(&g),
+        bits(&g_small),
+        "the probe depends on the batch size"
+    );
+    // The GPU's own records (merged and built on the GPU), one round each.
+    let mut host = GatherRounds::serial();
+    gpu.gather_begin(&points, &strat, &mut host, &mut [])
+        .unwrap();
+    let mut records = vec![CacheRecord::default(); points.len()];
+    gpu.gather_end(&rp, &mut host, &mut records).unwrap();
+    for (i, (rec, &m)) in records.iter().zip(&g).enumerate() {
+        assert_eq!(
+            rec.rot_grad[2][3].to_bits(),
+            m.to_bits(),
+            "point {i}: r_min_hit"
+        );
+        let predicted = candela_core::irradiance::probe_radius(&points[i], m, &rp).unwrap();
+        assert_eq!(
+            rec.radius().to_bits(),
+            predicted.to_bits(),
+            "point {i}: radius"
+        );
+    }
+    let (mut hits, mut bad) = (0, 0);
+    for (&a, &b) in g.iter().zip(&c) {
+        hits += a.is_finite() as usize;
+        let ok = (a.is_infinite() && b.is_infinite()) || close(a, b, 1e-4, 0.0);
+        bad += !ok as usize;
+    }
+    eprintln!(
+        "probe: {} points, {hits} with an elevated hit, {bad} differ from the CPU",
+        points.len()
+    );
+    assert!(hits * 2 > points.len());
+    assert!(
+        bad * 100 <= points.len(),
+        "{bad} of {} points",
+        points.len()
     );
 }
 

@@ -15,13 +15,51 @@ use crate::device::{Device, TraversalMode};
 use crate::geometry::{Hit, Ray};
 use crate::integrator::cache_stages::direct_probe;
 use crate::irradiance::{
-    clamp_neighbours_with, coverage_pass_from_mask, coverage_pass_with, place_points_with,
-    CachePoint, CacheRecord, FirstRound, GBufferGrid, GBufferTexel, GatherRounds, InterpParams,
-    IrradianceCache, LookupKind, PlacementParams, RecordParams, RefineParams, Stratification,
+    clamp_neighbours_with, coverage_pass_from_mask, coverage_pass_with, coverage_stand_in,
+    place_points_with, CachePoint, CacheRecord, EdgeMap, FirstRound, GBufferGrid, GBufferTexel,
+    GatherRounds, InterpParams, IrradianceCache, LookupKind, PlacementParams, RadiusEstimate,
+    RecordParams, RefineParams, Stratification,
 };
 use crate::parallel::{concat_jobs, Join};
 use crate::scene::lights::luminance;
 use crate::scene::PreparedScene;
+
+/// Whether the cache phase predicts its first coverage pass (`CacheSettings::coverage_probe`).
+///
+/// A record's radius comes from its first round's first-hit distances alone wherever the
+/// gradient limit does not cut it. So a first-hit probe of the placement's gather rays
+/// ([`Device::gather_min_hits`]) gives the first records' radii before they are gathered, the
+/// coverage test on stand-ins with those radii finds the first coverage pass's points, and the
+/// placement's and the pass's points are gathered together: one gather instead of two. A
+/// further pass (`coverage_passes` 2) tests the gathered records, as without the probe.
+///
+/// Where the gradient limit (or, refining upfront, merged rounds) makes a gathered radius
+/// smaller than its probe's, the texels only the larger radius reached stay uncovered; lookups
+/// there fall back to path tracing (`cache_misses`), as they do wherever a coverage pass leaves
+/// a hole. [`CacheReport::probe_shrunk`] counts those records: none of cornell-teapot's 6,037
+/// at 512×384, and of conference's 10,504; 3 of the built-in scene's 352 at 96×72. With radii by
+/// [`RadiusEstimate::HarmonicMean`], or off, every coverage pass tests gathered records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum CoverageProbe {
+    /// Where the device's gathers are latency-bound ([`Device::prefers_one_gather`]): GPUs.
+    #[default]
+    Auto,
+    /// Always (where the radius estimate allows).
+    On,
+    /// Never.
+    Off,
+}
+
+impl CoverageProbe {
+    /// Whether to probe on `device`.
+    pub fn applies<D: Device + ?Sized>(self, device: &D) -> bool {
+        match self {
+            CoverageProbe::Auto => device.prefers_one_gather(),
+            CoverageProbe::On => true,
+            CoverageProbe::Off => false,
+        }
+    }
+}
 
 /// Irradiance-cache parameters of a hybrid render.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -46,6 +84,9 @@ pub struct CacheSettings {
     /// Coverage passes after the first gather (0–2; default 1, with
     /// [`PlacementParams::coverage_block_px`]'s 2×2 blocks).
     pub coverage_passes: u32,
+    /// Whether the first coverage pass is predicted before anything is gathered
+    /// ([`CoverageProbe`]; default: where the device says it pays).
+    pub coverage_probe: CoverageProbe,
     /// More gather rounds where a record's own error estimate asks for them.
     pub refine: RefineParams,
     /// When those rounds are decided: in the cache phase against `refine.tolerance`, or by the
@@ -63,6 +104,7 @@ impl Default for CacheSettings {
             interp: InterpParams::default(),
             lookup: LookupKind::HashGrid,
             coverage_passes: 1,
+            coverage_probe: CoverageProbe::Auto,
             refine: RefineParams::default(),
             refine_schedule: RefineSchedule::default(),
         }
@@ -98,6 +140,10 @@ pub struct CacheReport {
     pub gbuffer_scale: u32,
     /// Records added by the coverage passes.
     pub coverage_points: usize,
+    /// Records whose gathered radius came out smaller than the first-hit probe had predicted
+    /// ([`CoverageProbe`]; the gradient limit or merged rounds cut it), so that the predicted
+    /// coverage pass may have left holes near them; 0 without the probe.
+    pub probe_shrunk: usize,
     /// Rays traced for the cache: every gather round, and the direct-light probes that weigh
     /// the first round's noise where the phase refines itself ([`RefineSchedule::Upfront`]; a
     /// balanced refinement traces them when it refines, [`Refinable::refine`]).
@@ -123,8 +169,10 @@ pub struct CacheReport {
     /// structures ([`IrradianceCache::for_kind`] and [`IrradianceCache::extend_with`]), over all
     /// passes.
     pub records_s: f64,
-    /// Seconds of the coverage passes' CPU placement ([`coverage_pass_with`], on the placement's
-    /// edge map); their gathers count in `gather_s` and their records in `records_s`.
+    /// Seconds of the coverage passes' tests and placement ([`coverage_pass_with`], on the
+    /// placement's edge map), with the first-hit probe that predicts the first pass
+    /// ([`CoverageProbe`]) and its stand-in records; their gathers count in
+    /// `gather_s` and their records in `records_s`.
     pub coverage_s: f64,
     /// Seconds uploading the cache to the device (`Device::upload_cache`).
     pub upload_s: f64,
@@ -333,6 +381,71 @@ fn gather_records<D: Device, H: Host + ?Sized>(
     Ok(records)
 }
 
+/// What [`predict_coverage`] found: each point's predicted radius (before clamping) and the
+/// first coverage pass's points.
+type PredictedPass = (Vec<f32>, Vec<CachePoint>);
+
+/// The first coverage pass, predicted before `points` are gathered
+/// ([`CoverageProbe`]): their first rounds' first-hit distances
+/// ([`Device::gather_min_hits`], the rays [`gather_records`] will trace for them first, so the
+/// same streams and the same batches) give each a stand-in record with the radius its gather
+/// will give it wherever the gradient limit does not cut it ([`coverage_stand_in`]); the stand-ins
+/// are clamped as records are and the coverage test runs on them (on the device where it can).
+/// Returns the predicted radii (before clamping, one per point) and the pass's points; `None`
+/// where the settings' radius estimate cannot be predicted. Adds the probe rays to
+/// `report.gather_rays`.
+#[allow(clippy::too_many_arguments)]
+fn predict_coverage<D: Device, H: Host + ?Sized>(
+    device: &mut D,
+    host: &H,
+    points: &[CachePoint],
+    job: &GatherJob<'_>,
+    gbuf: &[GBufferTexel],
+    edges: &EdgeMap,
+    mask: &mut [u32],
+    report: &mut CacheReport,
+) -> Result<Option<PredictedPass>, D::Error> {
+    let (strat, s) = (job.strat, job.settings);
+    if s.record.estimate != RadiusEstimate::MinDistance {
+        return Ok(None);
+    }
+    let rays = strat.rays() as usize;
+    let batch = (GATHER_BATCH_SAMPLES / rays).max(1);
+    let max_rounds = s.refine.max_rounds.max(1);
+    let mut min_hits = vec![f32::INFINITY; points.len()];
+    for (c, (chunk, out)) in points
+        .chunks(batch)
+        .zip(min_hits.chunks_mut(batch))
+        .enumerate()
+    {
+        // gather_records' round-0 streams: point i of the list draws i·max_rounds.
+        let base = (c * batch) as u32;
+        let first: Vec<CachePoint> = chunk
+            .iter()
+            .enumerate()
+            .map(|(i, p)| p.with_gather_stream((base + i as u32).wrapping_mul(max_rounds)))
+            .collect();
+        device.gather_min_hits(&first, strat, &s.record, out)?;
+        report.gather_rays += (chunk.len() * rays) as u64;
+    }
+    let mut stand_ins: Vec<CacheRecord> = Vec::with_capacity(points.len());
+    for (p, &r) in points.iter().zip(&min_hits) {
+        match coverage_stand_in(p, r, &s.record) {
+            Some(rec) => stand_ins.push(rec),
+            None => return Ok(None),
+        }
+    }
+    let radii: Vec<f32> = stand_ins.iter().map(|r| r.radius()).collect();
+    clamp_neighbours_with(&mut stand_ins, host.join());
+    let cache = IrradianceCache::for_kind(stand_ins, s.interp, s.lookup, host.join());
+    let extra = if device.uncovered_texels(&cache, mask)? {
+        coverage_pass_from_mask(mask, gbuf, edges, &s.placement, host.join())
+    } else {
+        coverage_pass_with(&cache, gbuf, edges, &s.placement, host.join())
+    };
+    Ok(Some((radii, extra)))
+}
+
 /// Runs the cache phase for a `width`×`height` frame already begun on `device`, and uploads the
 /// cache. The frame must have been started with `begin_frame`.
 ///
@@ -449,6 +562,31 @@ fn build_cache_phase<D: Device, H: Host + ?Sized>(
         strat: &strat,
         settings: s,
     };
+    let mut mask = vec![0u32; gbuf.len().div_ceil(32)];
+    let mut passes = s.coverage_passes.min(2);
+    // The first coverage pass predicted from a first-hit probe: its points are gathered with
+    // the placement's.
+    let mut points = points;
+    let mut predicted: Vec<f32> = Vec::new();
+    if passes > 0 && s.coverage_probe.applies(device) && !points.is_empty() {
+        let t0 = host.now();
+        if let Some((radii, extra)) = predict_coverage(
+            device,
+            host,
+            &points,
+            &job,
+            &gbuf,
+            &edges,
+            &mut mask,
+            &mut report,
+        )? {
+            report.coverage_points += extra.len();
+            points.extend_from_slice(&extra);
+            predicted = radii;
+            passes -= 1;
+        }
+        report.coverage_s += host.now() - t0;
+    }
     let mut next_stream = 0u32;
     let mut records = gather_records(
         device,
@@ -459,13 +597,17 @@ fn build_cache_phase<D: Device, H: Host + ?Sized>(
         &mut report,
         deferred.as_deref_mut(),
     )?;
+    report.probe_shrunk = records
+        .iter()
+        .zip(&predicted)
+        .filter(|(r, &p)| r.radius() < p)
+        .count();
     let t0 = host.now();
     clamp_neighbours_with(&mut records, host.join());
     let mut cache = IrradianceCache::for_kind(records, s.interp, s.lookup, host.join());
     report.records_s += host.now() - t0;
     report.points = points.len();
-    let mut mask = vec![0u32; gbuf.len().div_ceil(32)];
-    for _ in 0..s.coverage_passes.min(2) {
+    for _ in 0..passes {
         let t0 = host.now();
         // The device's own verdicts where it has them (a GPU tests every texel at once), else
         // the host's test.

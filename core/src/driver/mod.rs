@@ -13,7 +13,7 @@ use alloc::vec::Vec;
 
 pub use cache_phase::{
     build_cache, build_cache_staged, build_cache_timed, direct_probe_rays_with, CacheReport,
-    CacheSettings,
+    CacheSettings, CoverageProbe,
 };
 pub use cache_refine::{
     balanced_rounds_factor, time_limited_factor, Refinable, RefineInputs, RefineReport,

@@ -72,8 +72,8 @@ pub use placement::{
     POINT_QUADTREE,
 };
 pub use record::{
-    build_record, build_record_in, build_record_with, CacheRecord, GatherSample, RadiusEstimate,
-    RecordBasis, RecordParams,
+    build_record, build_record_in, build_record_with, coverage_stand_in, first_round_distance,
+    probe_radius, CacheRecord, GatherSample, RadiusEstimate, RecordBasis, RecordParams,
 };
 pub use refine::{relative_standard_error, RefineParams, RoundMerge};
 pub use stratify::{jitter, Stratification, WARP};

@@ -409,6 +409,92 @@ fn hit_distance(s: &GatherSample) -> f32 {
     }
 }
 
+/// `(R⁻, R⁺)` of a point of footprint `fp`: `rp.r_min` and `rp.r_max` footprints.
+#[inline(always)]
+fn radius_bounds(rp: &RecordParams, fp: f32) -> (f32, f32) {
+    (rp.r_min * fp, rp.r_max * fp)
+}
+
+/// A radius estimate clamped to `[r_lo, max(r_lo, r_hi)]`, as every record is.
+#[inline(always)]
+fn clamp_radius(r_est: f32, r_lo: f32, r_hi: f32) -> f32 {
+    r_est.clamp(r_lo, r_hi.max(r_lo))
+}
+
+/// A first-round gather ray's hit distance as its record sees it: what one round of
+/// [`super::RoundMerge`] leaves of the distance `d` (`1/(1/d)`, a NaN or negative distance a
+/// miss), then [`hit_distance`]'s floor. The GPU's merged gather takes the same steps.
+#[inline]
+pub fn first_round_distance(d: f32) -> f32 {
+    let inv = if d >= 0.0 { 1.0 / d.max(1e-12) } else { 0.0 };
+    let r = if inv > 0.0 { 1.0 / inv } else { f32::INFINITY };
+    r.max(1e-12)
+}
+
+impl RecordBasis {
+    /// The smallest of one point's first-round hit distances `dist` (one per ray index of
+    /// [`RecordBasis::strat`], already through [`first_round_distance`]) over the rays whose
+    /// ring counts for [`RadiusEstimate::MinDistance`]; `+∞` where none hit.
+    pub fn min_elevated_distance(&self, dist: &[f32]) -> f32 {
+        let n = self.strat.n as usize;
+        let mut r_min_hit = f32::INFINITY;
+        for (jk, &ray) in self.ray_of.iter().enumerate() {
+            if self.rings[jk / n].elevated {
+                r_min_hit = r_min_hit.min(dist[ray as usize]);
+            }
+        }
+        r_min_hit
+    }
+}
+
+/// The radius a record of `point` gets from a first round whose elevated rays' smallest hit
+/// distance is `r_min_hit` ([`RecordBasis::min_elevated_distance`]), before any gradient limit
+/// and neighbour clamping: [`build_record_in`]'s radius wherever the gradient limit does not cut
+/// it, and never smaller. `None` unless `rp` estimates radii by [`RadiusEstimate::MinDistance`]
+/// (the harmonic mean needs every distance).
+pub fn probe_radius(point: &CachePoint, r_min_hit: f32, rp: &RecordParams) -> Option<f32> {
+    if rp.estimate != RadiusEstimate::MinDistance {
+        return None;
+    }
+    let (r_lo, r_hi) = radius_bounds(rp, point.footprint());
+    let r_est = if r_min_hit < f32::INFINITY {
+        r_min_hit
+    } else {
+        r_hi
+    };
+    Some(clamp_radius(r_est, r_lo, r_hi))
+}
+
+/// A record that stands for `point` in a coverage test and in neighbour clamping (both read
+/// only positions, normals and radii): the point's position and normal, the radius
+/// [`probe_radius`] gives for `r_min_hit`, and [`build_record_in`]'s bookkeeping (`R⁻`, `R⁺`,
+/// footprint, smallest hit); no irradiance and no gradients. `None` where [`probe_radius`] is.
+pub fn coverage_stand_in(
+    point: &CachePoint,
+    r_min_hit: f32,
+    rp: &RecordParams,
+) -> Option<CacheRecord> {
+    let radius = probe_radius(point, r_min_hit, rp)?;
+    let fp = point.footprint();
+    let (r_lo, r_hi) = radius_bounds(rp, fp);
+    let normal = point.n().normalize();
+    let mut rec = CacheRecord {
+        position: [
+            point.position[0],
+            point.position[1],
+            point.position[2],
+            radius,
+        ],
+        normal: [normal.x, normal.y, normal.z, radius],
+        irradiance: [0.0, 0.0, 0.0, r_lo],
+        ..CacheRecord::default()
+    };
+    rec.rot_grad[0][3] = r_hi;
+    rec.rot_grad[1][3] = fp;
+    rec.rot_grad[2][3] = r_min_hit;
+    Some(rec)
+}
+
 /// [`build_record_with`] on a precomputed basis: `samples[i]` is ray index `i` of
 /// `basis.strat()`. Allocates nothing.
 ///
@@ -492,8 +578,7 @@ pub fn build_record_in(
             }
         }
     }
-    let r_lo = rp.r_min * fp;
-    let r_hi = rp.r_max * fp;
+    let (r_lo, r_hi) = radius_bounds(rp, fp);
     let mut r_est = match rp.estimate {
         RadiusEstimate::MinDistance => r_min_hit,
         RadiusEstimate::HarmonicMean => (m * n) as f32 / inv_sum,
@@ -515,7 +600,7 @@ pub fn build_record_in(
             }
         }
     }
-    let radius = r_est.clamp(r_lo, r_hi.max(r_lo));
+    let radius = clamp_radius(r_est, r_lo, r_hi);
 
     let mut rec = CacheRecord {
         position: [

@@ -7,7 +7,7 @@
 //! ```text
 //! profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N]
 //!               [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N]
-//!               [--coverage-passes N] [--cache-scale N (0 = auto)] [--bounce-chunk N] [--tail-lanes N] [--quad-tail 0|1] [--calls] [--spp N]
+//!               [--coverage-passes N] [--coverage-probe 0|1] [--cache-scale N (0 = auto)] [--bounce-chunk N] [--tail-lanes N] [--quad-tail 0|1] [--calls] [--spp N]
 //!               [--pt] [--separate] [--lookups] [--host-trace FILE]
 //! ```
 //! `--spp N` renders N samples per pixel after the cache phase (default 1) and `--pt` renders in
@@ -42,7 +42,8 @@ use std::time::Instant;
 use candela_core::accel::KdParams;
 use candela_core::device::{CallWatcher, Device, TraversalMode, Watched, WatchedCall};
 use candela_core::driver::{
-    self, CacheReport, CacheSettings, Control, Host, Image, PassReport, RenderMode, RenderSettings,
+    self, CacheReport, CacheSettings, Control, CoverageProbe, Host, Image, PassReport, RenderMode,
+    RenderSettings,
 };
 use candela_core::geometry::{Hit, Ray};
 use candela_core::irradiance::{GBufferTexel, IrradianceCache, LookupKind, RefineParams};
@@ -68,6 +69,8 @@ struct Args {
     spp: u32,
     pt: bool,
     coverage_passes: u32,
+    /// `--coverage-probe 0|1` (default: the device decides, `CoverageProbe::Auto`).
+    coverage_probe: CoverageProbe,
     cache_scale: u32,
     bounce_chunk: Option<u32>,
     tail_lanes: Option<u32>,
@@ -91,6 +94,7 @@ fn parse() -> Result<Args, String> {
         spp: 1,
         pt: false,
         coverage_passes: CacheSettings::default().coverage_passes,
+        coverage_probe: CoverageProbe::Auto,
         cache_scale: CacheSettings::default().gbuffer_scale,
         bounce_chunk: None,
         tail_lanes: None,
@@ -117,6 +121,13 @@ fn parse() -> Result<Args, String> {
             "--spp" => a.spp = num(val()?)?.clamp(1.0, 65536.0) as u32,
             "--pt" => a.pt = true,
             "--coverage-passes" => a.coverage_passes = num(val()?)?.clamp(0.0, 2.0) as u32,
+            "--coverage-probe" => {
+                a.coverage_probe = if num(val()?)? != 0.0 {
+                    CoverageProbe::On
+                } else {
+                    CoverageProbe::Off
+                }
+            }
             "--cache-scale" => a.cache_scale = num(val()?)?.clamp(0.0, 16.0) as u32,
             "--bounce-chunk" => a.bounce_chunk = Some(num(val()?)?.max(0.0) as u32),
             "--tail-lanes" => a.tail_lanes = Some(num(val()?)?.clamp(0.0, u32::MAX as f64) as u32),
@@ -126,7 +137,7 @@ fn parse() -> Result<Args, String> {
             "--lookups" => a.lookups = true,
             "--host-trace" => a.host_trace = Some(val()?.into()),
             "-h" | "--help" => {
-                println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N] [--coverage-passes N] [--cache-scale N (0 = auto)] [--bounce-chunk N] [--tail-lanes N] [--quad-tail 0|1] [--calls] [--spp N] [--pt] [--separate] [--lookups] [--host-trace FILE]");
+                println!("profile_cache [--scenes DIR] [--scene NAME]... [--width W --height H] [--runs N] [--gather-error E] [--gather-rounds N] [--host-merge] [--max-depth N] [--coverage-passes N] [--coverage-probe 0|1] [--cache-scale N (0 = auto)] [--bounce-chunk N] [--tail-lanes N] [--quad-tail 0|1] [--calls] [--spp N] [--pt] [--separate] [--lookups] [--host-trace FILE]");
                 std::process::exit(0);
             }
             _ => return Err(format!("unknown flag {flag}")),
@@ -152,6 +163,8 @@ struct CallTime {
 struct CallTimes {
     gbuffer: CallTime,
     gather: CallTime,
+    /// The first-hit probes that predict the first coverage pass (`rays`: the probe rays).
+    probe: CallTime,
     records: CallTime,
     trace: CallTime,
     upload: CallTime,
@@ -170,6 +183,7 @@ impl CallTimes {
         match call {
             WatchedCall::GBuffer => &mut self.gbuffer,
             WatchedCall::Gather => &mut self.gather,
+            WatchedCall::GatherProbe => &mut self.probe,
             WatchedCall::GatherRecords => &mut self.records,
             WatchedCall::Trace => &mut self.trace,
             WatchedCall::UploadCache => &mut self.upload,
@@ -255,6 +269,8 @@ struct Run {
     report: CacheReport,
     gbuffer: CallTime,
     gather: CallTime,
+    /// The first-hit probes that predict the first coverage pass (`rays`: the probe rays).
+    probe: CallTime,
     records: CallTime,
     trace: CallTime,
     upload: CallTime,
@@ -286,6 +302,7 @@ fn run_once(
         report,
         gbuffer: t.gbuffer,
         gather: t.gather,
+        probe: t.probe,
         records: t.records,
         trace: t.trace,
         upload: t.upload,
@@ -482,6 +499,7 @@ fn run() -> Result<(), String> {
             cache: CacheSettings {
                 refine: a.refine,
                 coverage_passes: a.coverage_passes,
+                coverage_probe: a.coverage_probe,
                 gbuffer_scale: a.cache_scale,
                 ..CacheSettings::default()
             },
@@ -537,6 +555,7 @@ fn run() -> Result<(), String> {
         ));
         table.push(line("gbuffer", &r.gbuffer));
         table.push(line("gather", &r.gather));
+        table.push(line("hit probe", &r.probe));
         table.push(line("records", &r.records));
         table.push(line("probes", &r.trace));
         table.push(line("upload", &r.upload));
