@@ -147,6 +147,10 @@ pub fn run(a: RenderArgs) -> Result<(), String> {
                 "cache_refined_points",
                 Value::Num(stats.cache_refined_points as f64),
             ),
+            (
+                "cache_probe_shrunk",
+                Value::Num(stats.cache_probe_shrunk as f64),
+            ),
             ("cache_misses", Value::Num(stats.cache_misses as f64)),
             ("cache_hits", Value::Num(stats.cache_hits as f64)),
             ("invalid_samples", Value::Num(stats.invalid_samples as f64)),

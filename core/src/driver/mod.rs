@@ -249,6 +249,9 @@ pub struct RenderStats {
     /// Records gathered in more than one round (their first gather was too noisy), upfront or
     /// by the balanced refinement.
     pub cache_refined_points: usize,
+    /// Records whose gathered radius came out below the first-hit probe's prediction
+    /// ([`CacheReport::probe_shrunk`]; 0 without the probe).
+    pub cache_probe_shrunk: usize,
     /// Cache lookups that found records.
     pub cache_hits: u64,
     /// Cache lookups that found none and fell back to path tracing.
@@ -494,6 +497,7 @@ pub fn render<D: Device, H: Host>(
         cache_points: cache.points,
         cache_gather_rays: cache.gather_rays + refined.gather_rays,
         cache_refined_points: cache.refined_points + refined.points,
+        cache_probe_shrunk: cache.probe_shrunk,
         cache_hits: totals.cache_hits,
         cache_misses: totals.cache_misses,
     };
