@@ -423,7 +423,8 @@ fn clamp_radius(r_est: f32, r_lo: f32, r_hi: f32) -> f32 {
 
 /// A first-round gather ray's hit distance as its record sees it: what one round of
 /// [`super::RoundMerge`] leaves of the distance `d` (`1/(1/d)`, a NaN or negative distance a
-/// miss), then the floor every record puts under a distance (1e-12). The GPU's merged gather takes the same steps.
+/// miss), then the floor every record puts under a distance (1e-12). The GPU's merged gather
+/// takes the same steps.
 #[inline]
 pub fn first_round_distance(d: f32) -> f32 {
     let inv = if d >= 0.0 { 1.0 / d.max(1e-12) } else { 0.0 };
