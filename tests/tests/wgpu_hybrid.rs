@@ -26,7 +26,9 @@ mod wgpu_common;
 
 use candela_core::convergence::TileRecord;
 use candela_core::device::{Device, DeviceCounters};
-use candela_core::driver::{self, build_cache, RenderMode, RenderSettings, SilentHost};
+use candela_core::driver::{
+    self, build_cache, CoverageProbe, RenderMode, RenderSettings, SilentHost,
+};
 use candela_core::integrator::{self, CacheUse};
 use candela_core::irradiance::{
     mask_bit, place_points, CachePoint, CacheRecord, FirstRound, GBufferGrid, GBufferTexel,
@@ -817,7 +819,9 @@ const REL: f32 = 0.01;
 const MAX_DIFFERING: f64 = 0.03;
 
 /// The driver's whole hybrid render (cache phase and passes) on the GPU against the CPU's of
-/// the same seed, 8 spp at 96×72, 4 shadow rays, with each traversal scheduling. Both caches come from the same points and
+/// the same seed, 8 spp at 96×72, 4 shadow rays, with each traversal scheduling (and the merged
+/// one again with the first coverage pass gathered after the first records, not predicted).
+/// Both caches come from the same points and
 /// rays, but a gather path that diverged (see the module docs) changes its record's
 /// irradiance, radius and gradients a little — over every pixel that interpolates the record —
 /// and a changed radius can move the coverage passes' extra points. So the bound is looser than
@@ -833,30 +837,40 @@ fn hybrid_render_matches_cpu_render_of_the_same_seed() {
     let mut cpu = CpuDevice::new(0);
     cpu.load_scene(&scene).unwrap();
     gpu.load_scene(&scene).unwrap();
-    let s = RenderSettings {
-        min_spp: 8,
-        max_spp: 8,
-        error: 0.0,
-        ..settings(5)
-    };
-    let (ci, cs) = driver::render(&mut cpu, &scene, &s, &mut SilentHost).unwrap();
-    assert!(
-        cs.cache_hits > 10 * cs.cache_misses,
-        "the cpu cache misses too often"
-    );
-    // The indirect bounce loop (merged), and the stage-by-stage loop (persistent, split).
-    for (label, traversal, kernel) in TRAVERSALS {
-        gpu.set_merged_kernel(kernel);
-        let s = RenderSettings { traversal, ..s };
-        let (gi, gs) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
-        let n = ci.pixels.len();
-        let (mut differing, mut exact) = (0usize, 0usize);
-        for (c, g) in ci.pixels.iter().zip(&gi.pixels) {
-            exact += (c == g) as usize;
-            differing += (0..3).any(|k| (g[k] - c[k]).abs() > REL * c[k].abs().max(0.05)) as usize;
-        }
-        let e = relmse(&gi.pixels, &ci.pixels);
-        eprintln!(
+    // Both backends predict the first coverage pass (the GPU's default) or neither does (the
+    // CPU's): `Auto` would pick differently on each, and the coverage records would draw other
+    // random numbers.
+    for (probe, traversals) in [
+        (CoverageProbe::On, &TRAVERSALS[..]),
+        (CoverageProbe::Off, &TRAVERSALS[..1]),
+    ] {
+        let mut s = RenderSettings {
+            min_spp: 8,
+            max_spp: 8,
+            error: 0.0,
+            ..settings(5)
+        };
+        s.cache.coverage_probe = probe;
+        let (ci, cs) = driver::render(&mut cpu, &scene, &s, &mut SilentHost).unwrap();
+        assert!(
+            cs.cache_hits > 10 * cs.cache_misses,
+            "the cpu cache misses too often"
+        );
+        // The indirect bounce loop (merged), and the stage-by-stage loop (persistent, split).
+        for &(label, traversal, kernel) in traversals {
+            let label = &format!("{label}, probe {probe:?}");
+            gpu.set_merged_kernel(kernel);
+            let s = RenderSettings { traversal, ..s };
+            let (gi, gs) = driver::render(&mut gpu, &scene, &s, &mut SilentHost).unwrap();
+            let n = ci.pixels.len();
+            let (mut differing, mut exact) = (0usize, 0usize);
+            for (c, g) in ci.pixels.iter().zip(&gi.pixels) {
+                exact += (c == g) as usize;
+                differing +=
+                    (0..3).any(|k| (g[k] - c[k]).abs() > REL * c[k].abs().max(0.05)) as usize;
+            }
+            let e = relmse(&gi.pixels, &ci.pixels);
+            eprintln!(
             "{label}: {exact}/{n} pixels bit-identical, {differing} beyond {REL} ({:.2} %), relMSE gpu vs cpu {e:.2e}; \
              cache points gpu {} cpu {}, hits gpu {} cpu {}, misses gpu {} cpu {}, rays gpu {} cpu {}",
             100.0 * differing as f64 / n as f64,
@@ -869,36 +883,37 @@ fn hybrid_render_matches_cpu_render_of_the_same_seed() {
             gs.rays,
             cs.rays
         );
-        assert_eq!(gs.passes, cs.passes, "{label}: passes");
-        assert_eq!(gs.spp_max, cs.spp_max, "{label}: spp");
-        assert_eq!(gs.invalid_samples, 0, "{label}: non-finite samples");
-        assert!(
-            (gs.cache_points as f64 - cs.cache_points as f64).abs()
-                <= 0.02 * cs.cache_points as f64,
-            "{label}: cache points gpu {} cpu {}",
-            gs.cache_points,
-            cs.cache_points
-        );
-        let near = |a: u64, b: u64| (a as f64 - b as f64).abs() <= 0.02 * cs.cache_hits as f64;
-        assert!(near(gs.cache_hits, cs.cache_hits), "{label}: cache hits");
-        assert!(
-            near(gs.cache_misses, cs.cache_misses),
-            "{label}: cache misses"
-        );
-        assert!(
-            (differing as f64) <= MAX_DIFFERING * n as f64,
-            "{label}: {differing} of {n} pixels differ"
-        );
-        assert!(e < 1e-3, "{label}: relMSE gpu vs cpu {e:.2e}");
-        // The cache's frozen noise, summed on both sides from the same records.
-        assert!(cs.cache_error_estimate > 0.0, "{label}: no cache noise");
-        assert!(
-            (gs.cache_error_estimate - cs.cache_error_estimate).abs()
-                <= 0.02 * cs.cache_error_estimate,
-            "{label}: cache noise gpu {:.4e} cpu {:.4e}",
-            gs.cache_error_estimate,
-            cs.cache_error_estimate
-        );
+            assert_eq!(gs.passes, cs.passes, "{label}: passes");
+            assert_eq!(gs.spp_max, cs.spp_max, "{label}: spp");
+            assert_eq!(gs.invalid_samples, 0, "{label}: non-finite samples");
+            assert!(
+                (gs.cache_points as f64 - cs.cache_points as f64).abs()
+                    <= 0.02 * cs.cache_points as f64,
+                "{label}: cache points gpu {} cpu {}",
+                gs.cache_points,
+                cs.cache_points
+            );
+            let near = |a: u64, b: u64| (a as f64 - b as f64).abs() <= 0.02 * cs.cache_hits as f64;
+            assert!(near(gs.cache_hits, cs.cache_hits), "{label}: cache hits");
+            assert!(
+                near(gs.cache_misses, cs.cache_misses),
+                "{label}: cache misses"
+            );
+            assert!(
+                (differing as f64) <= MAX_DIFFERING * n as f64,
+                "{label}: {differing} of {n} pixels differ"
+            );
+            assert!(e < 1e-3, "{label}: relMSE gpu vs cpu {e:.2e}");
+            // The cache's frozen noise, summed on both sides from the same records.
+            assert!(cs.cache_error_estimate > 0.0, "{label}: no cache noise");
+            assert!(
+                (gs.cache_error_estimate - cs.cache_error_estimate).abs()
+                    <= 0.02 * cs.cache_error_estimate,
+                "{label}: cache noise gpu {:.4e} cpu {:.4e}",
+                gs.cache_error_estimate,
+                cs.cache_error_estimate
+            );
+        }
     }
 }
 

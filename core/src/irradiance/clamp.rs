@@ -43,7 +43,7 @@ pub fn clamp_neighbours_with(records: &mut [CacheRecord], join: &dyn Join) {
     }
     let old: Vec<f32> = records.iter().map(|r| r.radius()).collect();
     let pos: Vec<Vec3> = records.iter().map(|r| r.p()).collect();
-    let Some(grid) = CellGrid::new(&pos, &old) else {
+    let Some(grid) = CellGrid::new(&pos, &old, join) else {
         return;
     };
     let mut new = vec![0.0f32; n];
@@ -68,8 +68,9 @@ struct CellGrid {
 }
 
 impl CellGrid {
-    /// `None` when no record has a positive, finite radius (nothing to clamp).
-    fn new(pos: &[Vec3], radius: &[f32]) -> Option<CellGrid> {
+    /// `None` when no record has a positive, finite radius (nothing to clamp). The cell of each
+    /// record and the smallest radius of each cell are computed in pieces through `join`.
+    fn new(pos: &[Vec3], radius: &[f32], join: &dyn Join) -> Option<CellGrid> {
         let valid = |i: usize| pos[i].is_finite();
         let mut sorted: Vec<f32> = (0..pos.len())
             .filter(|&i| valid(i) && radius[i] > 0.0 && radius[i].is_finite())
@@ -78,7 +79,9 @@ impl CellGrid {
         if sorted.is_empty() {
             return None;
         }
-        sorted.sort_unstable_by(f32::total_cmp);
+        // The median alone: the value at rank len/2 is the same whatever the order around it.
+        let mid = sorted.len() / 2;
+        sorted.select_nth_unstable_by(mid, f32::total_cmp);
         let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
         for i in (0..pos.len()).filter(|&i| valid(i)) {
             lo = lo.min(pos[i]);
@@ -87,7 +90,7 @@ impl CellGrid {
         let extent = (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE));
         // The median radius, grown until the grid has at most CELLS_PER_RECORD cells a record.
         let budget = (sorted.len() as f32 * CELLS_PER_RECORD).max(64.0);
-        let mut cell = sorted[sorted.len() / 2].max(extent.max_element() * 1e-6);
+        let mut cell = sorted[mid].max(extent.max_element() * 1e-6);
         let cells = |c: f32| {
             let d = extent / c + Vec3::ONE;
             d.x * d.y * d.z
@@ -111,24 +114,24 @@ impl CellGrid {
         };
         // Records without a finite position get no cell (a key past the last one).
         let cells = (dims[0] * dims[1] * dims[2]) as usize;
-        let cell_of: Vec<u32> = (0..pos.len())
-            .map(|i| {
-                if valid(i) {
-                    g.cell_index(pos[i])
-                } else {
-                    u32::MAX
-                }
-            })
-            .collect();
-        g.lists = BucketLists::new(&cell_of, cells);
-        g.min_radius = (0..cells)
-            .map(|c| {
-                g.lists
-                    .get(c)
-                    .iter()
-                    .fold(f32::INFINITY, |m, &i| m.min(radius[i as usize]))
-            })
-            .collect();
+        let mut cell_of = vec![0u32; pos.len()];
+        fill_with(join, &mut cell_of, 1024, &|i| {
+            if valid(i) {
+                g.cell_index(pos[i])
+            } else {
+                u32::MAX
+            }
+        });
+        let lists = BucketLists::new(&cell_of, cells);
+        let mut min_radius = vec![0.0f32; cells];
+        fill_with(join, &mut min_radius, 4096, &|c| {
+            lists
+                .get(c)
+                .iter()
+                .fold(f32::INFINITY, |m, &i| m.min(radius[i as usize]))
+        });
+        g.lists = lists;
+        g.min_radius = min_radius;
         Some(g)
     }
 
