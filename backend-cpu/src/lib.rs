@@ -323,6 +323,7 @@ impl Device for CpuDevice {
     fn gather_min_hits(
         &mut self,
         points: &[CachePoint],
+        first_index: u32,
         strat: &Stratification,
         rp: &RecordParams,
         out: &mut [f32],
@@ -332,8 +333,15 @@ impl Device for CpuDevice {
             return Err(CpuError::SizeMismatch("gather_min_hits output"));
         }
         let mut dist = vec![0.0f32; points.len() * strat.rays() as usize];
-        self.counters.rays +=
-            stages::gather_first_hits(self.threads, &scene, &frame, points, strat, &mut dist);
+        self.counters.rays += stages::gather_first_hits(
+            self.threads,
+            &scene,
+            &frame,
+            points,
+            first_index,
+            strat,
+            &mut dist,
+        );
         min_hits_of_distances(strat, rp, &dist, out);
         Ok(())
     }

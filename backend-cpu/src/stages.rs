@@ -334,13 +334,15 @@ pub fn gbuffer(
 }
 
 /// Hybrid mode, first-hit probe: the first-hit distance of every (point, ray) gather ray, the
-/// rays [`gather`] starts with (same generation, same traversal), `+∞` for a miss, in `out`
-/// (point-major). Returns the rays traced.
+/// rays [`gather`] starts with (same generation, same traversal) for point `i` at index
+/// `first_index + i` of its call, `+∞` for a miss, in `out` (point-major). Returns the rays
+/// traced.
 pub fn gather_first_hits(
     threads: usize,
     scene: &PreparedScene,
     frame: &FrameParams,
     points: &[CachePoint],
+    first_index: u32,
     strat: &Stratification,
     out: &mut [f32],
 ) -> u64 {
@@ -356,7 +358,7 @@ pub fn gather_first_hits(
             let (path, ray) = integrator::generate_gather(
                 frame.seed,
                 &points[pi],
-                pi as u32,
+                first_index + pi as u32,
                 strat,
                 ri as u32,
                 i as u32,

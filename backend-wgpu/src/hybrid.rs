@@ -655,7 +655,8 @@ impl WgpuDevice {
         Ok(())
     }
 
-    /// `Device::gather_min_hits`: the gather's first traversal alone, in the batches
+    /// `Device::gather_min_hits` (the points' random numbers at `first_index` on in the call,
+    /// `HybridParams::index_base`): the gather's first traversal alone, in the batches
     /// `gather_batches` would trace (`gather_generate`, the merged traversal and
     /// `gather_first_hit`, so the same rays and distances), each batch folded into every
     /// point's smallest elevated first-round distance (`gather_min_hit`, in `gather_result`);
@@ -664,6 +665,7 @@ impl WgpuDevice {
     pub(crate) fn gather_min_hits_impl(
         &mut self,
         points: &[CachePoint],
+        first_index: u32,
         strat: &Stratification,
         rp: &RecordParams,
         out: &mut [f32],
@@ -696,6 +698,7 @@ impl WgpuDevice {
             let n = (total - base).min(batch) as u32;
             let mut p = gather_params(strat, base as u32, n, 0, NO_OWNERS);
             p.sin_elevation = RecordBasis::sin_elevation(rp);
+            p.index_base = first_index;
             self.write_hybrid_params(&p)?;
             let mut words = [0u32; ctrl::WORDS];
             words[ctrl::ALIVE] = n;

@@ -1408,11 +1408,12 @@ impl Device for WgpuDevice {
     fn gather_min_hits(
         &mut self,
         points: &[CachePoint],
+        first_index: u32,
         strat: &Stratification,
         rp: &RecordParams,
         out: &mut [f32],
     ) -> Result<(), WgpuError> {
-        self.gather_min_hits_impl(points, strat, rp, out)
+        self.gather_min_hits_impl(points, first_index, strat, rp, out)
     }
 
     fn gather_end(

@@ -150,11 +150,12 @@ impl Device for AnyDevice {
     fn gather_min_hits(
         &mut self,
         points: &[CachePoint],
+        first_index: u32,
         strat: &Stratification,
         rp: &RecordParams,
         out: &mut [f32],
     ) -> Result<(), String> {
-        both!(self, d => d.gather_min_hits(points, strat, rp, out))
+        both!(self, d => d.gather_min_hits(points, first_index, strat, rp, out))
     }
     fn gather_rounds(
         &mut self,

@@ -127,17 +127,27 @@ pub fn host_gather_rounds<D: Device + ?Sized>(
 }
 
 /// [`Device::gather_min_hits`]'s default: the whole first round through [`Device::gather`],
-/// of which only the first-hit distances are kept.
+/// of which only the first-hit distances are kept (with `first_index` > 0 the points go behind
+/// that many copies of the first, so that they draw their numbers at the right index).
 pub fn host_gather_min_hits<D: Device + ?Sized>(
     device: &mut D,
     points: &[CachePoint],
+    first_index: u32,
     strat: &Stratification,
     rp: &RecordParams,
     out: &mut [f32],
 ) -> Result<(), D::Error> {
     let per = strat.rays() as usize;
-    let mut samples = alloc::vec![GatherSample::default(); points.len() * per];
-    device.gather(points, strat, &mut samples)?;
+    let skip = if points.is_empty() {
+        0
+    } else {
+        first_index as usize
+    };
+    let mut padded = alloc::vec![points.first().copied().unwrap_or_default(); skip];
+    padded.extend_from_slice(points);
+    let mut samples = alloc::vec![GatherSample::default(); padded.len() * per];
+    device.gather(&padded, strat, &mut samples)?;
+    let samples = &samples[skip * per..];
     let dist: alloc::vec::Vec<f32> = samples.iter().map(|s| s.r()).collect();
     min_hits_of_distances(strat, rp, &dist, out);
     Ok(())
@@ -254,20 +264,22 @@ pub trait Device {
         host_gather_begin(self, points, strat, host, first)
     }
     /// Hybrid mode, first-hit probe of a gather: for each of `points`, the smallest first-hit
-    /// distance among its round-0 gather rays (those [`Device::gather`] traces for the same
-    /// points, in the same call order) whose ring counts for the radius
+    /// distance among its round-0 gather rays whose ring counts for the radius
     /// ([`RecordBasis::min_elevated_distance`], after [`first_round_distance`]), `+∞` where
-    /// none hits. The cache phase predicts the first records' radii from it, and so their
+    /// none hits. The rays are those [`Device::gather`] traces for point `i` at index
+    /// `first_index + i` of its call (a point's random numbers depend on its index in the call
+    /// and its gather stream). The cache phase predicts records' radii from it, and so their
     /// coverage, before it gathers ([`crate::irradiance::probe_radius`]). A device that can
     /// trace only the first hits should: the default traces whole gather paths.
     fn gather_min_hits(
         &mut self,
         points: &[CachePoint],
+        first_index: u32,
         strat: &Stratification,
         rp: &RecordParams,
         out: &mut [f32],
     ) -> Result<(), Self::Error> {
-        host_gather_min_hits(self, points, strat, rp, out)
+        host_gather_min_hits(self, points, first_index, strat, rp, out)
     }
     /// Whether one gather of many points costs this device less than two gathers of their
     /// halves plus a first-hit probe of the first half: a device whose gathers are bound by
@@ -518,13 +530,14 @@ impl<D: Device, W: CallWatcher> Device for Watched<D, W> {
     fn gather_min_hits(
         &mut self,
         points: &[CachePoint],
+        first_index: u32,
         strat: &Stratification,
         rp: &RecordParams,
         out: &mut [f32],
     ) -> Result<(), Self::Error> {
         let items = points.len() * strat.rays() as usize;
         self.watch(WatchedCall::GatherProbe, items, |d| {
-            d.gather_min_hits(points, strat, rp, out)
+            d.gather_min_hits(points, first_index, strat, rp, out)
         })
     }
     fn gather_rounds(

@@ -157,8 +157,9 @@ pub struct HybridParams {
     pub gbuf_scale: u32,
     /// G-buffer: texels a row (`GBufferGrid::width`).
     pub gbuf_width: u32,
-    /// Padding to 16 bytes.
-    pub _pad2: u32,
+    /// Gather: added to a point's index in the call where its random numbers are drawn (a
+    /// first-hit probe of points that sit further on in the gather call they will be traced in).
+    pub index_base: u32,
 }
 
 const _: () = assert!(core::mem::size_of::<HybridParams>() == 64);

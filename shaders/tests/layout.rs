@@ -115,7 +115,7 @@ fn wgsl_records_match_rust() {
                 sin_elevation,
                 gbuf_scale,
                 gbuf_width,
-                _pad2
+                index_base
             ]
         );
         // CacheInfo's first 32 bytes are the hash grid's header.

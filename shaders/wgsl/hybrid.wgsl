@@ -94,7 +94,8 @@ fn strat_direction(ray: u32, u1: f32, u2: f32) -> vec3<f32> {
     return vec3<f32>(sin_t * cos(phi), sin_t * sin(phi), cos_t);
 }
 
-// integrator::generate_gather for gather ray `base + i` (point-major): lane i, result slot i.
+// integrator::generate_gather for gather ray `base + i` (point-major): lane i, result slot i;
+// the point's random numbers those of point index_base + (its index in the call).
 // No path is dead at birth, so no compaction follows.
 @compute @workgroup_size(WG)
 fn gather_generate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
@@ -108,7 +109,7 @@ fn gather_generate(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_w
     let point = gather_points[hybrid.points_at + pi];
     // integrator::cache_stages::gather_seed, with the point's gather stream (normal.w bits).
     let stream = bitcast<u32>(point.normal.w);
-    let key = rng_key(frame.seed ^ GATHER_SEED_SALT ^ (stream * GATHER_STREAM_MIX), pi, ri);
+    let key = rng_key(frame.seed ^ GATHER_SEED_SALT ^ (stream * GATHER_STREAM_MIX), pi + hybrid.index_base, ri);
     let n = normalize_or(point.normal.xyz, vec3<f32>(0.0, 0.0, 1.0));
     let dir = to_world(frame_new(n), strat_direction(ri, rng_get(key, 0u, 0u), rng_get(key, 0u, 1u)));
     // The point already lies just off its surface (texel_from_hit).

@@ -215,5 +215,5 @@ struct HybridParams {
     sin_elevation: f32,
     gbuf_scale: u32,
     gbuf_width: u32,
-    _pad2: u32,
+    index_base: u32,
 }

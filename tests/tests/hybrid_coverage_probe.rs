@@ -122,16 +122,25 @@ fn the_probe_gives_the_distances_the_gathered_records_use() {
         ..RecordParams::default()
     };
     let mut probe = vec![0.0f32; points.len()];
-    dev.gather_min_hits(&points, &strat, &rp, &mut probe)
+    dev.gather_min_hits(&points, 0, &strat, &rp, &mut probe)
         .unwrap();
     let mut whole = vec![0.0f32; points.len()];
-    host_gather_min_hits(&mut dev, &points, &strat, &rp, &mut whole).unwrap();
+    host_gather_min_hits(&mut dev, &points, 0, &strat, &rp, &mut whole).unwrap();
     let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(
         bits(&probe),
         bits(&whole),
         "first hits alone against whole gather paths"
     );
+    // The tail of the list probed on its own, at its index in the call, gives the same hits,
+    // through either path.
+    let k = points.len() / 3;
+    let mut tail = vec![0.0f32; points.len() - k];
+    dev.gather_min_hits(&points[k..], k as u32, &strat, &rp, &mut tail)
+        .unwrap();
+    assert_eq!(bits(&tail), bits(&probe[k..]), "first_index");
+    host_gather_min_hits(&mut dev, &points[k..], k as u32, &strat, &rp, &mut tail).unwrap();
+    assert_eq!(bits(&tail), bits(&probe[k..]), "first_index, whole paths");
     // The gathered records (merged on the host, as the cache phase merges them).
     let mut merged = GatherRounds::new(&Serial);
     dev.gather_begin(&points, &strat, &mut merged, &mut Vec::<FirstRound>::new())

@@ -295,15 +295,25 @@ fn gather_min_hits_give_the_gathered_records_distances() {
         dev(&mut out);
         out
     };
-    let g = probe(&mut |o| gpu.gather_min_hits(&points, &strat, &rp, o).unwrap());
-    let g_small = probe(&mut |o| gpu_small.gather_min_hits(&points, &strat, &rp, o).unwrap());
-    let c = probe(&mut |o| cpu.gather_min_hits(&points, &strat, &rp, o).unwrap());
+    let g = probe(&mut |o| gpu.gather_min_hits(&points, 0, &strat, &rp, o).unwrap());
+    let g_small = probe(&mut |o| {
+        gpu_small
+            .gather_min_hits(&points, 0, &strat, &rp, o)
+            .unwrap()
+    });
+    let c = probe(&mut |o| cpu.gather_min_hits(&points, 0, &strat, &rp, o).unwrap());
     let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(
         bits(&g),
         bits(&g_small),
         "the probe depends on the batch size"
     );
+    // The tail of the list on its own, at its index in the call (`HybridParams::index_base`).
+    let k = points.len() / 3;
+    let mut tail = vec![f32::NAN; points.len() - k];
+    gpu.gather_min_hits(&points[k..], k as u32, &strat, &rp, &mut tail)
+        .unwrap();
+    assert_eq!(bits(&tail), bits(&g[k..]), "first_index");
     // The GPU's own records (merged and built on the GPU), one round each.
     let mut host = GatherRounds::serial();
     gpu.gather_begin(&points, &strat, &mut host, &mut [])

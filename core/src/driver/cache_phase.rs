@@ -425,7 +425,7 @@ fn predict_coverage<D: Device, H: Host + ?Sized>(
             .enumerate()
             .map(|(i, p)| p.with_gather_stream((base + i as u32).wrapping_mul(max_rounds)))
             .collect();
-        device.gather_min_hits(&first, strat, &s.record, out)?;
+        device.gather_min_hits(&first, 0, strat, &s.record, out)?;
         report.gather_rays += (chunk.len() * rays) as u64;
     }
     let mut stand_ins: Vec<CacheRecord> = Vec::with_capacity(points.len());
