@@ -145,6 +145,20 @@ impl candela_core::parallel::Join for ThreadJoin {
     fn threads(&self) -> usize {
         self.threads
     }
+    /// `background` is spawned on the pool, `here` runs on the calling thread; the call returns
+    /// when both are done.
+    fn beside(&self, background: &mut (dyn FnMut() + Send), here: &mut dyn FnMut()) {
+        match &self.pool {
+            Some(pool) => pool.in_place_scope(|s| {
+                s.spawn(|_| background());
+                here();
+            }),
+            None => {
+                background();
+                here();
+            }
+        }
+    }
 }
 
 /// The machine's available parallelism (1 if unknown).

@@ -13,6 +13,13 @@ pub trait Join: Sync {
     fn join(&self, a: &mut (dyn FnMut() + Send), b: &mut (dyn FnMut() + Send));
     /// How many threads the host will use (sizes the number of parallel pieces).
     fn threads(&self) -> usize;
+    /// Runs `background` (on another thread, where the host has one) while `here` runs on the
+    /// calling thread, and returns when both are done: host work hidden behind a device call
+    /// that `here` makes (so `here` need not be `Send`). Default: `background`, then `here`.
+    fn beside(&self, background: &mut (dyn FnMut() + Send), here: &mut dyn FnMut()) {
+        background();
+        here();
+    }
 }
 
 /// A [`Join`] without threads: `a`, then `b`.
@@ -111,6 +118,10 @@ impl Join for ReversedJoin {
     fn join(&self, a: &mut (dyn FnMut() + Send), b: &mut (dyn FnMut() + Send)) {
         b();
         a();
+    }
+    fn beside(&self, background: &mut (dyn FnMut() + Send), here: &mut dyn FnMut()) {
+        here();
+        background();
     }
     fn threads(&self) -> usize {
         self.0

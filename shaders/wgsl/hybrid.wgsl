@@ -133,10 +133,11 @@ fn gather_first_hit(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_
 
 // record::first_round_distance: what one round of the merged gather leaves of a first-hit
 // distance (1/(1/d), as gather_merge sums it and merged_sample inverts it), floored as the
-// record floors it.
-fn first_round_distance(d: f32) -> f32 {
+// record floors it. `rounds` is 1, but a value the shader reads, so that the division is the
+// same operation merged_sample performs (a constant 1/x may compile to another reciprocal).
+fn first_round_distance(d: f32, rounds: f32) -> f32 {
     let inv = merge_inv_r(d);
-    let r = select(f_inf(), 1.0 / inv, inv > 0.0);
+    let r = select(f_inf(), rounds / inv, inv > 0.0);
     return fmax(r, 1e-12);
 }
 
@@ -161,6 +162,7 @@ fn gather_min_hit(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
         m = gather_result[p].x;
     }
     let mf = f32(hybrid.strat_m);
+    let one = select(0.0, 1.0, per > 0u);
     for (var ri = 0u; ri < per; ri++) {
         let g = lo + ri;
         if g < b0 || g >= b1 {
@@ -169,7 +171,7 @@ fn gather_min_hit(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_wo
         let j = f32(strat_stratum(ri).x);
         let cos_c = sqrt(1.0 - (j + 0.5) / mf);
         if cos_c >= hybrid.sin_elevation {
-            m = fmin(m, first_round_distance(gather_out[g - b0].w));
+            m = fmin(m, first_round_distance(gather_out[g - b0].w, one));
         }
     }
     gather_result[p] = vec4<f32>(m, 0.0, 0.0, 0.0);

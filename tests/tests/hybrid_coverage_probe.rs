@@ -18,8 +18,9 @@ use candela_core::driver::{
     RenderMode, RenderSettings, SilentHost,
 };
 use candela_core::irradiance::{
-    place_points, probe_radius, CacheRecord, FirstRound, GBufferTexel, GatherRounds,
-    IrradianceCache, PlacementParams, RecordParams, RefineParams, Stratification,
+    clamp_neighbours, place_points, probe_radius, CacheRecord, FirstRound, GBufferTexel,
+    GatherRounds, HashGrid, IrradianceCache, PlacementParams, RecordParams, RefineParams,
+    Stratification,
 };
 use candela_core::parallel::Serial;
 use candela_core::scene::PreparedScene;
@@ -209,13 +210,29 @@ fn the_predicted_coverage_pass_places_the_same_records_in_one_gather() {
             .collect::<Vec<_>>()
     };
     assert_eq!(unclamped(&on), unclamped(&off));
-    // One gather and one probe instead of two gathers; one coverage test either way.
+    // With every radius predicted, the clamping and the grid were built beside the gather: they
+    // are the ones the gathered records give.
+    assert!(on_report.clamped_beside && !off_report.clamped_beside);
+    let mut records = on.records.clone();
+    for r in &mut records {
+        // The radius before neighbour clamping, as build_record_in clamped it.
+        r.position[3] = r.normal[3].clamp(r.r_lo(), r.r_hi().max(r.r_lo()));
+    }
+    clamp_neighbours(&mut records);
+    let radii = |c: &[CacheRecord]| c.iter().map(|r| r.radius().to_bits()).collect::<Vec<_>>();
+    assert_eq!(radii(&records), radii(&on.records));
+    let grid = HashGrid::build(&records, on.params.kappa);
+    assert_eq!(grid.cells, on.grid.cells);
+    assert_eq!(grid.refs, on.grid.refs);
+    assert_eq!(grid.header, on.grid.header);
+    // One gather and two probes (the placement's, then the pass's own points) instead of two
+    // gathers; one coverage test either way.
     assert_eq!(off_calls, [2, 0, 1]);
-    assert_eq!(on_calls, [1, 1, 1]);
+    assert_eq!(on_calls, [1, 2, 1]);
     assert_eq!(
         on_report.gather_rays,
-        off_report.gather_rays + (n1 as u64) * 128,
-        "the probe traces the placement's first round once more, first hits only"
+        off_report.gather_rays + (off_report.points as u64) * 128,
+        "the probes trace every point's first round once more, first hits only"
     );
 }
 
@@ -252,7 +269,9 @@ fn with_the_gradient_limit_the_prediction_leaves_few_holes() {
         on_report.probe_shrunk,
         W * H
     );
-    assert_eq!(calls, [1, 1, 1]);
+    assert_eq!(calls, [1, 2, 1]);
+    // A radius below its prediction sends the clamping after the gather.
+    assert!(on_report.probe_shrunk == 0 || !on_report.clamped_beside);
     // Here the gradient limit cuts a few radii: their holes are left to the lookups' fallback.
     assert!(on_report.probe_shrunk * 50 < on_report.points);
     assert!(on_report.points.abs_diff(off_report.points) * 50 < off_report.points);
@@ -277,6 +296,6 @@ fn radii_below_the_prediction_are_counted() {
     eprintln!("{report:?} {calls:?}");
     assert!(report.refined_points > 0, "nothing refined");
     assert!(report.probe_shrunk > 0, "no radius shrank");
-    // One probe and its coverage test; no pass on the gathered records.
-    assert_eq!(calls[1..], [1, 1]);
+    // The two probes and the one coverage test; no pass on the gathered records.
+    assert_eq!(calls[1..], [2, 1]);
 }

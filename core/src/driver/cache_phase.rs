@@ -17,8 +17,8 @@ use crate::integrator::cache_stages::direct_probe;
 use crate::irradiance::{
     clamp_neighbours_with, coverage_pass_from_mask, coverage_pass_with, coverage_stand_in,
     place_points_with, CachePoint, CacheRecord, EdgeMap, FirstRound, GBufferGrid, GBufferTexel,
-    GatherRounds, InterpParams, IrradianceCache, LookupKind, PlacementParams, RadiusEstimate,
-    RecordParams, RefineParams, Stratification,
+    GatherRounds, HashGrid, InterpParams, IrradianceCache, LookupKind, PlacementParams,
+    RadiusEstimate, RecordParams, RefineParams, Stratification,
 };
 use crate::parallel::{concat_jobs, Join};
 use crate::scene::lights::luminance;
@@ -144,6 +144,9 @@ pub struct CacheReport {
     /// ([`CoverageProbe`]; the gradient limit or merged rounds cut it), so that the predicted
     /// coverage pass may have left holes near them; 0 without the probe.
     pub probe_shrunk: usize,
+    /// Whether the final neighbour clamping and hash grid were built over the probes' stand-ins
+    /// beside the gather (every gathered radius was its prediction), not after it.
+    pub clamped_beside: bool,
     /// Rays traced for the cache: every gather round, and the direct-light probes that weigh
     /// the first round's noise where the phase refines itself ([`RefineSchedule::Upfront`]; a
     /// balanced refinement traces them when it refines, [`Refinable::refine`]).
@@ -381,19 +384,69 @@ fn gather_records<D: Device, H: Host + ?Sized>(
     Ok(records)
 }
 
-/// What [`predict_coverage`] found: each point's predicted radius (before clamping) and the
-/// first coverage pass's points.
+/// What [`predict_coverage`] found: each point's smallest elevated first-round distance
+/// ([`Device::gather_min_hits`]) and the first coverage pass's points.
 type PredictedPass = (Vec<f32>, Vec<CachePoint>);
 
+/// The first-hit probe of `points`, which sit at `at..` of the list [`gather_records`] will
+/// gather: each point's rays are the ones that call traces first for it (its chunk of
+/// [`GATHER_BATCH_SAMPLES`] rays, its index in the chunk's device call, its round-0 stream
+/// `index·max_rounds`). Adds the probe rays to `report.gather_rays`.
+fn probe_min_hits<D: Device>(
+    device: &mut D,
+    points: &[CachePoint],
+    at: usize,
+    job: &GatherJob<'_>,
+    report: &mut CacheReport,
+) -> Result<Vec<f32>, D::Error> {
+    let (strat, s) = (job.strat, job.settings);
+    let rays = strat.rays() as usize;
+    let batch = (GATHER_BATCH_SAMPLES / rays).max(1);
+    let max_rounds = s.refine.max_rounds.max(1);
+    let mut min_hits = vec![f32::INFINITY; points.len()];
+    let mut done = 0;
+    while done < points.len() {
+        let g = at + done;
+        // Up to the end of `g`'s chunk.
+        let n = (batch - g % batch).min(points.len() - done);
+        let first: Vec<CachePoint> = points[done..done + n]
+            .iter()
+            .enumerate()
+            .map(|(i, p)| p.with_gather_stream(((g + i) as u32).wrapping_mul(max_rounds)))
+            .collect();
+        device.gather_min_hits(
+            &first,
+            (g % batch) as u32,
+            strat,
+            &s.record,
+            &mut min_hits[done..done + n],
+        )?;
+        report.gather_rays += (n * rays) as u64;
+        done += n;
+    }
+    Ok(min_hits)
+}
+
+/// Stand-in records of `points` for their smallest first-round distances `min_hits`
+/// ([`coverage_stand_in`]); `None` where the radius estimate cannot be predicted.
+fn stand_ins(
+    points: &[CachePoint],
+    min_hits: &[f32],
+    rp: &RecordParams,
+) -> Option<Vec<CacheRecord>> {
+    points
+        .iter()
+        .zip(min_hits)
+        .map(|(p, &r)| coverage_stand_in(p, r, rp))
+        .collect()
+}
+
 /// The first coverage pass, predicted before `points` are gathered
-/// ([`CoverageProbe`]): their first rounds' first-hit distances
-/// ([`Device::gather_min_hits`], the rays [`gather_records`] will trace for them first, so the
-/// same streams and the same batches) give each a stand-in record with the radius its gather
-/// will give it wherever the gradient limit does not cut it ([`coverage_stand_in`]); the stand-ins
-/// are clamped as records are and the coverage test runs on them (on the device where it can).
-/// Returns the predicted radii (before clamping, one per point) and the pass's points; `None`
-/// where the settings' radius estimate cannot be predicted. Adds the probe rays to
-/// `report.gather_rays`.
+/// ([`CoverageProbe`]): their first rounds' first-hit distances ([`probe_min_hits`]) give each
+/// a stand-in record with the radius its gather will give it wherever the gradient limit does
+/// not cut it ([`coverage_stand_in`]); the stand-ins are clamped as records are and the coverage
+/// test runs on them (on the device where it can). Returns the distances and the pass's points;
+/// `None` where the settings' radius estimate cannot be predicted.
 #[allow(clippy::too_many_arguments)]
 fn predict_coverage<D: Device, H: Host + ?Sized>(
     device: &mut D,
@@ -405,45 +458,108 @@ fn predict_coverage<D: Device, H: Host + ?Sized>(
     mask: &mut [u32],
     report: &mut CacheReport,
 ) -> Result<Option<PredictedPass>, D::Error> {
-    let (strat, s) = (job.strat, job.settings);
+    let s = job.settings;
     if s.record.estimate != RadiusEstimate::MinDistance {
         return Ok(None);
     }
-    let rays = strat.rays() as usize;
-    let batch = (GATHER_BATCH_SAMPLES / rays).max(1);
-    let max_rounds = s.refine.max_rounds.max(1);
-    let mut min_hits = vec![f32::INFINITY; points.len()];
-    for (c, (chunk, out)) in points
-        .chunks(batch)
-        .zip(min_hits.chunks_mut(batch))
-        .enumerate()
-    {
-        // gather_records' round-0 streams: point i of the list draws i·max_rounds.
-        let base = (c * batch) as u32;
-        let first: Vec<CachePoint> = chunk
-            .iter()
-            .enumerate()
-            .map(|(i, p)| p.with_gather_stream((base + i as u32).wrapping_mul(max_rounds)))
-            .collect();
-        device.gather_min_hits(&first, 0, strat, &s.record, out)?;
-        report.gather_rays += (chunk.len() * rays) as u64;
-    }
-    let mut stand_ins: Vec<CacheRecord> = Vec::with_capacity(points.len());
-    for (p, &r) in points.iter().zip(&min_hits) {
-        match coverage_stand_in(p, r, &s.record) {
-            Some(rec) => stand_ins.push(rec),
-            None => return Ok(None),
-        }
-    }
-    let radii: Vec<f32> = stand_ins.iter().map(|r| r.radius()).collect();
-    clamp_neighbours_with(&mut stand_ins, host.join());
-    let cache = IrradianceCache::for_kind(stand_ins, s.interp, s.lookup, host.join());
+    let min_hits = probe_min_hits(device, points, 0, job, report)?;
+    let Some(mut records) = stand_ins(points, &min_hits, &s.record) else {
+        return Ok(None);
+    };
+    clamp_neighbours_with(&mut records, host.join());
+    let cache = IrradianceCache::for_kind(records, s.interp, s.lookup, host.join());
     let extra = if device.uncovered_texels(&cache, mask)? {
         coverage_pass_from_mask(mask, gbuf, edges, &s.placement, host.join())
     } else {
         coverage_pass_with(&cache, gbuf, edges, &s.placement, host.join())
     };
-    Ok(Some((radii, extra)))
+    Ok(Some((min_hits, extra)))
+}
+
+/// Gathers `points` ([`gather_records`]) and clamps their records, building the lookup
+/// structures. With `predicted` (every point's stand-in, from the probes) and the hash grid to
+/// look up through, the clamping and the grid are built over the stand-ins on another thread
+/// while the device gathers ([`Join::beside`]), and used wherever every gathered radius is its
+/// stand-in's, bit for bit (the clamped radii and the grid depend on positions and radii alone);
+/// elsewhere the records are clamped after the gather, as without the prediction.
+#[allow(clippy::too_many_arguments)]
+fn gather_and_clamp<D: Device, H: Host + ?Sized>(
+    device: &mut D,
+    host: &H,
+    points: &[CachePoint],
+    predicted: Option<Vec<CacheRecord>>,
+    job: &GatherJob<'_>,
+    next_stream: &mut u32,
+    report: &mut CacheReport,
+    deferred: Option<&mut Deferred>,
+) -> Result<IrradianceCache, D::Error> {
+    let s = job.settings;
+    // The records whose gathered radius came out below the prediction.
+    let shrunk = |records: &[CacheRecord], radii: &[f32]| {
+        records
+            .iter()
+            .zip(radii)
+            .filter(|(r, &p)| r.radius() < p)
+            .count()
+    };
+    if s.lookup != LookupKind::HashGrid || predicted.is_none() {
+        let mut records = gather_records(device, host, points, job, next_stream, report, deferred)?;
+        let t0 = host.now();
+        if let Some(p) = &predicted {
+            let radii: Vec<f32> = p.iter().map(|r| r.radius()).collect();
+            report.probe_shrunk = shrunk(&records, &radii);
+        }
+        clamp_neighbours_with(&mut records, host.join());
+        let cache = IrradianceCache::for_kind(records, s.interp, s.lookup, host.join());
+        report.records_s += host.now() - t0;
+        return Ok(cache);
+    }
+    let mut stand_ins = predicted.expect("checked");
+    let radii: Vec<f32> = stand_ins.iter().map(|r| r.radius()).collect();
+    let join = host.join();
+    let kappa = s.interp.kappa;
+    let mut grid = None;
+    let mut gathered = None;
+    let mut deferred = deferred;
+    join.beside(
+        &mut || {
+            clamp_neighbours_with(&mut stand_ins, join);
+            grid = Some(HashGrid::build(&stand_ins, kappa));
+        },
+        &mut || {
+            gathered = Some(gather_records(
+                device,
+                host,
+                points,
+                job,
+                next_stream,
+                report,
+                deferred.as_deref_mut(),
+            ));
+        },
+    );
+    let mut records = gathered.expect("beside runs both")?;
+    let t0 = host.now();
+    report.probe_shrunk = shrunk(&records, &radii);
+    let exact = records
+        .iter()
+        .zip(&radii)
+        .all(|(r, &p)| r.radius().to_bits() == p.to_bits());
+    let cache = match grid {
+        Some(grid) if exact => {
+            for (r, c) in records.iter_mut().zip(&stand_ins) {
+                r.position[3] = c.position[3];
+            }
+            report.clamped_beside = true;
+            IrradianceCache::with_grid(records, grid, s.interp)
+        }
+        _ => {
+            clamp_neighbours_with(&mut records, host.join());
+            IrradianceCache::for_kind(records, s.interp, s.lookup, host.join())
+        }
+    };
+    report.records_s += host.now() - t0;
+    Ok(cache)
 }
 
 /// Runs the cache phase for a `width`×`height` frame already begun on `device`, and uploads the
@@ -565,12 +681,13 @@ fn build_cache_phase<D: Device, H: Host + ?Sized>(
     let mut mask = vec![0u32; gbuf.len().div_ceil(32)];
     let mut passes = s.coverage_passes.min(2);
     // The first coverage pass predicted from a first-hit probe: its points are gathered with
-    // the placement's.
+    // the placement's, and, probed too, give every stand-in the final clamping and grid are
+    // built from beside the gather.
     let mut points = points;
-    let mut predicted: Vec<f32> = Vec::new();
+    let mut predicted = None;
     if passes > 0 && s.coverage_probe.applies(device) && !points.is_empty() {
         let t0 = host.now();
-        if let Some((radii, extra)) = predict_coverage(
+        if let Some((mut min_hits, extra)) = predict_coverage(
             device,
             host,
             &points,
@@ -581,31 +698,30 @@ fn build_cache_phase<D: Device, H: Host + ?Sized>(
             &mut report,
         )? {
             report.coverage_points += extra.len();
+            min_hits.extend(probe_min_hits(
+                device,
+                &extra,
+                points.len(),
+                &job,
+                &mut report,
+            )?);
             points.extend_from_slice(&extra);
-            predicted = radii;
+            predicted = stand_ins(&points, &min_hits, &s.record);
             passes -= 1;
         }
         report.coverage_s += host.now() - t0;
     }
     let mut next_stream = 0u32;
-    let mut records = gather_records(
+    let mut cache = gather_and_clamp(
         device,
         host,
         &points,
+        predicted,
         &job,
         &mut next_stream,
         &mut report,
         deferred.as_deref_mut(),
     )?;
-    report.probe_shrunk = records
-        .iter()
-        .zip(&predicted)
-        .filter(|(r, &p)| r.radius() < p)
-        .count();
-    let t0 = host.now();
-    clamp_neighbours_with(&mut records, host.join());
-    let mut cache = IrradianceCache::for_kind(records, s.interp, s.lookup, host.join());
-    report.records_s += host.now() - t0;
     report.points = points.len();
     for _ in 0..passes {
         let t0 = host.now();

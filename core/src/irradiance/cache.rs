@@ -96,6 +96,24 @@ impl IrradianceCache {
         }
     }
 
+    /// A cache that looks up through the hash grid `grid`, which must be the grid
+    /// [`HashGrid::build`] gives for `records` and `params.kappa` (built elsewhere, e.g. beside
+    /// a device call, over records with the same positions and radii).
+    pub fn with_grid(
+        records: Vec<CacheRecord>,
+        grid: HashGrid,
+        params: InterpParams,
+    ) -> IrradianceCache {
+        IrradianceCache {
+            octree: Octree::build(&[], params.kappa),
+            records,
+            grid,
+            params,
+            kind: LookupKind::HashGrid,
+            octree_built: false,
+        }
+    }
+
     /// Appends `more` (e.g. the coverage pass's records) and rebuilds the structures.
     pub fn extend(&mut self, more: &[CacheRecord]) {
         self.extend_with(more, &Serial);

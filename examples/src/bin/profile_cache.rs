@@ -537,12 +537,17 @@ fn run() -> Result<(), String> {
             )
         };
         table.push(format!(
-            "{name} ({adapter}, {}x{}): cache phase {:.1} ms, {} records, {} gather rays",
+            "{name} ({adapter}, {}x{}): cache phase {:.1} ms, {} records, {} gather rays{}",
             a.width,
             a.height,
             r.cache_s * 1e3,
             rep.points,
-            rep.gather_rays
+            rep.gather_rays,
+            match (rep.clamped_beside, rep.probe_shrunk) {
+                (true, _) => ", clamped beside the gather".to_string(),
+                (false, 0) => String::new(),
+                (false, n) => format!(", {n} radii below the probe's"),
+            }
         ));
         table.push(format!(
             "  steps: gbuffer {:.1} placement {:.1} gather {:.1} records {:.1} coverage {:.1} upload {:.1} ms",
