@@ -20,7 +20,7 @@ use crate::irradiance::{
     GatherRounds, HashGrid, InterpParams, IrradianceCache, LookupKind, PlacementParams,
     RadiusEstimate, RecordParams, RefineParams, Stratification,
 };
-use crate::parallel::{concat_jobs, Join};
+use crate::parallel::{concat_jobs, Join, Serial};
 use crate::scene::lights::luminance;
 use crate::scene::PreparedScene;
 
@@ -521,9 +521,11 @@ fn gather_and_clamp<D: Device, H: Host + ?Sized>(
     let mut grid = None;
     let mut gathered = None;
     let mut deferred = deferred;
+    // The background work runs on one thread: spread over all of them it would slow the
+    // calling thread's recording and submitting of the gather.
     join.beside(
         &mut || {
-            clamp_neighbours_with(&mut stand_ins, join);
+            clamp_neighbours_with(&mut stand_ins, &Serial);
             grid = Some(HashGrid::build(&stand_ins, kappa));
         },
         &mut || {
