@@ -145,19 +145,29 @@ impl candela_core::parallel::Join for ThreadJoin {
     fn threads(&self) -> usize {
         self.threads
     }
-    /// `background` is spawned on the pool, `here` runs on the calling thread; the call returns
+    /// `background` runs on a thread of its own (a scoped one, not one of the pool's: handing
+    /// it to the pool wakes every idle worker, and on a host with as many workers as cores
+    /// they take cores from the calling thread), `here` on the calling thread; the call returns
     /// when both are done.
     fn beside(&self, background: &mut (dyn FnMut() + Send), here: &mut dyn FnMut()) {
-        match &self.pool {
-            Some(pool) => pool.in_place_scope(|s| {
-                s.spawn(|_| background());
-                here();
-            }),
-            None => {
-                background();
-                here();
-            }
+        if self.pool.is_none() {
+            background();
+            here();
+            return;
         }
+        // Shared with the thread, so that the work still runs (here) if no thread starts.
+        let job = std::sync::Mutex::new(background);
+        let run = || (job.lock().unwrap_or_else(|e| e.into_inner()))();
+        std::thread::scope(|s| {
+            let spawned = std::thread::Builder::new()
+                .name("candela-beside".into())
+                .spawn_scoped(s, run)
+                .is_ok();
+            here();
+            if !spawned {
+                run();
+            }
+        });
     }
 }
 
@@ -181,6 +191,25 @@ mod tests {
         });
         assert_eq!(n, 10_000);
         assert!(v.iter().enumerate().all(|(i, &x)| x == i as u32));
+    }
+
+    #[test]
+    fn beside_runs_the_background_on_another_thread_and_both_to_the_end() {
+        use candela_core::parallel::Join;
+        for threads in [1, 3] {
+            let join = ThreadJoin::new(threads);
+            let here_id = std::thread::current().id();
+            let (mut bg, mut fg) = (None, 0u64);
+            join.beside(
+                &mut || {
+                    bg = Some((std::thread::current().id(), (0..1000u64).sum::<u64>()));
+                },
+                &mut || fg = (0..100u64).sum(),
+            );
+            let (bg_id, bg_sum) = bg.expect("the background ran");
+            assert_eq!((bg_sum, fg), (499_500, 4_950));
+            assert_eq!(bg_id == here_id, join.threads() == 1, "{threads} threads");
+        }
     }
 
     #[test]
