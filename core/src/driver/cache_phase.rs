@@ -16,9 +16,9 @@ use crate::geometry::{Hit, Ray};
 use crate::integrator::cache_stages::direct_probe;
 use crate::irradiance::{
     clamp_neighbours_with, coverage_pass_from_mask, coverage_pass_with, coverage_stand_in,
-    place_points_with, CachePoint, CacheRecord, EdgeMap, FirstRound, GBufferGrid, GBufferTexel,
-    GatherRounds, HashGrid, InterpParams, IrradianceCache, LookupKind, PlacementParams,
-    RadiusEstimate, RecordParams, RefineParams, Stratification,
+    place_points_with, probe_radius, CachePoint, CacheRecord, EdgeMap, FirstRound, GBufferGrid,
+    GBufferTexel, GatherRounds, HashGrid, InterpParams, IrradianceCache, LookupKind,
+    PlacementParams, RadiusEstimate, RecordParams, RefineParams, Stratification,
 };
 use crate::parallel::{concat_jobs, Join, Serial};
 use crate::scene::lights::luminance;
@@ -434,11 +434,11 @@ fn stand_ins(
     min_hits: &[f32],
     rp: &RecordParams,
 ) -> Option<Vec<CacheRecord>> {
-    points
-        .iter()
-        .zip(min_hits)
-        .map(|(p, &r)| coverage_stand_in(p, r, rp))
-        .collect()
+    let mut out = Vec::with_capacity(points.len());
+    for (p, &r) in points.iter().zip(min_hits) {
+        out.push(coverage_stand_in(p, r, rp)?);
+    }
+    Some(out)
 }
 
 /// The first coverage pass, predicted before `points` are gathered
@@ -477,17 +477,18 @@ fn predict_coverage<D: Device, H: Host + ?Sized>(
 }
 
 /// Gathers `points` ([`gather_records`]) and clamps their records, building the lookup
-/// structures. With `predicted` (every point's stand-in, from the probes) and the hash grid to
-/// look up through, the clamping and the grid are built over the stand-ins on another thread
-/// while the device gathers ([`Join::beside`]), and used wherever every gathered radius is its
-/// stand-in's, bit for bit (the clamped radii and the grid depend on positions and radii alone);
-/// elsewhere the records are clamped after the gather, as without the prediction.
+/// structures. With `predicted` (every point's smallest elevated first-round distance, from the
+/// probes) and the hash grid to look up through, the points' stand-ins
+/// ([`coverage_stand_in`]) are made, clamped and gridded on another thread while the device
+/// gathers ([`Join::beside`]), and their radii and grid are used wherever every gathered radius
+/// is its stand-in's, bit for bit (the clamped radii and the grid depend on positions and radii
+/// alone); elsewhere the records are clamped after the gather, as without the prediction.
 #[allow(clippy::too_many_arguments)]
 fn gather_and_clamp<D: Device, H: Host + ?Sized>(
     device: &mut D,
     host: &H,
     points: &[CachePoint],
-    predicted: Option<Vec<CacheRecord>>,
+    predicted: Option<Vec<f32>>,
     job: &GatherJob<'_>,
     next_stream: &mut u32,
     report: &mut CacheReport,
@@ -502,31 +503,38 @@ fn gather_and_clamp<D: Device, H: Host + ?Sized>(
             .filter(|(r, &p)| r.radius() < p)
             .count()
     };
-    if s.lookup != LookupKind::HashGrid || predicted.is_none() {
+    let beside_ok = s.lookup == LookupKind::HashGrid && predicted.is_some();
+    let Some(min_hits) = predicted.as_ref().filter(|_| beside_ok) else {
         let mut records = gather_records(device, host, points, job, next_stream, report, deferred)?;
         let t0 = host.now();
-        if let Some(p) = &predicted {
-            let radii: Vec<f32> = p.iter().map(|r| r.radius()).collect();
+        if let Some(m) = &predicted {
+            let radii: Vec<f32> = points
+                .iter()
+                .zip(m)
+                .map(|(p, &r)| probe_radius(p, r, &s.record).unwrap_or(f32::INFINITY))
+                .collect();
             report.probe_shrunk = shrunk(&records, &radii);
         }
         clamp_neighbours_with(&mut records, host.join());
         let cache = IrradianceCache::for_kind(records, s.interp, s.lookup, host.join());
         report.records_s += host.now() - t0;
         return Ok(cache);
-    }
-    let mut stand_ins = predicted.expect("checked");
-    let radii: Vec<f32> = stand_ins.iter().map(|r| r.radius()).collect();
-    let join = host.join();
+    };
+    // Beside the gather, on one thread (spread over all of them, it would slow the calling
+    // thread's recording and submitting of the gather): the stand-ins' radii before and after
+    // clamping, and their grid.
     let kappa = s.interp.kappa;
-    let mut grid = None;
+    let mut beside: Option<(Vec<f32>, Vec<CacheRecord>, HashGrid)> = None;
     let mut gathered = None;
     let mut deferred = deferred;
-    // The background work runs on one thread: spread over all of them it would slow the
-    // calling thread's recording and submitting of the gather.
-    join.beside(
+    host.join().beside(
         &mut || {
-            clamp_neighbours_with(&mut stand_ins, &Serial);
-            grid = Some(HashGrid::build(&stand_ins, kappa));
+            if let Some(mut recs) = stand_ins(points, min_hits, &s.record) {
+                let radii = recs.iter().map(|r| r.radius()).collect();
+                clamp_neighbours_with(&mut recs, &Serial);
+                let grid = HashGrid::build(&recs, kappa);
+                beside = Some((radii, recs, grid));
+            }
         },
         &mut || {
             gathered = Some(gather_records(
@@ -542,20 +550,25 @@ fn gather_and_clamp<D: Device, H: Host + ?Sized>(
     );
     let mut records = gathered.expect("beside runs both")?;
     let t0 = host.now();
-    report.probe_shrunk = shrunk(&records, &radii);
-    let exact = records
-        .iter()
-        .zip(&radii)
-        .all(|(r, &p)| r.radius().to_bits() == p.to_bits());
-    let cache = match grid {
-        Some(grid) if exact => {
-            for (r, c) in records.iter_mut().zip(&stand_ins) {
-                r.position[3] = c.position[3];
+    let cache = match beside {
+        Some((radii, clamped, grid)) => {
+            report.probe_shrunk = shrunk(&records, &radii);
+            let exact = records
+                .iter()
+                .zip(&radii)
+                .all(|(r, &p)| r.radius().to_bits() == p.to_bits());
+            if exact {
+                for (r, c) in records.iter_mut().zip(&clamped) {
+                    r.position[3] = c.position[3];
+                }
+                report.clamped_beside = true;
+                IrradianceCache::with_grid(records, grid, s.interp)
+            } else {
+                clamp_neighbours_with(&mut records, host.join());
+                IrradianceCache::for_kind(records, s.interp, s.lookup, host.join())
             }
-            report.clamped_beside = true;
-            IrradianceCache::with_grid(records, grid, s.interp)
         }
-        _ => {
+        None => {
             clamp_neighbours_with(&mut records, host.join());
             IrradianceCache::for_kind(records, s.interp, s.lookup, host.join())
         }
@@ -708,7 +721,7 @@ fn build_cache_phase<D: Device, H: Host + ?Sized>(
                 &mut report,
             )?);
             points.extend_from_slice(&extra);
-            predicted = stand_ins(&points, &min_hits, &s.record);
+            predicted = Some(min_hits);
             passes -= 1;
         }
         report.coverage_s += host.now() - t0;
