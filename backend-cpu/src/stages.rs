@@ -333,6 +333,34 @@ pub fn gbuffer(
     });
 }
 
+/// The wavefront's lanes for gather rays `base .. base + len` (point-major), point `i` drawing
+/// the numbers of index `first_index + i` in its call; lane `k` is result slot `k`.
+fn gather_lanes(
+    wave: &mut Wavefront,
+    seed: u32,
+    points: &[CachePoint],
+    first_index: u32,
+    strat: &Stratification,
+    base: usize,
+    len: usize,
+) {
+    let per_point = strat.rays() as usize;
+    wave.lanes.clear();
+    wave.lanes.extend((0..len).map(|i| {
+        let g = base + i;
+        let (pi, ri) = (g / per_point, g % per_point);
+        let (path, ray) = integrator::generate_gather(
+            seed,
+            &points[pi],
+            first_index + pi as u32,
+            strat,
+            ri as u32,
+            i as u32,
+        );
+        Lane::new(path, ray)
+    }));
+}
+
 /// Hybrid mode, first-hit probe: the first-hit distance of every (point, ray) gather ray, the
 /// rays [`gather`] starts with (same generation, same traversal) for point `i` at index
 /// `first_index + i` of its call, `+∞` for a miss, in `out` (point-major). Returns the rays
@@ -347,24 +375,18 @@ pub fn gather_first_hits(
     out: &mut [f32],
 ) -> u64 {
     const BATCH: usize = 1 << 18;
-    let per_point = strat.rays() as usize;
     let mut wave = Wavefront::default();
     for (b, batch) in out.chunks_mut(BATCH).enumerate() {
         let base = b * BATCH;
-        wave.lanes.clear();
-        wave.lanes.extend((0..batch.len()).map(|i| {
-            let g = base + i;
-            let (pi, ri) = (g / per_point, g % per_point);
-            let (path, ray) = integrator::generate_gather(
-                frame.seed,
-                &points[pi],
-                first_index + pi as u32,
-                strat,
-                ri as u32,
-                i as u32,
-            );
-            Lane::new(path, ray)
-        }));
+        gather_lanes(
+            &mut wave,
+            frame.seed,
+            points,
+            first_index,
+            strat,
+            base,
+            batch.len(),
+        );
         traverse_intersect(threads, scene, &mut wave);
         for l in &wave.lanes {
             batch[l.path.id as usize] = if l.hit.is_hit() {
@@ -392,7 +414,6 @@ pub fn gather(
         mode: MODE_PT,
         ..*frame
     };
-    let per_point = strat.rays() as usize;
     let mut rays = 0u64;
     let mut wave = Wavefront::default();
     let mut first_t: Vec<f32> = Vec::new();
@@ -400,20 +421,7 @@ pub fn gather(
         let base = b * BATCH;
         wave.results.clear();
         wave.results.resize(batch.len(), [0.0; 4]);
-        wave.lanes.clear();
-        wave.lanes.extend((0..batch.len()).map(|i| {
-            let g = base + i;
-            let (pi, ri) = (g / per_point, g % per_point);
-            let (path, ray) = integrator::generate_gather(
-                frame.seed,
-                &points[pi],
-                pi as u32,
-                strat,
-                ri as u32,
-                i as u32,
-            );
-            Lane::new(path, ray)
-        }));
+        gather_lanes(&mut wave, frame.seed, points, 0, strat, base, batch.len());
         rays += wave.lanes.len() as u64;
         first_t.clear();
         first_t.resize(batch.len(), f32::INFINITY);

@@ -599,15 +599,7 @@ impl WgpuDevice {
                 BatchEnd::ReadBack(_) => NO_OWNERS,
             };
             self.write_hybrid_params(&gather_params(strat, base as u32, n, points_at, owners_at))?;
-            let mut words = [0u32; ctrl::WORDS];
-            words[ctrl::ALIVE] = n;
-            let f = self.frame_ref("gather")?;
-            self.gpu
-                .queue
-                .write_buffer(&f.ctrl, 0, bytemuck::cast_slice(&words));
-            self.alive = n;
-            self.pass_open = true;
-            self.split_fresh = true;
+            self.open_gather_batch(n, "gather")?;
             self.submit("gather generate", &[Op::Run(Kernel::GatherGenerate, n)])?;
             // After the first bounce (which records the first hits) the merged per-ray kernel
             // runs the rest with indirect dispatch, like `run_bounces` (pt shading: gather
@@ -651,6 +643,21 @@ impl WgpuDevice {
             self.rays += n as u64;
         }
         self.alive = 0;
+        self.split_fresh = true;
+        Ok(())
+    }
+
+    /// Opens a gather batch of `n` lanes as a pass: `ctrl`'s words zeroed but the lane count,
+    /// which `gather_generate` fills.
+    fn open_gather_batch(&mut self, n: u32, what: &'static str) -> Result<(), WgpuError> {
+        let mut words = [0u32; ctrl::WORDS];
+        words[ctrl::ALIVE] = n;
+        let f = self.frame_ref(what)?;
+        self.gpu
+            .queue
+            .write_buffer(&f.ctrl, 0, bytemuck::cast_slice(&words));
+        self.alive = n;
+        self.pass_open = true;
         self.split_fresh = true;
         Ok(())
     }
@@ -700,15 +707,7 @@ impl WgpuDevice {
             p.sin_elevation = RecordBasis::sin_elevation(rp);
             p.index_base = first_index;
             self.write_hybrid_params(&p)?;
-            let mut words = [0u32; ctrl::WORDS];
-            words[ctrl::ALIVE] = n;
-            let f = self.frame_ref("gather_min_hits")?;
-            self.gpu
-                .queue
-                .write_buffer(&f.ctrl, 0, bytemuck::cast_slice(&words));
-            self.alive = n;
-            self.pass_open = true;
-            self.split_fresh = true;
+            self.open_gather_batch(n, "gather_min_hits")?;
             // The points this batch's rays belong to.
             let first = base / per;
             let last = (base + n as usize - 1) / per;
