@@ -234,6 +234,9 @@ fn the_predicted_coverage_pass_places_the_same_records_in_one_gather() {
         off_report.gather_rays + (off_report.points as u64) * 128,
         "the probes trace every point's first round once more, first hits only"
     );
+    // Counted apart, so that a refinement does not take them for a round's cost.
+    assert_eq!(on_report.probe_rays, (off_report.points as u64) * 128);
+    assert_eq!(off_report.probe_rays, 0);
 }
 
 /// Texels of `s`'s G-buffer that `cache` leaves uncovered.

@@ -151,6 +151,9 @@ pub struct CacheReport {
     /// the first round's noise where the phase refines itself ([`RefineSchedule::Upfront`]; a
     /// balanced refinement traces them when it refines, [`Refinable::refine`]).
     pub gather_rays: u64,
+    /// Of `gather_rays`, the first-hit probes' ([`CoverageProbe`]): traced once, not a
+    /// round's cost.
+    pub probe_rays: u64,
     /// Points gathered in more than one round ([`RefineParams`]).
     pub refined_points: usize,
     /// Σ over the refinement's points of the squared weighed first-round error estimate.
@@ -422,6 +425,7 @@ fn probe_min_hits<D: Device>(
             &mut min_hits[done..done + n],
         )?;
         report.gather_rays += (n * rays) as u64;
+        report.probe_rays += (n * rays) as u64;
         done += n;
     }
     Ok(min_hits)
@@ -639,8 +643,11 @@ pub fn build_cache_staged<D: Device, H: Host + ?Sized>(
     )?;
     let rays_after = device.counters()?.rays;
     let strat = gather_stratification(s);
+    // A round of the cache costs its gathers' rays, not the probes' (traced once).
     let refinable = Refinable::new(
-        rays_after.saturating_sub(rays0),
+        rays_after
+            .saturating_sub(rays0)
+            .saturating_sub(report.probe_rays),
         rays_after,
         deferred.points,
         deferred.first,
