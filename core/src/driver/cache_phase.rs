@@ -467,17 +467,42 @@ fn predict_coverage<D: Device, H: Host + ?Sized>(
         return Ok(None);
     }
     let min_hits = probe_min_hits(device, points, 0, job, report)?;
-    let Some(mut records) = stand_ins(points, &min_hits, &s.record) else {
+    let Some(records) = stand_ins(points, &min_hits, &s.record) else {
         return Ok(None);
     };
+    let cache = clamped_cache(records, s, host);
+    let extra = coverage_points(device, host, &cache, gbuf, edges, mask, s)?;
+    Ok(Some((min_hits, extra)))
+}
+
+/// `records` clamped against each other ([`clamp_neighbours_with`]) in a cache with the
+/// structures `s.lookup` needs.
+fn clamped_cache<H: Host + ?Sized>(
+    mut records: Vec<CacheRecord>,
+    s: &CacheSettings,
+    host: &H,
+) -> IrradianceCache {
     clamp_neighbours_with(&mut records, host.join());
-    let cache = IrradianceCache::for_kind(records, s.interp, s.lookup, host.join());
-    let extra = if device.uncovered_texels(&cache, mask)? {
+    IrradianceCache::for_kind(records, s.interp, s.lookup, host.join())
+}
+
+/// A coverage pass's points for `cache`: the device's own verdicts where it has them (a GPU
+/// tests every texel at once, `mask` receiving them), else the host's test.
+#[allow(clippy::too_many_arguments)]
+fn coverage_points<D: Device, H: Host + ?Sized>(
+    device: &mut D,
+    host: &H,
+    cache: &IrradianceCache,
+    gbuf: &[GBufferTexel],
+    edges: &EdgeMap,
+    mask: &mut [u32],
+    s: &CacheSettings,
+) -> Result<Vec<CachePoint>, D::Error> {
+    Ok(if device.uncovered_texels(cache, mask)? {
         coverage_pass_from_mask(mask, gbuf, edges, &s.placement, host.join())
     } else {
-        coverage_pass_with(&cache, gbuf, edges, &s.placement, host.join())
-    };
-    Ok(Some((min_hits, extra)))
+        coverage_pass_with(cache, gbuf, edges, &s.placement, host.join())
+    })
 }
 
 /// Gathers `points` ([`gather_records`]) and clamps their records, building the lookup
@@ -507,9 +532,11 @@ fn gather_and_clamp<D: Device, H: Host + ?Sized>(
             .filter(|(r, &p)| r.radius() < p)
             .count()
     };
-    let beside_ok = s.lookup == LookupKind::HashGrid && predicted.is_some();
-    let Some(min_hits) = predicted.as_ref().filter(|_| beside_ok) else {
-        let mut records = gather_records(device, host, points, job, next_stream, report, deferred)?;
+    let Some(min_hits) = predicted
+        .as_deref()
+        .filter(|_| s.lookup == LookupKind::HashGrid)
+    else {
+        let records = gather_records(device, host, points, job, next_stream, report, deferred)?;
         let t0 = host.now();
         if let Some(m) = &predicted {
             let radii: Vec<f32> = points
@@ -519,8 +546,7 @@ fn gather_and_clamp<D: Device, H: Host + ?Sized>(
                 .collect();
             report.probe_shrunk = shrunk(&records, &radii);
         }
-        clamp_neighbours_with(&mut records, host.join());
-        let cache = IrradianceCache::for_kind(records, s.interp, s.lookup, host.join());
+        let cache = clamped_cache(records, s, host);
         report.records_s += host.now() - t0;
         return Ok(cache);
     };
@@ -554,28 +580,24 @@ fn gather_and_clamp<D: Device, H: Host + ?Sized>(
     );
     let mut records = gathered.expect("beside runs both")?;
     let t0 = host.now();
-    let cache = match beside {
-        Some((radii, clamped, grid)) => {
-            report.probe_shrunk = shrunk(&records, &radii);
-            let exact = records
-                .iter()
-                .zip(&radii)
-                .all(|(r, &p)| r.radius().to_bits() == p.to_bits());
-            if exact {
-                for (r, c) in records.iter_mut().zip(&clamped) {
-                    r.position[3] = c.position[3];
-                }
-                report.clamped_beside = true;
-                IrradianceCache::with_grid(records, grid, s.interp)
-            } else {
-                clamp_neighbours_with(&mut records, host.join());
-                IrradianceCache::for_kind(records, s.interp, s.lookup, host.join())
+    let mut prebuilt = None;
+    if let Some((radii, clamped, grid)) = beside {
+        report.probe_shrunk = shrunk(&records, &radii);
+        let exact = records
+            .iter()
+            .zip(&radii)
+            .all(|(r, &p)| r.radius().to_bits() == p.to_bits());
+        if exact {
+            for (r, c) in records.iter_mut().zip(&clamped) {
+                r.position[3] = c.position[3];
             }
+            prebuilt = Some(grid);
         }
-        None => {
-            clamp_neighbours_with(&mut records, host.join());
-            IrradianceCache::for_kind(records, s.interp, s.lookup, host.join())
-        }
+    }
+    report.clamped_beside = prebuilt.is_some();
+    let cache = match prebuilt {
+        Some(grid) => IrradianceCache::with_grid(records, grid, s.interp),
+        None => clamped_cache(records, s, host),
     };
     report.records_s += host.now() - t0;
     Ok(cache)
@@ -747,13 +769,7 @@ fn build_cache_phase<D: Device, H: Host + ?Sized>(
     report.points = points.len();
     for _ in 0..passes {
         let t0 = host.now();
-        // The device's own verdicts where it has them (a GPU tests every texel at once), else
-        // the host's test.
-        let extra = if device.uncovered_texels(&cache, &mut mask)? {
-            coverage_pass_from_mask(&mask, &gbuf, &edges, &s.placement, host.join())
-        } else {
-            coverage_pass_with(&cache, &gbuf, &edges, &s.placement, host.join())
-        };
+        let extra = coverage_points(device, host, &cache, &gbuf, &edges, &mut mask, s)?;
         report.coverage_s += host.now() - t0;
         if extra.is_empty() {
             break;

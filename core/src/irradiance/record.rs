@@ -454,6 +454,16 @@ impl RecordBasis {
 /// it, and never smaller. `None` unless `rp` estimates radii by [`RadiusEstimate::MinDistance`]
 /// (the harmonic mean needs every distance).
 pub fn probe_radius(point: &CachePoint, r_min_hit: f32, rp: &RecordParams) -> Option<f32> {
+    let (r_est, r_lo, r_hi) = probe_estimate(point, r_min_hit, rp)?;
+    Some(clamp_radius(r_est, r_lo, r_hi))
+}
+
+/// [`probe_radius`]'s estimate before the clamping, and `(R⁻, R⁺)`.
+fn probe_estimate(
+    point: &CachePoint,
+    r_min_hit: f32,
+    rp: &RecordParams,
+) -> Option<(f32, f32, f32)> {
     if rp.estimate != RadiusEstimate::MinDistance {
         return None;
     }
@@ -461,9 +471,9 @@ pub fn probe_radius(point: &CachePoint, r_min_hit: f32, rp: &RecordParams) -> Op
     let r_est = if r_min_hit < f32::INFINITY {
         r_min_hit
     } else {
-        r_hi
+        r_hi // every ray missed
     };
-    Some(clamp_radius(r_est, r_lo, r_hi))
+    Some((r_est, r_lo, r_hi))
 }
 
 /// A record that stands for `point` in a coverage test and in neighbour clamping (both read
@@ -475,9 +485,9 @@ pub fn coverage_stand_in(
     r_min_hit: f32,
     rp: &RecordParams,
 ) -> Option<CacheRecord> {
-    let radius = probe_radius(point, r_min_hit, rp)?;
+    let (r_est, r_lo, r_hi) = probe_estimate(point, r_min_hit, rp)?;
+    let radius = clamp_radius(r_est, r_lo, r_hi);
     let fp = point.footprint();
-    let (r_lo, r_hi) = radius_bounds(rp, fp);
     let normal = point.n().normalize();
     let mut rec = CacheRecord {
         position: [
@@ -486,7 +496,7 @@ pub fn coverage_stand_in(
             point.position[2],
             radius,
         ],
-        normal: [normal.x, normal.y, normal.z, radius],
+        normal: [normal.x, normal.y, normal.z, r_est],
         irradiance: [0.0, 0.0, 0.0, r_lo],
         ..CacheRecord::default()
     };
